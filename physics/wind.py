@@ -310,3 +310,35 @@ def log_law(z: np.ndarray, speed_ref: float, z_ref: float, z0: float) -> np.ndar
     with np.errstate(divide="ignore", invalid="ignore"):
         u = speed_ref * np.log(np.maximum(z, z0) / z0) / math.log(z_ref / z0)
     return np.where(z > z0, u, 0.0)
+
+
+def make(
+    model: str,
+    speed: float = 5.0,
+    direction_deg: float = 0.0,
+    z0: float = 0.03,
+    z_ref: float = 10.0,
+    terrain: str = "flat",
+    grid: int = 16,
+    line_length: float = 30.0,
+    gust_intensity: float = 0.0,
+    seed: int = 0,
+) -> Wind:
+    """A wind model by name: ``uniform``, ``log`` or ``fluid`` (stable fluids over ``terrain``),
+    with seeded gusts of ``gust_intensity`` (σ/U) on top when > 0. Speeds m/s, lengths m."""
+    if model in ("uniform", "log"):
+        base: Wind = AnalyticWind(speed, direction_deg, model, z_ref, z0)
+    elif model == "fluid":
+        from physics import fluid
+
+        base = fluid.make_wind(
+            terrain, grid=grid, speed=speed, direction_deg=direction_deg, z0=z0,
+            line_length=line_length,
+        )
+    else:
+        raise ValueError(f"unknown wind model {model!r}; choose uniform, log or fluid")
+    if gust_intensity > 0:
+        from physics import gusts
+
+        return gusts.GustyWind(base, intensity=gust_intensity, seed=seed)
+    return base

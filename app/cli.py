@@ -1,0 +1,267 @@
+"""The ``takoage`` command: ``fly``, ``aero``, ``wind``, ``bench`` and ``serve``.
+
+Every sub-command has ``--help``; ``--json`` prints machine-readable output; the exit code is 0
+only on success (2 for a bad command line, 1 for an input the physics refuses).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+import time
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+
+def _number(kind: str, lo: float | None = None, hi: float | None = None) -> Callable[[str], float]:
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{kind} must be a number, got {text!r}") from None
+        if not math.isfinite(v):
+            raise argparse.ArgumentTypeError(f"{kind} must be finite, got {text!r}")
+        if lo is not None and v < lo:
+            raise argparse.ArgumentTypeError(f"{kind} must be >= {lo:g}, got {v:g}")
+        if hi is not None and v > hi:
+            raise argparse.ArgumentTypeError(f"{kind} must be <= {hi:g}, got {v:g}")
+        return v
+
+    return parse
+
+
+def _add_wind_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--wind", type=_number("wind speed (m/s)", 0, 30), default=5.0,
+                   help="wind speed, m/s (at 10 m for the log law; default 5)")
+    p.add_argument("--wind-dir", type=_number("wind direction (deg)", -360, 360), default=0.0,
+                   help="direction the wind blows toward, degrees from +X toward +Y (default 0)")
+    p.add_argument("--wind-model", choices=["uniform", "log", "fluid"], default="uniform",
+                   help="uniform, log-law boundary layer, or the stable-fluids grid over terrain")
+    p.add_argument("--z0", type=_number("roughness z0 (m)", 1e-4, 2.0), default=0.03,
+                   help="log-law roughness length, m (short grass 0.03)")
+    p.add_argument("--terrain", default="flat",
+                   help="terrain for the fluid wind: flat, slope, hill, ridge or a grayscale PNG")
+    p.add_argument("--grid", type=int, choices=[16, 32, 64], default=16,
+                   help="fluid grid resolution per axis (default 16, as the paper)")
+    p.add_argument("--gust-intensity", type=_number("gust intensity", 0, 1), default=0.0,
+                   help="turbulence intensity σ/U of seeded gusts (0 = steady)")
+    p.add_argument("--seed", type=int, default=0, help="random seed for gusts")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(
+        prog="takoage",
+        description="takoage (凧揚げ): fly traditional Japanese kites in a physics simulator.",
+    )
+    sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    fly = sub.add_parser("fly", help="fly a kite headless and print its summary",
+                         description="Fly one kite headless and print a summary of the flight.")
+    fly.add_argument("--kite", default="rectangular",
+                     help="preset name (rectangular, diamond, yakko) or a kite .toml file")
+    _add_wind_args(fly)
+    fly.add_argument("--seconds", type=_number("seconds", 0.01, 3600), default=60.0,
+                     help="flight duration, s (default 60)")
+    fly.add_argument("--dt", type=_number("dt (s)", 1e-5, 1.0), default=1e-3,
+                     help="physics step, s (default 0.001)")
+    fly.add_argument("--line-length", type=_number("line length (m)", 5, 200), default=30.0,
+                     help="line length, m (5..200, default 30)")
+    fly.add_argument("--pull-speed", type=_number("pull speed (m/s)", -10, 10), default=0.0,
+                     help="tug: the hand moves upwind at this speed, m/s")
+    fly.add_argument("--pull-start", type=_number("pull start (s)", 0), default=20.0,
+                     help="tug start time, s (default 20)")
+    fly.add_argument("--pull-duration", type=_number("pull duration (s)", 0), default=2.5,
+                     help="tug duration, s (default 2.5)")
+    fly.add_argument("--pull-ramp", type=_number("pull ramp (s)", 0), default=0.3,
+                     help="tug speed ramp, s (default 0.3; 0 for an instant step)")
+    fly.add_argument("--beta-f", type=_number("beta_f", 0, 2), default=1.0,
+                     help="force-feedback gain βF (0..2, default 1)")
+    fly.add_argument("--aero-model", choices=["paper", "flat-plate"], default="paper",
+                     help="high-angle-of-attack model (default: the paper's)")
+    fly.add_argument("--out", type=Path, help="write the flight log as CSV (one row per 10 ms)")
+    fly.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    fly.set_defaults(func=cmd_fly)
+
+    aero = sub.add_parser("aero", help="print CL, CD and r of a flat plate",
+                          description="Lift, drag and centre-of-pressure coefficients.")
+    aero.add_argument("--alpha", type=_number("alpha (deg)", 0, 90),
+                      help="angle of attack, deg (0..90); omitted: a table over 0..90")
+    aero.add_argument("--aspect-ratio", type=_number("aspect ratio", 0.01, 100), default=0.68,
+                      help="aspect ratio b/c (default 0.68)")
+    aero.add_argument("--model", choices=["paper", "flat-plate"], default="paper",
+                      help="high-alpha model (default paper)")
+    aero.add_argument("--json", action="store_true", help="print JSON")
+    aero.set_defaults(func=cmd_aero)
+
+    wnd = sub.add_parser("wind", help="summarise the steady fluid wind over a terrain",
+                         description="Spin up the fluid wind and print a summary of the field.")
+    wnd.add_argument("--terrain", default="slope", help="flat, slope, hill, ridge or a PNG")
+    wnd.add_argument("--grid", type=int, choices=[16, 32, 64], default=16, help="resolution")
+    wnd.add_argument("--wind", type=_number("wind speed (m/s)", 0, 30), default=5.0,
+                     help="inflow speed at 10 m, m/s")
+    wnd.add_argument("--line-length", type=_number("line length (m)", 5, 200), default=30.0,
+                     help="line length the domain must hold, m")
+    wnd.add_argument("--json", action="store_true", help="print JSON")
+    wnd.set_defaults(func=cmd_wind)
+
+    bench = sub.add_parser("bench", help="print the benchmark figures",
+                           description="Run the benchmarks and print their figures.")
+    bench.add_argument("--quick", action="store_true", help="shorter runs (less precise)")
+    bench.add_argument("--json", action="store_true", help="print JSON")
+    bench.set_defaults(func=cmd_bench)
+
+    serve = sub.add_parser("serve", help="start the browser app (viser)",
+                           description="Serve the kite simulator to web browsers.")
+    try:
+        from app import server
+    except ImportError as e:  # the app is optional for headless use
+        serve.set_defaults(func=lambda _a, e=e: _fail(f"the browser app is unavailable: {e}"))
+    else:
+        server.add_arguments(serve)
+        serve.set_defaults(func=server.run)
+    return ap
+
+
+def _fail(msg: str) -> int:
+    print(f"takoage: error: {msg}", file=sys.stderr)
+    return 1
+
+
+def make_wind(args: argparse.Namespace, line_length: float = 30.0) -> Any:
+    """The wind model the command line asks for (see physics.wind.make)."""
+    from physics import wind
+
+    return wind.make(
+        args.wind_model,
+        speed=args.wind,
+        direction_deg=args.wind_dir,
+        z0=args.z0,
+        terrain=args.terrain,
+        grid=args.grid,
+        line_length=line_length,
+        gust_intensity=args.gust_intensity,
+        seed=args.seed,
+    )
+
+
+def cmd_fly(args: argparse.Namespace) -> int:
+    from physics import flight, shapes, sim
+
+    kite = shapes.load(args.kite)
+    params = sim.SimParams(
+        kites=(kite,),
+        line=sim.LineParams(length=args.line_length),
+        aero_model=args.aero_model,
+    )
+    sim.check_dt(params, args.dt)
+    plan = flight.FlightPlan(
+        seconds=args.seconds,
+        dt=args.dt,
+        pull_speed=args.pull_speed,
+        pull_start=args.pull_start,
+        pull_duration=args.pull_duration,
+        pull_ramp=args.pull_ramp,
+        beta_f=args.beta_f,
+        wind_dir_deg=args.wind_dir,
+    )
+    wind_model = make_wind(args, args.line_length)
+    # Compile (or load the numba cache) before timing.
+    warm = sim.initial_state(params, args.wind_dir)
+    sim.advance(params, warm, sim.Inputs.hold(warm), args.dt, wind_model, 1)
+    t0 = time.perf_counter()
+    result = flight.fly(params, wind_model, plan)
+    wall = time.perf_counter() - t0
+    summary: dict[str, Any] = dict(result.summary)
+    summary["kite"] = kite.name
+    summary["wind_m_s"] = args.wind
+    summary["wind_model"] = args.wind_model
+    summary["steps_per_second"] = plan.seconds / plan.dt / wall if wall > 0 else math.inf
+    if args.out:
+        try:
+            np.savetxt(args.out, result.log, delimiter=",", header=",".join(flight.COLUMNS),
+                       comments="", fmt="%.6g")
+        except OSError as e:
+            return _fail(f"cannot write {args.out}: {e.strerror}")
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print(f"takoage fly: {kite.name} kite, {args.wind:g} m/s {args.wind_model} wind, "
+              f"{plan.seconds:g} s")
+        for k, v in summary.items():
+            if isinstance(v, float):
+                print(f"  {k:22s} {v:10.3f}")
+            else:
+                print(f"  {k:22s} {v!s:>10}")
+        if args.out:
+            print(f"  log written to {args.out}")
+    return 0
+
+
+def cmd_aero(args: argparse.Namespace) -> int:
+    from physics import aero
+
+    alphas = [args.alpha] if args.alpha is not None else [float(a) for a in range(0, 91)]
+    rows = []
+    for a in alphas:
+        cl, cd, r = aero.plate_coefficients(a, args.aspect_ratio, args.model)
+        rows.append({"alpha_deg": a, "aspect_ratio": args.aspect_ratio, "CL": cl, "CD": cd, "r": r})
+    if args.json:
+        print(json.dumps(rows[0] if args.alpha is not None else rows))
+    else:
+        print(f"flat plate, AR = {args.aspect_ratio:g}, high-alpha model: {args.model}")
+        print(f"{'alpha_deg':>9} {'CL':>8} {'CD':>8} {'r':>7}")
+        for row in rows:
+            print(f"{row['alpha_deg']:9.1f} {row['CL']:8.4f} {row['CD']:8.4f} {row['r']:7.4f}")
+    return 0
+
+
+def cmd_wind(args: argparse.Namespace) -> int:
+    try:
+        from physics import fluid
+    except ImportError as e:
+        return _fail(f"the fluid wind is unavailable: {e}")
+    summary = fluid.steady_summary(args.terrain, args.grid, args.wind, args.line_length)
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        for k, v in summary.items():
+            print(f"  {k:28s} {v}")
+    return 0
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    root = Path(__file__).resolve().parent.parent
+    if str(root) not in sys.path:
+        sys.path.insert(0, str(root))
+    from bench import run_all
+
+    results = run_all(quick=args.quick)
+    results["cores"] = os.cpu_count()
+    if args.json:
+        print(json.dumps(results))
+    else:
+        print(f"takoage bench ({os.cpu_count()} cores on this machine)")
+        for k, v in results.items():
+            print(f"  {k:44s} {v}")
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    ap = build_parser()
+    args = ap.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except (ValueError, FileNotFoundError) as e:
+        return _fail(str(e))
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,17 @@
+"""Benchmarks: each module has ``run(quick) -> dict`` of printed figures; ``run_all`` merges them."""
+
+from __future__ import annotations
+
+import importlib
+
+
+def run_all(quick: bool = False) -> dict:
+    out: dict = {}
+    for name in ("bench_physics", "fluid_bench", "load_bench"):
+        try:
+            mod = importlib.import_module(f"bench.{name}")
+        except ImportError as e:
+            out[f"{name}_skipped"] = str(e)
+            continue
+        out.update(mod.run(quick=quick))
+    return out
