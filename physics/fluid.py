@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numba as nb
@@ -326,6 +326,7 @@ class FluidState:
     t: s, fluid time. steps: fluid steps taken.
     residual: 1/s, max |∇·u| after the last projection. iterations: SOR sweeps it took (0: exact).
     cfl: the last step's CFL number max|u_d|·dt/h_d.
+    p_dt: s, the dt ``p`` was solved for (p scales with dt; rescaled when dt changes).
     """
 
     u: np.ndarray
@@ -337,6 +338,7 @@ class FluidState:
     residual: float = 0.0
     iterations: int = 0
     cfl: float = 0.0
+    p_dt: float = 0.0
     scratch: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
 
 
@@ -362,8 +364,11 @@ def initial_state(grid: Grid, t: float = 0.0) -> FluidState:
 # ---------------------------------------------------------------------------------------------
 # Kernels
 
+# fastmath: the kernels have no NaN/inf to preserve and reassociation only moves round-off.
+_JIT = {"cache": True, "fastmath": True, "error_model": "numpy"}
 
-@nb.njit(cache=True)
+
+@nb.njit(inline="always", **_JIT)
 def _trilerp(q, fx, fy, fz):
     mx, my, mz = q.shape
     fx = min(max(fx, 0.0), mx - 1.0)
@@ -384,16 +389,75 @@ def _trilerp(q, fx, fy, fz):
     return c0 + tz * (c1 - c0), i, j, k
 
 
-@nb.njit(cache=True)
-def _advect(axis, q, u, v, w, free, dt, hx, hy, hz, out, lo, hi, bounds):
-    """Semi-Lagrangian advection of the face field ``q`` (staggered along ``axis``) by (u, v, w).
+@nb.njit(inline="always", **_JIT)
+def _sample_to(q, fx, fy, fz, out, lo, hi, bounds, i, j, k):
+    """out[i, j, k] = trilinear q at index coordinates (fx, fy, fz); limiter bounds if asked."""
+    val, ii, jj, kk = _trilerp(q, fx, fy, fz)
+    out[i, j, k] = val
+    if bounds:
+        m0 = q[ii, jj, kk]
+        m1 = m0
+        for di in range(2):
+            for dj in range(2):
+                for dk in range(2):
+                    s = q[ii + di, jj + dj, kk + dk]
+                    m0 = min(m0, s)
+                    m1 = max(m1, s)
+        lo[i, j, k] = m0
+        hi[i, j, k] = m1
 
-    Non-free faces copy ``q``. With ``bounds``, also writes the min/max of the 8 samples used
-    (MacCormack's limiter). Returns the CFL number max |vel_d|·|dt|/h_d over free faces.
-    """
+
+# Semi-Lagrangian advection of a face field q (staggered like u, v or w) by the velocity (u, v, w):
+# one kernel per staggering so the inner loop has no axis branch. sx, sy, sz = dt/h_d (s/m).
+# Non-free faces copy q. With ``bounds``, the min/max of the 8 samples go to lo/hi (MacCormack's
+# limiter). Each returns the CFL number max |vel_d|·|dt|/h_d over its free faces.
+
+
+@nb.njit(**_JIT)
+def _advect_x(q, u, v, w, free, sx, sy, sz, out, lo, hi, bounds):
     mx, my, mz = q.shape
     nx = v.shape[0]
+    cfl = 0.0
+    for i in range(mx):
+        i0 = max(i - 1, 0)
+        i1 = min(i, nx - 1)
+        for j in range(my):
+            for k in range(mz):
+                if free[i, j, k] == 0:
+                    out[i, j, k] = q[i, j, k]
+                    continue
+                dx = sx * u[i, j, k]
+                dy = sy * 0.25 * (v[i0, j, k] + v[i0, j + 1, k] + v[i1, j, k] + v[i1, j + 1, k])
+                dz = sz * 0.25 * (w[i0, j, k] + w[i0, j, k + 1] + w[i1, j, k] + w[i1, j, k + 1])
+                cfl = max(cfl, abs(dx), abs(dy), abs(dz))
+                _sample_to(q, i - dx, j - dy, k - dz, out, lo, hi, bounds, i, j, k)
+    return cfl
+
+
+@nb.njit(**_JIT)
+def _advect_y(q, u, v, w, free, sx, sy, sz, out, lo, hi, bounds):
+    mx, my, mz = q.shape
     ny = u.shape[1]
+    cfl = 0.0
+    for i in range(mx):
+        for j in range(my):
+            j0 = max(j - 1, 0)
+            j1 = min(j, ny - 1)
+            for k in range(mz):
+                if free[i, j, k] == 0:
+                    out[i, j, k] = q[i, j, k]
+                    continue
+                dx = sx * 0.25 * (u[i, j0, k] + u[i + 1, j0, k] + u[i, j1, k] + u[i + 1, j1, k])
+                dy = sy * v[i, j, k]
+                dz = sz * 0.25 * (w[i, j0, k] + w[i, j0, k + 1] + w[i, j1, k] + w[i, j1, k + 1])
+                cfl = max(cfl, abs(dx), abs(dy), abs(dz))
+                _sample_to(q, i - dx, j - dy, k - dz, out, lo, hi, bounds, i, j, k)
+    return cfl
+
+
+@nb.njit(**_JIT)
+def _advect_z(q, u, v, w, free, sx, sy, sz, out, lo, hi, bounds):
+    mx, my, mz = q.shape
     nz = u.shape[2]
     cfl = 0.0
     for i in range(mx):
@@ -402,45 +466,20 @@ def _advect(axis, q, u, v, w, free, dt, hx, hy, hz, out, lo, hi, bounds):
                 if free[i, j, k] == 0:
                     out[i, j, k] = q[i, j, k]
                     continue
-                if axis == 0:
-                    i0 = max(i - 1, 0)
-                    i1 = min(i, nx - 1)
-                    a = u[i, j, k]
-                    b = 0.25 * (v[i0, j, k] + v[i0, j + 1, k] + v[i1, j, k] + v[i1, j + 1, k])
-                    c = 0.25 * (w[i0, j, k] + w[i0, j, k + 1] + w[i1, j, k] + w[i1, j, k + 1])
-                elif axis == 1:
-                    j0 = max(j - 1, 0)
-                    j1 = min(j, ny - 1)
-                    a = 0.25 * (u[i, j0, k] + u[i + 1, j0, k] + u[i, j1, k] + u[i + 1, j1, k])
-                    b = v[i, j, k]
-                    c = 0.25 * (w[i, j0, k] + w[i, j0, k + 1] + w[i, j1, k] + w[i, j1, k + 1])
-                else:
-                    k0 = max(k - 1, 0)
-                    k1 = min(k, nz - 1)
-                    a = 0.25 * (u[i, j, k0] + u[i + 1, j, k0] + u[i, j, k1] + u[i + 1, j, k1])
-                    b = 0.25 * (v[i, j, k0] + v[i, j + 1, k0] + v[i, j, k1] + v[i, j + 1, k1])
-                    c = w[i, j, k]
-                dx = dt * a / hx
-                dy = dt * b / hy
-                dz = dt * c / hz
+                k0 = max(k - 1, 0)
+                k1 = min(k, nz - 1)
+                dx = sx * 0.25 * (u[i, j, k0] + u[i + 1, j, k0] + u[i, j, k1] + u[i + 1, j, k1])
+                dy = sy * 0.25 * (v[i, j, k0] + v[i, j + 1, k0] + v[i, j, k1] + v[i, j + 1, k1])
+                dz = sz * w[i, j, k]
                 cfl = max(cfl, abs(dx), abs(dy), abs(dz))
-                val, ii, jj, kk = _trilerp(q, i - dx, j - dy, k - dz)
-                out[i, j, k] = val
-                if bounds:
-                    m0 = q[ii, jj, kk]
-                    m1 = m0
-                    for di in range(2):
-                        for dj in range(2):
-                            for dk in range(2):
-                                s = q[ii + di, jj + dj, kk + dk]
-                                m0 = min(m0, s)
-                                m1 = max(m1, s)
-                    lo[i, j, k] = m0
-                    hi[i, j, k] = m1
+                _sample_to(q, i - dx, j - dy, k - dz, out, lo, hi, bounds, i, j, k)
     return cfl
 
 
-@nb.njit(cache=True)
+_ADVECT = (_advect_x, _advect_y, _advect_z)
+
+
+@nb.njit(**_JIT)
 def _maccormack_combine(q, fwd, bwd, lo, hi, free, out):
     mx, my, mz = q.shape
     for i in range(mx):
@@ -453,7 +492,7 @@ def _maccormack_combine(q, fwd, bwd, lo, hi, free, out):
                 out[i, j, k] = min(max(x, lo[i, j, k]), hi[i, j, k])
 
 
-@nb.njit(cache=True)
+@nb.njit(**_JIT)
 def _diffuse(q, q0, free, alpha_x, alpha_y, alpha_z, iters, tmp):
     """Jacobi sweeps of (1 − ν dt ∇²) q = q0 on free faces; zero-gradient at the array edges.
     alpha_d = ν dt / h_d²."""
@@ -480,7 +519,7 @@ def _diffuse(q, q0, free, alpha_x, alpha_y, alpha_z, iters, tmp):
         q[:] = tmp
 
 
-@nb.njit(cache=True)
+@nb.njit(**_JIT)
 def _neg_divergence(u, v, w, idiag, hx, hy, hz, b):
     """b = −∇·u (1/s) in fluid cells, 0 in solid ones; returns max |∇·u|."""
     nx, ny, nz = b.shape
@@ -501,7 +540,7 @@ def _neg_divergence(u, v, w, idiag, hx, hy, hz, b):
     return m
 
 
-@nb.njit(cache=True)
+@nb.njit(**_JIT)
 def _sor(p, b, ax, ay, az, idiag, omega, sweeps):
     """Red-black SOR sweeps on A p = b (A = −∇² over fluid cells, p padded with zero ghosts)."""
     nx, ny, nz = b.shape
@@ -528,7 +567,7 @@ def _sor(p, b, ax, ay, az, idiag, omega, sweeps):
                         p[I, J, K] = pc + omega * (s * d - pc)
 
 
-@nb.njit(cache=True)
+@nb.njit(**_JIT)
 def _residual(p, b, ax, ay, az, idiag):
     """max |b − A p| over fluid cells: the divergence the gradient step would leave (1/s)."""
     nx, ny, nz = b.shape
@@ -553,7 +592,7 @@ def _residual(p, b, ax, ay, az, idiag):
     return m
 
 
-@nb.njit(cache=True)
+@nb.njit(**_JIT)
 def _subtract_gradient(u, v, w, p, free_u, free_v, free_w, hx, hy, hz):
     """u −= ∇p on free faces (the outflow face sees the zero ghost beyond it)."""
     nx, ny, nz = p.shape[0] - 2, p.shape[1] - 2, p.shape[2] - 2
@@ -574,7 +613,7 @@ def _subtract_gradient(u, v, w, p, free_u, free_v, free_w, hx, hy, hz):
                     w[i, j, k] -= (p[i + 1, j + 1, k + 1] - p[i + 1, j + 1, k]) / hz
 
 
-@nb.njit(cache=True)
+@nb.njit(**_JIT)
 def _to_nodes(u, v, w, out):
     """Cell-centred velocities (nx, ny, nz, 3) from the faces (mean of the two faces)."""
     nx, ny, nz = out.shape[0], out.shape[1], out.shape[2]
@@ -601,6 +640,7 @@ def _buf(state: FluidState, name: str, like: np.ndarray) -> np.ndarray:
 def advect(params: FluidParams, grid: Grid, state: FluidState, dt: float) -> float:
     """Advect u, v, w by themselves over ``dt`` s (in place). Returns the CFL number."""
     hx, hy, hz = grid.domain.spacing
+    sx, sy, sz = dt / hx, dt / hy, dt / hz
     frees = (grid.free_u, grid.free_v, grid.free_w)
     fields = (state.u, state.v, state.w)
     outs = [_buf(state, f"adv{a}", q) for a, q in enumerate(fields)]
@@ -608,22 +648,24 @@ def advect(params: FluidParams, grid: Grid, state: FluidState, dt: float) -> flo
     if params.advection == "semi_lagrangian":
         dummy = state.scratch.setdefault("dummy", np.zeros((1, 1, 1)))
         for a in range(3):
-            c = _advect(
-                a, fields[a], *fields, frees[a], dt, hx, hy, hz, outs[a], dummy, dummy, False
-            )
+            kern = _ADVECT[a]
+            c = kern(fields[a], *fields, frees[a], sx, sy, sz, outs[a], dummy, dummy, False)
             cfl = max(cfl, c)
     else:
         for a in range(3):
+            kern = _ADVECT[a]
             q = fields[a]
             lo, hi = _buf(state, f"lo{a}", q), _buf(state, f"hi{a}", q)
             bwd = _buf(state, f"bwd{a}", q)
             fwd = _buf(state, f"fwd{a}", q)
-            c = _advect(a, q, *fields, frees[a], dt, hx, hy, hz, fwd, lo, hi, True)
-            _advect(a, fwd, *fields, frees[a], -dt, hx, hy, hz, bwd, lo, hi, False)
+            c = kern(q, *fields, frees[a], sx, sy, sz, fwd, lo, hi, True)
+            kern(fwd, *fields, frees[a], -sx, -sy, -sz, bwd, lo, hi, False)
             _maccormack_combine(q, fwd, bwd, lo, hi, frees[a], outs[a])
             cfl = max(cfl, c)
-    for a in range(3):
-        fields[a][...] = outs[a]
+    # Swap buffers rather than copy: the old arrays become next step's scratch.
+    state.scratch["adv0"], state.u = state.u, outs[0]
+    state.scratch["adv1"], state.v = state.v, outs[1]
+    state.scratch["adv2"], state.w = state.w, outs[2]
     return cfl
 
 
@@ -685,7 +727,8 @@ def _exact_factor(grid: Grid):
     c = np.concatenate([*cols, np.arange(n)])
     val = np.concatenate([*vals, diag])
     A = sp.csc_matrix((val, (r, c)), shape=(n, n))
-    lu = spla.splu(A)
+    # Minimum-degree ordering on A + Aᵀ suits this symmetric matrix: ~3× faster than COLAMD.
+    lu = spla.splu(A, permc_spec="MMD_AT_PLUS_A", options={"SymmetricMode": True})
     grid.cache["lu"] = (lu, fluid)
     return grid.cache["lu"]
 
@@ -741,6 +784,9 @@ def step(params: FluidParams, grid: Grid, state: FluidState, dt: float) -> Fluid
             stacklevel=2,
         )
     diffuse(params, grid, state, dt)
+    if state.p_dt > 0 and state.p_dt != dt:
+        state.p *= dt / state.p_dt  # p ≈ dt·pressure/ρ: keep the warm start a good guess
+    state.p_dt = dt
     project(params, grid, state)
     state.t += dt
     state.steps += 1
@@ -803,7 +849,9 @@ class FluidWind:
         self.params = params
         self.grid = make_grid(domain, heightfield, params)
         self.state = initial_state(self.grid, t0)
-        project(params, self.grid, self.state, solver="exact" if max(domain.cells) <= 32 else None)
+        # A first projection converged harder than a play step, so the warm start starts sane.
+        project(replace(params, max_iter=max(params.max_iter, 400)), self.grid, self.state)
+        self.state.p[...] = 0.0  # that p undid the initial guess, not a time step's divergence
         self._base = wind.make_field(
             wind.PROFILE_GRID, params.speed, 0.0, params.z_ref, params.z0
         ).base
@@ -868,26 +916,37 @@ class FluidWind:
 
 
 def make_wind(
-    terrain_name: str,
+    terrain_name: str = "flat",
     grid: int | tuple[int, int, int] = 16,
-    wind_speed: float = 5.0,
+    speed: float = 5.0,
     line_length: float = 30.0,
+    direction_deg: float = 0.0,
+    z0: float = 0.03,
+    z_ref: float = 10.0,
     params: FluidParams | None = None,
     spin_up_s: float | None = None,
-    **terrain_params: float,
+    **terrain_params: Any,
 ) -> FluidWind:
     """A spun-up :class:`FluidWind` over a named terrain or PNG for a line of ``line_length`` m.
 
-    grid: cells per axis. wind_speed: m/s at z_ref. params: overrides (its ``speed`` is replaced by
-    ``wind_speed``). spin_up_s: s of spin-up; None = two flow-through times of the domain.
+    grid: cells per axis (8..128). speed: m/s at ``z_ref`` m (log-law inflow, roughness ``z0`` m).
+    direction_deg: must be 0: the grid's inflow face is x_min, so the fluid wind blows toward +X
+        (turn the terrain, not the wind). params: other fluid settings (speed, z0, z_ref are taken
+        from the arguments). spin_up_s: s of spin-up; None = two flow-through times of the domain.
+    terrain_params: shape parameters for :func:`physics.terrain.make` (m).
     """
+    if direction_deg != 0.0:
+        raise ValueError(
+            f"the fluid wind blows toward +X (inflow on the x_min face); got direction "
+            f"{direction_deg} deg: rotate the terrain instead"
+        )
     base = FluidParams() if params is None else params
-    p = FluidParams(**{**base.__dict__, "speed": wind_speed})
+    p = replace(base, speed=speed, z0=z0, z_ref=z_ref)
     domain = domain_for_line(line_length, grid)
     hf = terrain_mod.make(terrain_name, domain.extent_xy, **terrain_params)
     fw = FluidWind(p, domain, hf, line_length_m=line_length)
     if spin_up_s is None:
-        spin_up_s = 2.0 * domain.size[0] / max(wind_speed, 0.5)
+        spin_up_s = 2.0 * domain.size[0] / max(speed, 0.5)
     fw.spin_up(spin_up_s)
     return fw
 
@@ -903,7 +962,7 @@ def steady_summary(
     the inflow speed at the same height above its ground; 1 over flat ground),
     ``max_divergence_rel`` (max |∇·u|·h_min/U after the last play projection), plus the set-up.
     """
-    fw = make_wind(terrain_name, grid, wind_speed, line_length)
+    fw = make_wind(terrain_name, grid, speed=wind_speed, line_length=line_length)
     g, s = fw.grid, fw.state
     nodes = node_velocities(g, s)
     fluid = ~g.solid

@@ -316,7 +316,7 @@ def make(
             h = SHAPES[key](gx, gy, tuple(extent), **params)
         except TypeError as e:
             raise ValueError(f"bad parameters for terrain {key!r}: {e}") from e
-        return Heightfield(tuple(extent), h, name=key, hand_height=hand_height)
+        return Heightfield(extent, h, name=key, hand_height=hand_height)
     if key.lower().endswith(".png") or Path(key).exists():
         extra = set(params) - {"height_scale"}
         if extra:
