@@ -117,7 +117,11 @@ def fly(
     plan: FlightPlan,
     state: sim.SimState | None = None,
 ) -> Flight:
-    """Fly kite 0 of ``params`` in ``wind_model`` following ``plan``; returns the log and summary."""
+    """Fly kite 0 of ``params`` in ``wind_model`` following ``plan``; returns the log and summary.
+
+    The log's tension_N is the peak string tension at the bridle within each row's 10 ms, so a
+    one-step snatch is not missed between rows.
+    """
     sim.check_dt(params, plan.dt)
     st = state if state is not None else sim.initial_state(params, plan.wind_dir_deg)
     n_block = int(round(plan.record_every / plan.dt))
@@ -141,7 +145,7 @@ def fly(
             *st.kite_pos[0],
             math.degrees(st.alpha[0]),
             *_elevation_azimuth(rel, plan.wind_dir_deg),
-            st.tension[0],
+            st.tension_peak[0],
             float(np.linalg.norm(fb)),
             st.airspeed[0],
             st.line_length[0],

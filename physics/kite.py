@@ -90,6 +90,16 @@ def bow(tension: float, span: float, ei: float) -> tuple[float, float]:
     return k * span**3 * (half / arc), half / arc
 
 
+def spar_deflection(x: np.ndarray, tension: float, span: float, ei: float) -> np.ndarray:
+    """Eq. (6) as written: d(x) = P/(48EI)·(l − 2x)(l² + 2lx − 2x²), m, for 0 ≤ |x| ≤ l/2 (m).
+
+    The deflection of a simply supported beam of length l under a central load P (N), measured
+    from the line through its ends; d(0) = P l³ / (48 E I).
+    """
+    u = np.clip(np.abs(np.asarray(x, dtype=float)), 0.0, span / 2)
+    return tension / (48.0 * ei) * (span - 2 * u) * (span**2 + 2 * span * u - 2 * u * u)
+
+
 def deflection_profile(x: np.ndarray, tension: float, span: float, ei: float) -> np.ndarray:
     """Bow d(x) (m) of the cross spar at span positions ``x`` (m from the centre, |x| ≤ l′/2).
 

@@ -231,7 +231,8 @@ class SimState:
     body→world. kite_omega: (K, 3) rad/s body. node_pos, node_vel: (M, 3) m, m/s.
     node_mass: (M,) kg. node_area: (M,) m² drag area. seg_rest: (C,) m segment rest length.
     line_length: (K,) m string rest length. hand: (K, 3) m hand position.
-    Read-outs of the last step: tension: (K,) N string tension at the bridle; hand_force: (K, 3) N
+    Read-outs of the last step: tension: (K,) N string tension at the bridle; tension_peak: (K,) N
+    its highest value during the last advance() call (a one-step snatch shows here); hand_force: (K, 3) N
     the string's pull on the hand (F_spring); chain_pull: (C, 3) N each chain's pull on its kite;
     aero_force: (K, 3) N lift + drag; lift: (K, 3) N; alpha: (K,) rad centreline angle of attack;
     airspeed: (K,) m/s; area_ratio: (K,) S/S₀; bow: (K,) m spar centre deflection;
@@ -251,6 +252,7 @@ class SimState:
     line_length: np.ndarray
     hand: np.ndarray
     tension: np.ndarray
+    tension_peak: np.ndarray
     hand_force: np.ndarray
     chain_pull: np.ndarray
     aero_force: np.ndarray
@@ -338,6 +340,7 @@ def initial_state(
         line_length=np.full(k_n, params.line.length),
         hand=np.zeros((k_n, 3)),
         tension=np.zeros(k_n),
+        tension_peak=np.zeros(k_n),
         hand_force=np.zeros((k_n, 3)),
         chain_pull=np.zeros((c_n, 3)),
         aero_force=np.zeros((k_n, 3)),
@@ -441,6 +444,7 @@ def advance(
     left as it was at the failing step).
     """
     check_dt(params, dt)
+    _check_state(state)
     pk = params.packed
     f = wind_model.field()
     status = np.zeros(2, dtype=np.int64)
@@ -489,6 +493,7 @@ def advance(
         state.line_length,
         state.hand,
         state.tension,
+        state.tension_peak,
         state.hand_force,
         state.chain_pull,
         state.aero_force,
@@ -506,6 +511,14 @@ def advance(
             f"non-finite at t = {state.time:.4f} s"
         )
     return state
+
+
+def _check_state(state: SimState) -> None:
+    for name in ("kite_pos", "kite_vel", "kite_quat", "kite_omega", "node_pos", "node_vel", "hand"):
+        bad = ~np.isfinite(getattr(state, name))
+        if bad.any():
+            row = int(np.argwhere(bad)[0][0])
+            raise SimulationDiverged(f"state.{name} is non-finite (row {row}) at t = {state.time} s")
 
 
 @nb.njit(cache=True)
@@ -588,7 +601,7 @@ def _advance(
     s_rect, s_plane, s_kite, c_start, c_count, c_kind, c_kite, c_attach, c_string, n_cd,
     table, r_table, w_profile, w_base, w_grid0, w_grid1, w_grid_meta, w_gust, w_gust_meta, w_pulse,
     hand_end, reel_rate, t_arr, kite_pos, kite_vel, kite_quat, kite_omega, node_pos, node_vel,
-    node_mass, node_area, seg_rest, line_length, hand, tension, hand_force, chain_pull,
+    node_mass, node_area, seg_rest, line_length, hand, tension, tension_peak, hand_force, chain_pull,
     aero_force, lift, alpha, airspeed, area_ratio, bow, crashed, status,
 ):
     rho, g = consts[0], consts[1]
@@ -621,6 +634,7 @@ def _advance(
     tmp2 = np.zeros(3)
     hand_vel = np.zeros((k_n, 3))
     for ki in range(k_n):
+        tension_peak[ki] = 0.0
         for a in range(3):
             hand_vel[ki, a] = (hand_end[ki, a] - hand_start[ki, a]) / (n_steps * dt)
 
@@ -778,6 +792,7 @@ def _advance(
                 nseg = cnt - 1
                 e = _seg_len(node_pos, top - 1)
                 tension[ki] = tether.segment_tension(lam[nseg - 1], seg_rest[c], e, dt)
+                tension_peak[ki] = max(tension_peak[ki], tension[ki])
                 e0 = _seg_len(node_pos, s0)
                 t0 = tether.segment_tension(lam[0], seg_rest[c], e0, dt)
                 for a in range(3):

@@ -1,0 +1,187 @@
+"""Whole flights: the paper's observed behaviour and the issue's stability criteria.
+
+Tolerances come from the issue (elevation std < 3°, azimuth std < 2°, recovery within 3°) and from
+the paper's observation that a tug makes a kite climb; each flight is a deterministic run.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from physics import flight, shapes, sim, wind
+
+PRESETS = ["rectangular", "diamond", "yakko"]
+
+
+def _params(name="rectangular", **kw):
+    return sim.SimParams(kites=(shapes.load(name),), **kw)
+
+
+@pytest.fixture(scope="module", params=PRESETS)
+def level_flight(request):
+    p = _params(request.param)
+    return request.param, flight.fly(p, wind.AnalyticWind(5.0), flight.FlightPlan(seconds=40.0))
+
+
+def _window(f, t0, t1):
+    t = f.column("t")
+    return (t > t0) & (t <= t1)
+
+
+def test_each_preset_flies_stably_in_level_wind(level_flight):
+    name, f = level_flight
+    last10 = _window(f, 30.0, 40.0)
+    assert f.column("z")[f.column("t") >= 30.0].min() > 10.0, f"{name} is not airborne after 30 s"
+    assert f.summary["elevation_deg_mean"] > 40.0
+    assert f.column("elevation_deg")[last10].std() < 3.0
+    assert f.column("azimuth_deg")[last10].std() < 2.0
+    assert not f.summary["crashed"]
+    # The tension is of the order of the dynamic pressure times the area.
+    q_s = 0.5 * 1.225 * 25 * shapes.load(name).area
+    assert 0.5 * q_s < f.summary["tension_N_mean"] < 2.5 * q_s
+
+
+def test_symmetric_kite_stays_in_the_symmetry_plane(level_flight):
+    name, f = level_flight
+    # Only round-off (1e-16) breaks the symmetry; the launch transient amplifies it to ~1 mm at
+    # most. A real lateral asymmetry (a wrong sign, a one-sided force) shows up as metres.
+    assert np.abs(f.column("y")).max() < 1e-2
+    assert np.abs(f.column("roll_deg")).max() < 0.1
+    assert np.abs(f.column("yaw_deg")).max() < 0.1
+
+
+@pytest.mark.parametrize("name", PRESETS)
+def test_recovers_from_a_side_gust(name):
+    p = _params(name)
+    w = wind.AnalyticWind(5.0)
+    w.set_pulse(np.array([0.0, 2.0, 0.0]), 30.0, 31.0)
+    f = flight.fly(p, w, flight.FlightPlan(seconds=41.0))
+    az = f.column("azimuth_deg")
+    before = az[_window(f, 29.0, 30.0)].mean()
+    # The gust must have pushed the kite sideways for the test to mean anything.
+    assert np.abs(az[_window(f, 30.0, 41.0)] - before).max() > 2.0
+    assert abs(az[-1] - before) < 3.0, f"{name} azimuth {az[-1]:.2f}° vs {before:.2f}° before"
+    assert not f.summary["crashed"]
+
+
+def test_a_tug_makes_the_kite_climb():
+    p = _params()
+    plain = flight.fly(p, wind.AnalyticWind(3.0), flight.FlightPlan(seconds=30.0))
+    tug = flight.fly(
+        p,
+        wind.AnalyticWind(3.0),
+        flight.FlightPlan(seconds=30.0, pull_speed=1.0, pull_start=20.0, pull_duration=2.5),
+    )
+    gain = tug.summary["altitude_m_max"] - plain.summary["altitude_m_max"]
+    assert gain >= 0.5, f"climb from the tug was only {gain:.2f} m"
+    # While the hand pulls, the line pulls harder.
+    pulling = _window(tug, 20.3, 22.5)
+    assert tug.column("tension_N")[pulling].mean() > 1.2 * plain.column("tension_N")[pulling].mean()
+
+
+def test_ramped_tug_spikes_tension_less_than_an_instant_step():
+    p = _params()
+    state = sim.initial_state(p)
+    sim.advance(p, state, sim.Inputs.hold(state), 1e-3, wind.AnalyticWind(3.0), 20000)
+    peaks = []
+    for ramp in (0.0, 0.3):
+        f = flight.fly(
+            p,
+            wind.AnalyticWind(3.0),
+            flight.FlightPlan(seconds=2.0, pull_speed=1.0, pull_start=0.5, pull_ramp=ramp),
+            state=state.copy(),
+        )
+        peaks.append(f.column("tension_N").max())
+    assert peaks[0] > 1.5 * peaks[1]
+
+
+def test_feedback_is_exactly_beta_f_times_the_string_force_at_the_hand():
+    p = _params()
+    st = sim.initial_state(p)
+    w = wind.AnalyticWind(5.0)
+    inputs = sim.Inputs(st.hand.copy(), np.zeros(1), np.array([0.4]))
+    sim.advance(p, st, inputs, 1e-3, w, 3000)
+    fb = sim.feedback(st, inputs)
+    np.testing.assert_array_equal(fb, 0.4 * st.hand_force)
+    # F_spring points from the hand along the line, toward the kite, and is the line's tension.
+    assert st.hand_force[0] @ (st.kite_pos[0] - st.hand[0]) > 0
+    assert np.linalg.norm(st.hand_force[0]) == pytest.approx(st.tension[0], rel=0.2)
+
+
+def test_line_weight_makes_the_hand_feel_less_than_the_kite():
+    p = _params()
+    st = sim.initial_state(p)
+    sim.advance(p, st, sim.Inputs.hold(st), 1e-3, wind.AnalyticWind(5.0), 20000)
+    hand = np.linalg.norm(st.hand_force[0])
+    weight = p.line.mass_per_length * p.line.length * 9.81
+    # Vertical balance of the whole line (drag aside): the kite end carries more by ~the weight.
+    assert 0 < st.tension[0] - hand < 2 * weight
+
+
+def test_a_yaw_rate_decays():
+    p = _params()
+    st = sim.initial_state(p)
+    w = wind.AnalyticWind(5.0)
+    sim.advance(p, st, sim.Inputs.hold(st), 1e-3, w, 20000)
+    st.kite_omega[0, 2] = 2.0
+    sim.advance(p, st, sim.Inputs.hold(st), 1e-3, w, 5000)
+    assert abs(st.kite_omega[0, 2]) < 0.2
+    assert not st.crashed[0]
+
+
+@pytest.mark.parametrize("speed", list(range(0, 16)))
+def test_state_stays_finite_at_every_wind(speed):
+    p = _params()
+    st = sim.initial_state(p)
+    sim.advance(p, st, sim.Inputs.hold(st), 1e-3, wind.AnalyticWind(float(speed)), 60000)
+    for name in ("kite_pos", "kite_vel", "kite_quat", "kite_omega", "node_pos", "tension"):
+        assert np.all(np.isfinite(getattr(st, name))), name
+    if speed == 0:
+        assert st.crashed[0]  # no wind, no flight
+
+
+def test_reeling_changes_the_line_length():
+    p = _params()
+    st = sim.initial_state(p)
+    w = wind.AnalyticWind(5.0)
+    sim.advance(p, st, sim.Inputs.hold(st), 1e-3, w, 10000)
+    sim.advance(p, st, sim.Inputs(st.hand.copy(), np.array([1.0]), np.ones(1)), 1e-3, w, 5000)
+    assert st.line_length[0] == pytest.approx(35.0, abs=1e-6)
+    dist = np.linalg.norm(st.kite_pos[0] - st.hand[0])
+    assert dist < 35.5
+    sim.advance(p, st, sim.Inputs(st.hand.copy(), np.array([-50.0]), np.ones(1)), 1e-3, w, 2000)
+    assert st.line_length[0] == pytest.approx(p.line.min_length)
+
+
+def test_too_large_dt_is_refused_with_the_bound():
+    p = _params()
+    with pytest.raises(ValueError, match=r"stability bound of 0\.005 s"):
+        sim.check_dt(p, 0.02)
+    with pytest.raises(ValueError, match="positive"):
+        sim.check_dt(p, -1e-3)
+
+
+def test_non_finite_state_is_reported_by_name():
+    p = _params()
+    st = sim.initial_state(p)
+    st.kite_omega[0, 0] = math.nan
+    with pytest.raises(sim.SimulationDiverged, match="kite_omega"):
+        sim.advance(p, st, sim.Inputs.hold(st), 1e-3, wind.AnalyticWind(5.0), 10)
+    # A blow-up inside the step is caught too and names the quantity: an absurd hand jump.
+    st = sim.initial_state(p)
+    far = sim.Inputs(st.hand + 1e300, np.zeros(1), np.ones(1))
+    with pytest.raises(sim.SimulationDiverged, match="non-finite"):
+        sim.advance(p, st, far, 1e-3, wind.AnalyticWind(5.0), 1)
+
+
+def test_several_kites_fly_side_by_side():
+    k = shapes.load("rectangular")
+    p = sim.SimParams(kites=(k, k))
+    st = sim.initial_state(p)
+    sim.advance(p, st, sim.Inputs.hold(st), 1e-3, wind.AnalyticWind(5.0), 20000)
+    one = sim.initial_state(_params())
+    sim.advance(_params(), one, sim.Inputs.hold(one), 1e-3, wind.AnalyticWind(5.0), 20000)
+    # Independent kites in a uniform wind behave identically, offset by the flyers' spacing.
+    np.testing.assert_allclose(st.kite_pos[0, [0, 2]], one.kite_pos[0, [0, 2]], atol=1e-9)
+    assert st.kite_pos[1, 1] - st.kite_pos[0, 1] == pytest.approx(p.hand_spacing, abs=1e-9)
