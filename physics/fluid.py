@@ -753,20 +753,28 @@ def project(params: FluidParams, grid: Grid, state: FluidState, solver: str | No
         if omega is None:
             omega = 2.0 / (1.0 + math.sin(math.pi / max(nx, ny, nz)))
         target = params.tol * max(params.speed, 1e-6) / min(hx, hy, hz)
-        done = 0
+        # A residual check costs about one sweep: start checking a batch short of what the
+        # last (warm) solve needed, so a steady flow pays for one or two checks, not many.
+        n = max(params.check_every, state.iterations - params.check_every)
+        done, res = 0, math.inf
         while done < params.max_iter:
-            n = min(params.check_every, params.max_iter - done)
+            n = min(n, params.max_iter - done)
             _sor(state.p, b, grid.ax, grid.ay, grid.az, grid.idiag, omega, n)
             done += n
-            if _residual(state.p, b, grid.ax, grid.ay, grid.az, grid.idiag) <= target:
+            res = _residual(state.p, b, grid.ax, grid.ay, grid.az, grid.idiag)
+            if res <= target:
                 break
+            n = params.check_every
         state.iterations = done
     else:
         raise ValueError(f"solver must be 'sor' or 'exact', got {solver!r}")
     _subtract_gradient(
         state.u, state.v, state.w, state.p, grid.free_u, grid.free_v, grid.free_w, hx, hy, hz
     )
-    state.residual = _neg_divergence(state.u, state.v, state.w, grid.idiag, hx, hy, hz, b)
+    if solver == "sor":
+        state.residual = res  # b − A p is exactly the divergence the gradient step leaves
+    else:
+        state.residual = _neg_divergence(state.u, state.v, state.w, grid.idiag, hx, hy, hz, b)
 
 
 def step(params: FluidParams, grid: Grid, state: FluidState, dt: float) -> FluidState:
@@ -887,8 +895,10 @@ class FluidWind:
         """Step the fluid (at ``fluid_dt``) until its time reaches ``t + dt`` s."""
         target = t + dt
         fdt = self.params.fluid_dt
-        if self.state.t < t - 2 * fdt:
-            self.state.t = t  # the caller's clock jumped ahead (a reset): catch up, don't replay
+        if self.state.t < t - 2 * fdt or self.state.t > target + 2 * fdt:
+            # The caller's clock jumped (a reset or a seek): carry the current flow over to the
+            # new time instead of replaying or freezing until the clock catches up.
+            self.state.t = t
             self._snapshot_reset()
         while self.state.t < target - 1e-12:
             t_prev = self.state.t

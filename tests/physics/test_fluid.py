@@ -301,6 +301,19 @@ def test_fluid_runs_at_its_own_rate():
     assert fw.field().grid_meta[wind.G_T1] == pytest.approx(0.1)
 
 
+def test_clock_reset_carries_the_flow_over():
+    d = fluid.domain_for_line(LINE, 8)
+    fw = fluid.FluidWind(fluid.FluidParams(fluid_dt=0.01), d, terrain.make("slope", d.extent_xy))
+    for n in range(50):
+        fw.advance(n * 0.001, 0.001)
+    before = fw.field().grid1.copy()
+    fw.advance(0.0, 0.001)  # the simulation restarted at t = 0
+    meta = fw.field().grid_meta
+    assert meta[wind.G_T0] <= 0.001 <= meta[wind.G_T1] + 1e-12
+    assert fw.state.steps == 6
+    assert np.abs(fw.field().grid0 - before).max() < 0.05 * U  # same flow, new clock
+
+
 def test_cfl_warning_names_the_number():
     p, g, s = _setup("flat", 8, solver="sor")
     with pytest.warns(UserWarning, match=r"CFL number \d"):
