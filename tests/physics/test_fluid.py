@@ -11,6 +11,8 @@ import warnings
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.integrate import trapezoid
 
 from physics import fluid, terrain, wind
@@ -72,6 +74,25 @@ def test_no_flow_through_terrain_or_walls(slope_exact):
 def test_flux_through_every_cross_plane_equals_inflow(slope_exact):
     _, _, s = slope_exact
     flux = s.u.sum(axis=(1, 2))  # hy·hz factors cancel in the ratio
+    np.testing.assert_allclose(flux / flux[0], 1.0, atol=1e-10)
+
+
+@settings(max_examples=12, deadline=None)
+@given(
+    name=st.sampled_from(["flat", "slope", "hill", "ridge"]),
+    cells=st.tuples(st.integers(8, 14), st.integers(8, 12), st.integers(8, 14)),
+    seed=st.integers(0, 2**16),
+)
+def test_exact_projection_over_any_terrain_and_grid(name, cells, seed):
+    """Divergence-free, idempotent and flux-conserving for every terrain and (anisotropic) grid."""
+    p, g, s = _setup(name, cells)
+    _stir(g, s, seed)
+    fluid.project(p, g, s)
+    assert _rel_div(g, s) < 1e-10
+    u1 = s.u.copy()
+    fluid.project(p, g, s)
+    assert np.abs(s.u - u1).max() < 1e-10 * U
+    flux = s.u.sum(axis=(1, 2))
     np.testing.assert_allclose(flux / flux[0], 1.0, atol=1e-10)
 
 
