@@ -1,0 +1,115 @@
+"""A headless viser viewer for tests and the load benchmark: a websocket client that counts what
+the server streams (bytes, windows, kite-pose frames) without rendering anything.
+
+Wire format of viser 1.1 (viser/infra/_infra.py, public protocol of its own client): each
+websocket message is [8 B inner length][8 B compressed length][zstd msgpack][padding][binary
+buffers]; the msgpack holds ``{"messages": [...], ...}``, each message a dict with ``"type"``.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import msgspec
+import viser
+import websockets
+import zstandard
+
+KITE_NODE = "/kite"
+
+
+@dataclass
+class ProbeStats:
+    """What one headless client received. bytes: total payload bytes. windows: websocket
+    messages. frames: kite pose updates (SetPositionMessage for /kite). types: count per message
+    type. started/ended: time.perf_counter() s. steady_bytes, steady_frames: counted from
+    ``warmup`` s after connecting (the initial scene and GUI are sent first)."""
+
+    bytes: int = 0
+    windows: int = 0
+    frames: int = 0
+    types: dict[str, int] = field(default_factory=dict)
+    started: float = 0.0
+    ended: float = 0.0
+    first_frame: float = 0.0
+    last_kite_position: tuple[float, float, float] | None = None
+    steady_bytes: int = 0
+    steady_frames: int = 0
+    steady_start: float = 0.0
+
+    @property
+    def seconds(self) -> float:
+        return max(self.ended - self.started, 1e-9)
+
+    @property
+    def steady_seconds(self) -> float:
+        return max(self.ended - self.steady_start, 1e-9)
+
+    @property
+    def bytes_per_s(self) -> float:
+        """Steady-state bandwidth, bytes/s."""
+        return self.steady_bytes / self.steady_seconds
+
+    @property
+    def fps(self) -> float:
+        """Steady-state kite frames per second."""
+        return self.steady_frames / self.steady_seconds
+
+
+def decode(raw: bytes, dctx: Any) -> list[dict[str, Any]]:
+    """The messages (dicts, with their binary arrays left as placeholders) of one window."""
+    n_inner = int.from_bytes(raw[0:8], "little")
+    n_comp = int.from_bytes(raw[8:16], "little")
+    inner = dctx.decompress(raw[16 : 16 + n_comp], max_output_size=n_inner)
+    doc = msgspec.msgpack.decode(inner)
+    return list(doc.get("messages", ()))
+
+
+async def watch(
+    url: str, seconds: float, decode_messages: bool = True, warmup: float = 1.0
+) -> ProbeStats:
+    """Connect to ``url`` (ws://host:port), receive for ``seconds`` s, disconnect."""
+    st = ProbeStats()
+    dctx = zstandard.ZstdDecompressor()
+    proto = websockets.Subprotocol(f"viser-v{viser.__version__}")
+    async with websockets.connect(
+        url, subprotocols=[proto], max_size=64 * 2**20, open_timeout=10, close_timeout=2
+    ) as ws:
+        st.started = time.perf_counter()
+        deadline = st.started + seconds
+        st.steady_start = st.started + min(warmup, 0.5 * seconds)
+        while True:
+            left = deadline - time.perf_counter()
+            if left <= 0:
+                break
+            try:
+                raw = await asyncio.wait_for(ws.recv(), timeout=left)
+            except TimeoutError:
+                break
+            assert isinstance(raw, bytes)
+            st.bytes += len(raw)
+            st.windows += 1
+            steady = time.perf_counter() >= st.steady_start
+            if steady:
+                st.steady_bytes += len(raw)
+            if not decode_messages:
+                continue
+            for m in decode(raw, dctx):
+                t = str(m.get("type"))
+                st.types[t] = st.types.get(t, 0) + 1
+                if t == "SetPositionMessage" and m.get("name") == KITE_NODE:
+                    st.frames += 1
+                    st.steady_frames += steady
+                    if st.first_frame == 0.0:
+                        st.first_frame = time.perf_counter()
+                    st.last_kite_position = tuple(m.get("position", ()))
+        st.ended = time.perf_counter()
+    return st
+
+
+def watch_sync(url: str, seconds: float, warmup: float = 1.0) -> ProbeStats:
+    """:func:`watch` from synchronous code (its own event loop)."""
+    return asyncio.run(watch(url, seconds, warmup=warmup))

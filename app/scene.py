@@ -1,0 +1,514 @@
+"""The one adapter from physics state to viser scene nodes.
+
+The kite is the paper's rendering model: a 12 × 12 grid of quads (13 × 13 vertices) over the
+bounding box of the kite's outline, body frame, painted with a texture whose alpha is the outline
+(so a diamond or a yakko is cut out of the same grid). The sail bends as a cylinder with the cross
+spar's deflection d(x) (physics.kite.deflection_profile).
+
+Design (measured limits of viser 1.1.1 in docs/rendering.md): a textured GLB is expensive to
+re-send, a node's pose is cheap. The bow of eq. (6), scaled to keep the spar's length, is
+
+    d(x) = ratio · k · f(|x| / ratio),   f(u) = (l − 2u)(l² + 2lu − 2u²),   k = P / (48 E I),
+
+with ``ratio`` = l′/l and d(0) = ratio · k · l³. So the bowed sail is a *fixed* unit shape
+z₁(x) = f(|x|)/l³ stretched by a per-axis scale (ratio, 1, d(0)): the vertex at x·ratio gets
+z = d(0)·z₁(x) = d(x·ratio) exactly. The GLB holds the unit shape once; every frame streams the
+kite frame's pose and the sail node's scale (a few hundred bytes), and the painting is re-sent
+only when the player picks another one. The bow is therefore continuous, not quantised.
+
+Scene tree (names):
+  /ground             terrain mesh (or a flat plane)      /grid   5 m grid on flat ground
+  /kite               frame: pose = CG position, body→world quaternion, streamed every frame
+  /kite/sail          textured GLB of the unit bow, scale (ratio, 1, max(d0, ε)) streamed
+                      (the spars are painted into its texture, so they bow with it)
+  /kite/strips_*      pitch and roll strips (overlay; given the sail's scale while shown)
+  /string, /tails     line segments from the chain nodes
+  /hand               the draggable hand marker
+  /overlay/forces     lift, drag, gravity and string-tension arrows at the CG (overlay)
+  /overlay/wind       wind arrows on the vertical slice through the launch point (overlay)
+"""
+
+from __future__ import annotations
+
+import io
+import math
+from typing import Any
+
+import numpy as np
+import trimesh
+from PIL import Image, ImageDraw
+
+from app.world import Snapshot
+from physics import kite as kite_mod
+from physics import shapes, tether
+
+GRID = 12
+"""Quads per side of the sail grid (13 × 13 vertices)."""
+TEXTURE_SIZE = 512
+"""Texture side, pixels (the shipped designs are 512 × 512)."""
+MIN_BOW_SCALE = 1e-4
+"""m: the sail node's z scale never goes to zero (a singular scale would break its normals)."""
+STRING_RENDER_SEGMENTS = 32
+"""Rendered segments of the string (the physics has 100; 32 show the sag at a third the bytes)."""
+FORCE_SCALE = 0.1
+"""m per N of the force arrows (a visual-only scale)."""
+
+_PAPER = (242, 232, 208)
+
+
+# ----------------------------------------------------------------------------- the sail grid
+
+
+def outline_bbox(kite: shapes.KiteParams) -> tuple[float, float, float, float]:
+    """(x_min, y_min, x_max, y_max) m of the kite's outline, body frame."""
+    p = np.asarray(kite.outline, dtype=float).reshape(-1, 2)
+    return float(p[:, 0].min()), float(p[:, 1].min()), float(p[:, 0].max()), float(p[:, 1].max())
+
+
+def sail_grid(kite: shapes.KiteParams, n: int = GRID) -> np.ndarray:
+    """Body-frame (x, y) m of the flat sail's vertices, (n+1, n+1, 2); [i, j] is row i from the
+    top (nose) edge, column j from the body +x side (the flyer's left), as the texture's pixels."""
+    x0, y0, x1, y1 = outline_bbox(kite)
+    xs = np.linspace(x1, x0, n + 1)  # column 0 at +x: u = 0 (app.textures mapping)
+    ys = np.linspace(y1, y0, n + 1)  # row 0 at the top: v = 0
+    gx, gy = np.meshgrid(xs, ys, indexing="xy")
+    return np.stack([gx, gy], axis=-1)
+
+
+def unit_bow(kite: shapes.KiteParams, x: np.ndarray) -> np.ndarray:
+    """The bow's shape z₁(x) = f(|x|)/l³ (1 at the centre, 0 at the tips), x m body frame."""
+    span = kite.bow_span
+    u = np.clip(np.abs(np.asarray(x, dtype=float)), 0.0, span / 2)
+    return (span - 2 * u) * (span**2 + 2 * span * u - 2 * u * u) / span**3
+
+
+def bow_scale(kite: shapes.KiteParams, tension: float) -> tuple[float, float]:
+    """(x scale = l′/l, z scale = d(0) m) of the sail node under line tension ``tension`` N."""
+    if not math.isfinite(tension):
+        return 1.0, 0.0
+    d0, ratio = kite_mod.bow(float(tension), float(kite.bow_span), float(min(kite.bow_ei, 1e308)))
+    return float(ratio), float(d0)
+
+
+def render_vertices(kite: shapes.KiteParams, tension: float, n: int = GRID) -> np.ndarray:
+    """Where the rendered sail's vertices are, body frame, (n+1, n+1, 3) m: the unit shape under
+    the node scale of :func:`bow_scale` (what the browser draws)."""
+    xy = sail_grid(kite, n)
+    sx, sz = bow_scale(kite, tension)
+    z = unit_bow(kite, xy[..., 0]) * max(sz, 0.0)
+    return np.stack([xy[..., 0] * sx, xy[..., 1], z], axis=-1)
+
+
+# ----------------------------------------------------------------------------- paintings
+
+
+def _fallback_mask(kite: shapes.KiteParams, size: int) -> np.ndarray:
+    x0, y0, x1, y1 = outline_bbox(kite)
+    p = np.asarray(kite.outline, dtype=float)
+    px = [((x1 - x) / (x1 - x0) * size, (y1 - y) / (y1 - y0) * size) for x, y in p]
+    im = Image.new("L", (size, size), 0)
+    ImageDraw.Draw(im).polygon(px, fill=255)
+    return np.asarray(im, dtype=np.uint8)
+
+
+def _hinomaru(size: int) -> np.ndarray:
+    """A plain rising sun on washi, for when no painted designs are installed."""
+    yy, xx = np.mgrid[0:size, 0:size]
+    r = np.hypot(xx - size / 2, yy - size / 2)
+    img = np.empty((size, size, 3), dtype=np.uint8)
+    img[:] = _PAPER
+    img[r < size * 0.3] = (200, 30, 40)
+    return img
+
+
+def design_names() -> list[str]:
+    """Shipped paintings (``app.textures``), or the built-in ``hinomaru`` if there are none."""
+    try:
+        from app import textures
+
+        names = textures.design_names()
+    except Exception:
+        names = []
+    return names or ["hinomaru"]
+
+
+def load_painting(name: str) -> np.ndarray:
+    """(H, W, 3) uint8 RGB of a design name (see :func:`design_names`)."""
+    if name == "hinomaru" and "hinomaru" not in _shipped():
+        return _hinomaru(TEXTURE_SIZE)
+    from app import textures
+
+    return textures.load_design(name)
+
+
+def _shipped() -> list[str]:
+    try:
+        from app import textures
+
+        return textures.design_names()
+    except Exception:
+        return []
+
+
+def compose(rgb: np.ndarray, kite: shapes.KiteParams, size: int = TEXTURE_SIZE) -> np.ndarray:
+    """RGBA (size, size, 4) uint8: the painting over the kite's bbox, alpha = its outline
+    (``app.textures.compose`` when installed)."""
+    try:
+        from app import textures
+    except Exception:
+        im = Image.fromarray(np.ascontiguousarray(rgb, dtype=np.uint8), "RGB")
+        im = im.resize((size, size), Image.Resampling.LANCZOS)
+        out = np.empty((size, size, 4), dtype=np.uint8)
+        out[..., :3] = np.asarray(im)
+        out[..., 3] = _fallback_mask(kite, size)
+        return out
+    return textures.compose(rgb, kite, size)
+
+
+# ----------------------------------------------------------------------------- the GLB
+
+
+def sail_mesh(kite: shapes.KiteParams, rgba: np.ndarray, n: int = GRID) -> trimesh.Trimesh:
+    """The unit-bow sail: (n+1)² vertices (x, y, z₁(x)) body frame, 2n² triangles, UVs over the
+    bbox, a double-sided material with the RGBA texture and alpha-masked outline."""
+    xy = sail_grid(kite, n)
+    verts = np.concatenate([xy, unit_bow(kite, xy[..., 0])[..., None]], axis=-1).reshape(-1, 3)
+    i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+    a = (i * (n + 1) + j).ravel()
+    b, c, d = a + 1, a + n + 2, a + n + 1
+    # Column j runs toward −x and row i toward −y, so (a, b, c) winds with its normal along +z.
+    faces = np.concatenate([np.stack([a, b, c], 1), np.stack([a, c, d], 1)])
+    uvs = np.stack(
+        [np.tile(np.linspace(0, 1, n + 1), n + 1), np.repeat(np.linspace(0, 1, n + 1), n + 1)], 1
+    )
+    uv_gl = np.column_stack([uvs[:, 0], 1.0 - uvs[:, 1]])  # trimesh flips v on glTF export
+    material = trimesh.visual.material.PBRMaterial(
+        baseColorTexture=Image.fromarray(np.ascontiguousarray(rgba), "RGBA"),
+        metallicFactor=0.0,
+        roughnessFactor=0.9,
+        doubleSided=True,
+        alphaMode="MASK",
+        alphaCutoff=0.5,
+    )
+    visual = trimesh.visual.TextureVisuals(uv=uv_gl, material=material)
+    return trimesh.Trimesh(vertices=verts, faces=faces, visual=visual, process=False)
+
+
+def sail_glb(kite: shapes.KiteParams, rgba: np.ndarray) -> bytes:
+    """Binary glTF of :func:`sail_mesh`."""
+    data = trimesh.Scene(sail_mesh(kite, rgba)).export(file_type="glb")
+    assert isinstance(data, bytes)
+    return data
+
+
+def glb_texture_alpha(glb: bytes) -> np.ndarray:
+    """The alpha channel (H, W) uint8 of the texture inside a GLB made by :func:`sail_glb`."""
+    scene = trimesh.load(io.BytesIO(glb), file_type="glb")
+    geom: Any = next(iter(scene.geometry.values())) if hasattr(scene, "geometry") else scene
+    img = geom.visual.material.baseColorTexture
+    return np.asarray(img.convert("RGBA"))[..., 3]
+
+
+def paint_spars(rgba: np.ndarray, kite: shapes.KiteParams) -> np.ndarray:
+    """The painting with the bamboo spars drawn on it (so they bow with the sail exactly: a child
+    node would not share the sail node's per-axis scale). rgba (S, S, 4) uint8 → a copy."""
+    size = rgba.shape[0]
+    x0, y0, x1, y1 = outline_bbox(kite)
+    im = Image.fromarray(np.ascontiguousarray(rgba), "RGBA")
+    draw = ImageDraw.Draw(im)
+
+    def px(p: tuple[float, float]) -> tuple[float, float]:
+        return ((x1 - p[0]) / (x1 - x0) * size, (y1 - p[1]) / (y1 - y0) * size)
+
+    for sp in kite.spars:
+        w = max(2, round(sp.width / (x1 - x0) * size))
+        draw.line([px(sp.p0), px(sp.p1)], fill=(128, 88, 44, 255), width=w)
+    out = np.asarray(im).copy()
+    out[..., 3] = rgba[..., 3]  # the outline alone decides what is sail
+    return out
+
+
+def strip_outlines(kite: shapes.KiteParams) -> tuple[np.ndarray, np.ndarray]:
+    """Rectangles of the pitch and roll strips as line segments, ((4P, 2, 3), (4R, 2, 3)) m."""
+
+    def rects(s: np.ndarray, dz: float) -> np.ndarray:
+        out = []
+        for x0, y0, x1, y1 in s:
+            c = [(x0, y0), (x1, y0), (x1, y1), (x0, y1)]
+            for k in range(4):
+                a, b = c[k], c[(k + 1) % 4]
+                out.append(
+                    [
+                        [a[0], a[1], unit_bow(kite, np.array(a[0])) + dz],
+                        [b[0], b[1], unit_bow(kite, np.array(b[0])) + dz],
+                    ]
+                )
+        return np.array(out, dtype=np.float32).reshape(-1, 2, 3)
+
+    return rects(kite.pitch_strips, -0.002), rects(kite.roll_strips, -0.004)
+
+
+# ----------------------------------------------------------------------------- chains
+
+
+def chain_segments(snap: Snapshot, kind: int, max_segments: int | None = None) -> np.ndarray:
+    """Line segments (N, 2, 3) float32 m of every chain of ``kind``, each resampled to at most
+    ``max_segments`` segments (by picking nodes, so the ends stay exact)."""
+    out = []
+    for k, s0, cnt in snap.chains:
+        if k != kind:
+            continue
+        nodes = snap.node_pos[s0 : s0 + cnt]
+        if max_segments is not None and cnt - 1 > max_segments:
+            idx = np.unique(np.rint(np.linspace(0, cnt - 1, max_segments + 1)).astype(int))
+            nodes = nodes[idx]
+        out.append(np.stack([nodes[:-1], nodes[1:]], axis=1))
+    if not out:
+        return np.zeros((1, 2, 3), np.float32)
+    return np.concatenate(out).astype(np.float32)
+
+
+def force_arrows(snap: Snapshot) -> np.ndarray:
+    """Arrows (4, 2, 3) m at the CG: lift, drag, gravity, string tension, FORCE_SCALE m/N."""
+    g = snap.params.gravity * snap.kite.mass
+    drag = snap.aero_force - snap.lift
+    vecs = [snap.lift, drag, np.array([0.0, 0.0, -g]), snap.string_pull]
+    p = snap.kite_pos
+    return np.array([[p, p + FORCE_SCALE * v] for v in vecs], dtype=np.float32)
+
+
+FORCE_COLOURS = np.array([[40, 120, 230], [230, 140, 30], [90, 90, 90], [200, 30, 160]], np.uint8)
+
+
+def _sky(height: int = 256) -> np.ndarray:
+    t = np.linspace(0, 1, height)[:, None, None]
+    top, bottom = np.array([95, 150, 215.0]), np.array([222, 236, 246.0])
+    img = (top * (1 - t) + bottom * t).repeat(4, axis=1)
+    return img.astype(np.uint8)
+
+
+# ----------------------------------------------------------------------------- the adapter
+
+
+class KiteScene:
+    """Owns the scene nodes of one shared world on a viser server (broadcast to every client).
+
+    server: a viser.ViserServer. snap: the first snapshot (kite, chains). design: painting name.
+    Call :meth:`update` from one publishing thread at the frame rate; :meth:`set_painting`,
+    :meth:`set_kite`, :meth:`set_terrain` and the overlay toggles from any thread (they take
+    the scene lock).
+    """
+
+    def __init__(self, server: Any, snap: Snapshot, design: str | None = None) -> None:
+        import threading
+
+        self.server = server
+        self._lock = threading.RLock()
+        self.kite = snap.kite
+        self.design = design or design_names()[0]
+        self._rgb = load_painting(self.design)
+        self.glb_bytes = 0
+        self.show_forces = False
+        self.show_wind = False
+        self.show_strips = False
+        sc = server.scene
+        sc.set_up_direction("+z")
+        sc.set_background_image(_sky(), format="png")
+        sc.configure_fog(60.0, 400.0, color=(222, 236, 246))
+        sc.add_light_directional(
+            "/sun",
+            color=(255, 248, 235),
+            intensity=1.6,
+            wxyz=_look_quat(np.array([-0.4, 0.3, -1.0])),
+        )
+        self.ground: Any = None
+        self.grid: Any = None
+        self.set_terrain("flat", None)
+        self.frame = sc.add_frame("/kite", show_axes=False)
+        self.sail: Any = None
+        self.strips: list[Any] = []
+        self._build_sail()
+        self.string = sc.add_line_segments(
+            "/string",
+            chain_segments(snap, tether.KIND_STRING, STRING_RENDER_SEGMENTS),
+            (250, 250, 250),
+            thickness=2.0,
+            thickness_units="screen",
+        )
+        self.tails = sc.add_line_segments(
+            "/tails",
+            chain_segments(snap, tether.KIND_TAIL),
+            (220, 40, 60),
+            thickness=4.0,
+            thickness_units="screen",
+        )
+        self.hand = sc.add_icosphere(
+            "/hand", radius=0.25, color=(255, 150, 0), position=tuple(snap.hand)
+        )
+        self.forces = sc.add_arrows(
+            "/overlay/forces",
+            force_arrows(snap),
+            FORCE_COLOURS,
+            shaft_radius=0.02,
+            head_radius=0.06,
+            head_length=0.15,
+            visible=False,
+        )
+        self.wind_arrows: Any = None
+        self._wind_t = -1.0
+        self.update(snap)
+
+    # -------------------------------------------------------------- static parts
+
+    def _build_sail(self) -> None:
+        sc = self.server.scene
+        rgba = paint_spars(compose(self._rgb, self.kite), self.kite)
+        glb = sail_glb(self.kite, rgba)
+        self.glb_bytes = len(glb)
+        self.sail = sc.add_glb("/kite/sail", glb, scale=(1.0, 1.0, MIN_BOW_SCALE))
+        pitch, roll = strip_outlines(self.kite)
+        # Scene children do not inherit the sail node's scale: the strips get it themselves.
+        self.strips = [
+            sc.add_line_segments(
+                "/kite/strips_pitch",
+                pitch,
+                (0, 90, 255),
+                thickness=2.0,
+                thickness_units="screen",
+                visible=self.show_strips,
+            ),
+            sc.add_line_segments(
+                "/kite/strips_roll",
+                roll,
+                (0, 180, 90),
+                thickness=2.0,
+                thickness_units="screen",
+                visible=self.show_strips,
+            ),
+        ]
+
+    def set_painting(self, rgb: np.ndarray, name: str) -> None:
+        """A new painting (H, W, 3) uint8: re-sends the GLB once."""
+        with self._lock:
+            self._rgb = np.ascontiguousarray(rgb, dtype=np.uint8)
+            self.design = name
+            self._build_sail()
+
+    def set_kite(self, kite: shapes.KiteParams) -> None:
+        with self._lock:
+            if kite is self.kite:
+                return
+            self.kite = kite
+            self._build_sail()
+
+    def set_terrain(self, name: str, heightfield: Any) -> None:
+        """Draw ``heightfield`` (physics.terrain.Heightfield) or, if None, a flat field."""
+        sc = self.server.scene
+        with self._lock:
+            if heightfield is None:
+                v = np.array([[-200, -200, 0], [400, -200, 0], [400, 200, 0], [-200, 200, 0.0]])
+                f = np.array([[0, 1, 2], [0, 2, 3]])
+            else:
+                from physics import terrain
+
+                v, f = terrain.mesh(heightfield)
+            self.ground = sc.add_mesh_simple(
+                "/ground",
+                v.astype(np.float32),
+                f.astype(np.uint32),
+                color=(118, 164, 92),
+                flat_shading=False,
+                position=(0.0, 0.0, -0.01),
+            )
+            self.grid = sc.add_grid(
+                "/grid",
+                width=200.0,
+                height=200.0,
+                cell_size=5.0,
+                section_size=25.0,
+                position=(50.0, 0.0, 0.0),
+                cell_color=(100, 140, 80),
+                section_color=(80, 120, 60),
+                visible=heightfield is None or name == "flat",
+            )
+
+    # -------------------------------------------------------------- overlays
+
+    def set_overlays(
+        self, forces: bool | None = None, wind: bool | None = None, strips: bool | None = None
+    ) -> None:
+        with self._lock:
+            if forces is not None:
+                self.show_forces = forces
+                self.forces.visible = forces
+            if strips is not None:
+                self.show_strips = strips
+                for s in self.strips:
+                    s.visible = strips
+            if wind is not None:
+                self.show_wind = wind
+                if self.wind_arrows is not None:
+                    self.wind_arrows.visible = wind
+                self._wind_t = -1.0
+
+    def update_wind(self, wind_model: Any, t: float, direction_deg: float) -> None:
+        """Refresh the wind arrows (a 9 × 6 slice through the launch point along the wind)."""
+        if not self.show_wind:
+            return
+        d = np.array([math.cos(math.radians(direction_deg)), math.sin(math.radians(direction_deg))])
+        s, z = np.meshgrid(np.linspace(0, 48, 9), np.linspace(2, 32, 6), indexing="ij")
+        pts = np.stack([s.ravel() * d[0], s.ravel() * d[1], z.ravel()], axis=1)
+        try:
+            v = np.asarray(wind_model.sample(pts, t), dtype=float)
+        except Exception:
+            return
+        arrows = np.stack([pts, pts + 0.6 * v], axis=1).astype(np.float32)
+        with self._lock:
+            if self.wind_arrows is None:
+                self.wind_arrows = self.server.scene.add_arrows(
+                    "/overlay/wind",
+                    arrows,
+                    (70, 110, 250),
+                    shaft_radius=0.05,
+                    head_radius=0.15,
+                    head_length=0.4,
+                )
+            else:
+                self.wind_arrows.points = arrows
+
+    # -------------------------------------------------------------- per frame
+
+    def update(self, snap: Snapshot) -> None:
+        """Stream one frame: the kite's pose and bow, the string, the tails and the hand."""
+        with self._lock:
+            if snap.kite is not self.kite:
+                self.set_kite(snap.kite)
+            sx, sz = bow_scale(self.kite, snap.tension)
+            self.frame.position = tuple(float(v) for v in snap.kite_pos)
+            self.frame.wxyz = tuple(float(v) for v in snap.kite_quat)
+            scale = (sx, 1.0, max(sz, MIN_BOW_SCALE))
+            self.sail.scale = scale
+            if self.show_strips:
+                for h in self.strips:
+                    h.scale = scale
+            self.string.points = chain_segments(snap, tether.KIND_STRING, STRING_RENDER_SEGMENTS)
+            if self.kite.tails:
+                self.tails.points = chain_segments(snap, tether.KIND_TAIL)
+            self.tails.visible = bool(self.kite.tails)
+            self.hand.position = tuple(float(v) for v in snap.hand)
+            if self.show_forces:
+                self.forces.points = force_arrows(snap)
+
+
+def _look_quat(direction: np.ndarray) -> tuple[float, float, float, float]:
+    """(w, x, y, z) turning +z onto ``direction`` (3,) (for a directional light)."""
+    d = direction / np.linalg.norm(direction)
+    z = np.array([0.0, 0.0, 1.0])
+    axis = np.cross(z, d)
+    s = float(np.linalg.norm(axis))
+    c = float(np.dot(z, d))
+    if s < 1e-9:
+        return (1.0, 0.0, 0.0, 0.0) if c > 0 else (0.0, 1.0, 0.0, 0.0)
+    ang = math.atan2(s, c)
+    a = axis / s * math.sin(ang / 2)
+    return (math.cos(ang / 2), float(a[0]), float(a[1]), float(a[2]))

@@ -1,0 +1,238 @@
+"""``takoage serve``: the browser app. Wires the world (physics thread), the scene adapter, the
+control panel and a publishing thread onto one viser server.
+
+Threads: viser's own (websocket event loop, callback pool); ``takoage-physics`` (app.world);
+``takoage-publish``, which every 1/fps s takes the latest snapshot and streams it through the
+scene adapter, never from inside a physics step. Read-outs refresh at 4 Hz, plots at 2 Hz, the
+wind-arrow overlay at 2 Hz.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import threading
+import time
+from typing import Any
+
+from app.world import Settings, World
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The ``serve`` flags (see README)."""
+    parser.add_argument(
+        "--host",
+        default="127.0.0.1",
+        help="address to bind (default 127.0.0.1; 0.0.0.0 for a classroom network)",
+    )
+    parser.add_argument("--port", type=int, default=8080, help="port (default 8080; 0 = any free)")
+    parser.add_argument(
+        "--kite",
+        default="rectangular",
+        help="preset name (rectangular, diamond, yakko) or a kite .toml file",
+    )
+    parser.add_argument("--terrain", default="flat", help="terrain name (flat, slope, hill, ridge)")
+    parser.add_argument(
+        "--grid",
+        type=int,
+        choices=[16, 32, 64],
+        default=16,
+        help="fluid grid cells per axis (default 16)",
+    )
+    parser.add_argument("--wind", type=float, default=5.0, help="wind speed, m/s (0..15)")
+    parser.add_argument("--wind-model", default="uniform", help="uniform, log or fluid")
+    parser.add_argument(
+        "--fps",
+        type=float,
+        default=30.0,
+        help="scene frames streamed per second (default 30; 10..60)",
+    )
+    parser.add_argument("--host-code", default=None, help="classroom host code (default random)")
+    parser.add_argument(
+        "--seconds-limit",
+        type=float,
+        default=0.0,
+        help="stop after this many seconds (for tests; 0 = run until Ctrl-C)",
+    )
+
+
+class App:
+    """One running app. ``App(settings, host, port).start()``; ``.stop()`` ends every thread.
+
+    fps: scene frames per second. host_code: classroom code (random if None).
+    """
+
+    def __init__(
+        self,
+        settings: Settings | None = None,
+        host: str = "127.0.0.1",
+        port: int = 8080,
+        fps: float = 30.0,
+        host_code: str | None = None,
+        verbose: bool = False,
+    ) -> None:
+        import viser
+
+        from app import gui, scene
+
+        if not (math.isfinite(fps) and 1.0 <= fps <= 120.0):
+            raise ValueError(f"fps must be within 1..120, got {fps}")
+        self.fps = float(fps)
+        self.world = World(settings, on_event=self._on_event)
+        # Compile (or load the numba cache of) the step before anyone watches: a first compile
+        # takes seconds and would otherwise stall the stream.
+        self.world.run_blocks(1)
+        self.server = viser.ViserServer(
+            host=host, port=port, label="takoage 凧揚げ", verbose=verbose
+        )
+        self.host = host
+        self.port = self.server.get_port()
+        self.classroom = gui.Classroom(host_code)
+        self.scene = scene.KiteScene(self.server, self.world.snapshot())
+        self.panel = gui.ControlPanel(self.server, self.world, self.classroom, self.scene)
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self.frames = 0
+        self._last_terrain: tuple[str, int, float] | None = None
+
+    @property
+    def url(self) -> str:
+        host = "localhost" if self.host in ("127.0.0.1", "localhost") else self.host
+        return f"http://{host}:{self.port}"
+
+    def _on_event(self, kind: str, message: str) -> None:
+        if not hasattr(self, "server"):
+            return
+        from app.gui import notify
+
+        for client in list(self.server.get_clients().values()):
+            notify(
+                client,
+                {"reset": "Reset", "error": "Problem"}.get(kind, "takoage"),
+                message,
+                error=kind in ("reset", "error"),
+            )
+
+    def start(self) -> App:
+        self.world.start()
+        self._thread = threading.Thread(target=self._publish, name="takoage-publish", daemon=True)
+        self._thread.start()
+        return self
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(5.0)
+            self._thread = None
+        self.world.stop()
+        self.server.stop()
+
+    def _terrain(self) -> None:
+        s = self.world.settings
+        key = (s.terrain, s.grid, max(s.line_length, 30.0))
+        if key == self._last_terrain:
+            return
+        self._last_terrain = key
+        hf = None
+        if s.terrain != "flat":
+            try:
+                from physics import fluid, terrain
+
+                dom = fluid.domain_for_line(key[2], s.grid)
+                hf = terrain.make(s.terrain, dom.extent_xy)
+            except Exception as e:
+                self._on_event("error", f"terrain {s.terrain!r} cannot be drawn: {e}")
+                hf = None
+        self.scene.set_terrain(s.terrain, hf)
+
+    def _publish(self) -> None:
+        period = 1.0 / self.fps
+        next_t = time.perf_counter()
+        last_read = last_plot = last_wind = 0.0
+        count_t, count = time.perf_counter(), 0
+        serial = -1
+        while not self._stop.is_set():
+            now = time.perf_counter()
+            try:
+                snap = self.world.snapshot()
+                if snap.serial != serial:
+                    serial = snap.serial
+                    self.scene.update(snap)
+                    self.panel.follow_cameras()
+                    self.frames += 1
+                    count += 1
+                if now - last_read > 0.25:
+                    last_read = now
+                    self._terrain()
+                    self.panel.refresh_readouts()
+                if now - last_plot > 0.5:
+                    last_plot = now
+                    self.panel.refresh_plots()
+                if now - last_wind > 0.5:
+                    last_wind = now
+                    self.scene.update_wind(self.world.wind, snap.t, snap.settings.wind_dir_deg)
+                if now - count_t >= 1.0:
+                    self.panel.frame_rate = count / (now - count_t)
+                    count_t, count = now, 0
+            except Exception as e:  # a renderer hiccup must not stop the stream
+                self._on_event("error", f"scene update failed: {e}")
+                time.sleep(0.2)
+            next_t += period
+            delay = next_t - time.perf_counter()
+            if delay < -period:  # fell behind: skip frames rather than burst
+                next_t = time.perf_counter()
+                delay = 0.0
+            self._stop.wait(max(delay, 0.0))
+
+
+def run(args: argparse.Namespace) -> int:
+    """Start the app, print its address and host code, serve until Ctrl-C or --seconds-limit."""
+    import sys
+
+    wind = float(args.wind)
+    if not (math.isfinite(wind) and 0.0 <= wind <= 15.0):
+        print(
+            f"takoage serve: error: --wind must be within 0..15 m/s, got {args.wind}",
+            file=sys.stderr,
+        )
+        return 2
+    settings = Settings(
+        kite=args.kite,
+        terrain=args.terrain,
+        grid=args.grid,
+        wind_speed=wind,
+        wind_model=args.wind_model,
+    )
+    try:
+        app = App(settings, host=args.host, port=args.port, fps=args.fps, host_code=args.host_code)
+    except (ValueError, OSError) as e:
+        print(f"takoage serve: error: {e}", file=sys.stderr)
+        return 1
+    app.start()
+    where = (
+        "this computer only"
+        if args.host in ("127.0.0.1", "localhost")
+        else f"the network ({args.host})"
+    )
+    print(f"takoage serve: open {app.url}  (listening on {where})", flush=True)
+    print(f"takoage serve: host code {app.classroom.host_code}", flush=True)
+    t0 = time.monotonic()
+    try:
+        while args.seconds_limit <= 0 or time.monotonic() - t0 < args.seconds_limit:
+            time.sleep(0.1)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        app.stop()
+    print("takoage serve: stopped", flush=True)
+    return 0
+
+
+def _main(argv: Any = None) -> int:
+    ap = argparse.ArgumentParser(prog="takoage-serve")
+    add_arguments(ap)
+    return run(ap.parse_args(argv))
+
+
+if __name__ == "__main__":
+    raise SystemExit(_main())
