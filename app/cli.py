@@ -37,20 +37,48 @@ def _number(kind: str, lo: float | None = None, hi: float | None = None) -> Call
 
 
 def _add_wind_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--wind", type=_number("wind speed (m/s)", 0, 30), default=5.0,
-                   help="wind speed, m/s (at 10 m for the log law; default 5)")
-    p.add_argument("--wind-dir", type=_number("wind direction (deg)", -360, 360), default=0.0,
-                   help="direction the wind blows toward, degrees from +X toward +Y (default 0)")
-    p.add_argument("--wind-model", choices=["uniform", "log", "fluid"], default="uniform",
-                   help="uniform, log-law boundary layer, or the stable-fluids grid over terrain")
-    p.add_argument("--z0", type=_number("roughness z0 (m)", 1e-4, 2.0), default=0.03,
-                   help="log-law roughness length, m (short grass 0.03)")
-    p.add_argument("--terrain", default="flat",
-                   help="terrain for the fluid wind: flat, slope, hill, ridge or a grayscale PNG")
-    p.add_argument("--grid", type=int, choices=[16, 32, 64], default=16,
-                   help="fluid grid resolution per axis (default 16, as the paper)")
-    p.add_argument("--gust-intensity", type=_number("gust intensity", 0, 1), default=0.0,
-                   help="turbulence intensity σ/U of seeded gusts (0 = steady)")
+    p.add_argument(
+        "--wind",
+        type=_number("wind speed (m/s)", 0, 30),
+        default=5.0,
+        help="wind speed, m/s (at 10 m for the log law; default 5)",
+    )
+    p.add_argument(
+        "--wind-dir",
+        type=_number("wind direction (deg)", -360, 360),
+        default=0.0,
+        help="direction the wind blows toward, degrees from +X toward +Y (default 0)",
+    )
+    p.add_argument(
+        "--wind-model",
+        choices=["uniform", "log", "fluid"],
+        default="uniform",
+        help="uniform, log-law boundary layer, or the stable-fluids grid over terrain",
+    )
+    p.add_argument(
+        "--z0",
+        type=_number("roughness z0 (m)", 1e-4, 2.0),
+        default=0.03,
+        help="log-law roughness length, m (short grass 0.03)",
+    )
+    p.add_argument(
+        "--terrain",
+        default="flat",
+        help="terrain for the fluid wind: flat, slope, hill, ridge or a grayscale PNG",
+    )
+    p.add_argument(
+        "--grid",
+        type=int,
+        choices=[16, 32, 64],
+        default=16,
+        help="fluid grid resolution per axis (default 16, as the paper)",
+    )
+    p.add_argument(
+        "--gust-intensity",
+        type=_number("gust intensity", 0, 1),
+        default=0.0,
+        help="turbulence intensity σ/U of seeded gusts (0 = steady)",
+    )
     p.add_argument("--seed", type=int, default=0, help="random seed for gusts")
 
 
@@ -61,63 +89,136 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    fly = sub.add_parser("fly", help="fly a kite headless and print its summary",
-                         description="Fly one kite headless and print a summary of the flight.")
-    fly.add_argument("--kite", default="rectangular",
-                     help="preset name (rectangular, diamond, yakko) or a kite .toml file")
+    fly = sub.add_parser(
+        "fly",
+        help="fly a kite headless and print its summary",
+        description="Fly one kite headless and print a summary of the flight.",
+    )
+    fly.add_argument(
+        "--kite",
+        default="rectangular",
+        help="preset name (rectangular, diamond, yakko) or a kite .toml file",
+    )
     _add_wind_args(fly)
-    fly.add_argument("--seconds", type=_number("seconds", 0.01, 3600), default=60.0,
-                     help="flight duration, s (default 60)")
-    fly.add_argument("--dt", type=_number("dt (s)", 1e-5, 1.0), default=1e-3,
-                     help="physics step, s (default 0.001)")
-    fly.add_argument("--line-length", type=_number("line length (m)", 5, 200), default=30.0,
-                     help="line length, m (5..200, default 30)")
-    fly.add_argument("--pull-speed", type=_number("pull speed (m/s)", -10, 10), default=0.0,
-                     help="tug: the hand moves upwind at this speed, m/s")
-    fly.add_argument("--pull-start", type=_number("pull start (s)", 0), default=20.0,
-                     help="tug start time, s (default 20)")
-    fly.add_argument("--pull-duration", type=_number("pull duration (s)", 0), default=2.5,
-                     help="tug duration, s (default 2.5)")
-    fly.add_argument("--pull-ramp", type=_number("pull ramp (s)", 0), default=0.3,
-                     help="tug speed ramp, s (default 0.3; 0 for an instant step)")
-    fly.add_argument("--beta-f", type=_number("beta_f", 0, 2), default=1.0,
-                     help="force-feedback gain βF (0..2, default 1)")
-    fly.add_argument("--aero-model", choices=["paper", "flat-plate"], default="paper",
-                     help="high-angle-of-attack model (default: the paper's)")
+    fly.add_argument(
+        "--seconds",
+        type=_number("seconds", 0.01, 3600),
+        default=60.0,
+        help="flight duration, s (default 60)",
+    )
+    fly.add_argument(
+        "--dt",
+        type=_number("dt (s)", 1e-5, 1.0),
+        default=1e-3,
+        help="physics step, s (default 0.001)",
+    )
+    fly.add_argument(
+        "--line-length",
+        type=_number("line length (m)", 5, 200),
+        default=30.0,
+        help="line length, m (5..200, default 30)",
+    )
+    fly.add_argument(
+        "--pull-speed",
+        type=_number("pull speed (m/s)", -10, 10),
+        default=0.0,
+        help="tug: the hand moves upwind at this speed, m/s",
+    )
+    fly.add_argument(
+        "--pull-start",
+        type=_number("pull start (s)", 0),
+        default=20.0,
+        help="tug start time, s (default 20)",
+    )
+    fly.add_argument(
+        "--pull-duration",
+        type=_number("pull duration (s)", 0),
+        default=2.5,
+        help="tug duration, s (default 2.5)",
+    )
+    fly.add_argument(
+        "--pull-ramp",
+        type=_number("pull ramp (s)", 0),
+        default=0.3,
+        help="tug speed ramp, s (default 0.3; 0 for an instant step)",
+    )
+    fly.add_argument(
+        "--beta-f",
+        type=_number("beta_f", 0, 2),
+        default=1.0,
+        help="force-feedback gain βF (0..2, default 1)",
+    )
+    fly.add_argument(
+        "--aero-model",
+        choices=["paper", "flat-plate"],
+        default="paper",
+        help="high-angle-of-attack model (default: the paper's)",
+    )
     fly.add_argument("--out", type=Path, help="write the flight log as CSV (one row per 10 ms)")
     fly.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     fly.set_defaults(func=cmd_fly)
 
-    aero = sub.add_parser("aero", help="print CL, CD and r of a flat plate",
-                          description="Lift, drag and centre-of-pressure coefficients.")
-    aero.add_argument("--alpha", type=_number("alpha (deg)", 0, 90),
-                      help="angle of attack, deg (0..90); omitted: a table over 0..90")
-    aero.add_argument("--aspect-ratio", type=_number("aspect ratio", 0.01, 100), default=0.68,
-                      help="aspect ratio b/c (default 0.68)")
-    aero.add_argument("--model", choices=["paper", "flat-plate"], default="paper",
-                      help="high-alpha model (default paper)")
+    aero = sub.add_parser(
+        "aero",
+        help="print CL, CD and r of a flat plate",
+        description="Lift, drag and centre-of-pressure coefficients.",
+    )
+    aero.add_argument(
+        "--alpha",
+        type=_number("alpha (deg)", 0, 90),
+        help="angle of attack, deg (0..90); omitted: a table over 0..90",
+    )
+    aero.add_argument(
+        "--aspect-ratio",
+        type=_number("aspect ratio", 0.01, 100),
+        default=0.68,
+        help="aspect ratio b/c (default 0.68)",
+    )
+    aero.add_argument(
+        "--model",
+        choices=["paper", "flat-plate"],
+        default="paper",
+        help="high-alpha model (default paper)",
+    )
     aero.add_argument("--json", action="store_true", help="print JSON")
     aero.set_defaults(func=cmd_aero)
 
-    wnd = sub.add_parser("wind", help="summarise the steady fluid wind over a terrain",
-                         description="Spin up the fluid wind and print a summary of the field.")
+    wnd = sub.add_parser(
+        "wind",
+        help="summarise the steady fluid wind over a terrain",
+        description="Spin up the fluid wind and print a summary of the field.",
+    )
     wnd.add_argument("--terrain", default="slope", help="flat, slope, hill, ridge or a PNG")
     wnd.add_argument("--grid", type=int, choices=[16, 32, 64], default=16, help="resolution")
-    wnd.add_argument("--wind", type=_number("wind speed (m/s)", 0, 30), default=5.0,
-                     help="inflow speed at 10 m, m/s")
-    wnd.add_argument("--line-length", type=_number("line length (m)", 5, 200), default=30.0,
-                     help="line length the domain must hold, m")
+    wnd.add_argument(
+        "--wind",
+        type=_number("wind speed (m/s)", 0, 30),
+        default=5.0,
+        help="inflow speed at 10 m, m/s",
+    )
+    wnd.add_argument(
+        "--line-length",
+        type=_number("line length (m)", 5, 200),
+        default=30.0,
+        help="line length the domain must hold, m",
+    )
     wnd.add_argument("--json", action="store_true", help="print JSON")
     wnd.set_defaults(func=cmd_wind)
 
-    bench = sub.add_parser("bench", help="print the benchmark figures",
-                           description="Run the benchmarks and print their figures.")
+    bench = sub.add_parser(
+        "bench",
+        help="print the benchmark figures",
+        description="Run the benchmarks and print their figures.",
+    )
     bench.add_argument("--quick", action="store_true", help="shorter runs (less precise)")
     bench.add_argument("--json", action="store_true", help="print JSON")
     bench.set_defaults(func=cmd_bench)
 
-    serve = sub.add_parser("serve", help="start the browser app (viser)",
-                           description="Serve the kite simulator to web browsers.")
+    serve = sub.add_parser(
+        "serve",
+        help="start the browser app (viser)",
+        description="Serve the kite simulator to web browsers.",
+    )
     try:
         from app import server
     except ImportError as e:  # the app is optional for headless use
@@ -184,15 +285,23 @@ def cmd_fly(args: argparse.Namespace) -> int:
     summary["steps_per_second"] = plan.seconds / plan.dt / wall if wall > 0 else math.inf
     if args.out:
         try:
-            np.savetxt(args.out, result.log, delimiter=",", header=",".join(flight.COLUMNS),
-                       comments="", fmt="%.6g")
+            np.savetxt(
+                args.out,
+                result.log,
+                delimiter=",",
+                header=",".join(flight.COLUMNS),
+                comments="",
+                fmt="%.6g",
+            )
         except OSError as e:
             return _fail(f"cannot write {args.out}: {e.strerror}")
     if args.json:
         print(json.dumps(summary))
     else:
-        print(f"takoage fly: {kite.name} kite, {args.wind:g} m/s {args.wind_model} wind, "
-              f"{plan.seconds:g} s")
+        print(
+            f"takoage fly: {kite.name} kite, {args.wind:g} m/s {args.wind_model} wind, "
+            f"{plan.seconds:g} s"
+        )
         for k, v in summary.items():
             if isinstance(v, float):
                 print(f"  {k:22s} {v:10.3f}")

@@ -1,4 +1,5 @@
-"""Benchmarks: each module has ``run(quick) -> dict`` of printed figures; ``run_all`` merges them."""
+"""Benchmarks: each module has ``run(quick) -> dict`` of printed figures; ``run_all`` merges
+them."""
 
 from __future__ import annotations
 

@@ -13,11 +13,13 @@ from physics import flight, shapes, sim, wind
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     ap.add_argument("--seconds", type=float, default=20.0, help="flight duration, s")
     args = ap.parse_args()
     params = sim.SimParams(kites=(shapes.load("rectangular"),))
-    result = flight.fly(params, wind.AnalyticWind(speed=5.0), flight.FlightPlan(seconds=args.seconds))
+    result = flight.fly(
+        params, wind.AnalyticWind(speed=5.0), flight.FlightPlan(seconds=args.seconds)
+    )
     s = result.summary
     print(
         f"after {s['seconds']:.0f} s: altitude {s['altitude_m_final']:.1f} m, "

@@ -15,7 +15,7 @@ from physics import shapes, sim, wind
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     ap.add_argument("--seconds", type=float, default=30.0, help="total time, s")
     args = ap.parse_args()
     params = sim.SimParams(kites=(shapes.load("diamond"),))
@@ -32,8 +32,10 @@ def main() -> None:
         sim.advance(params, state, inputs, dt, air, block)
         if i % 100 == 0:
             felt = np.linalg.norm(sim.feedback(state, inputs)[0])
-            print(f"t={state.time:5.1f} s  altitude {state.kite_pos[0, 2]:5.1f} m  "
-                  f"line {state.line_length[0]:5.1f} m  felt {felt:4.2f} N")
+            print(
+                f"t={state.time:5.1f} s  altitude {state.kite_pos[0, 2]:5.1f} m  "
+                f"line {state.line_length[0]:5.1f} m  felt {felt:4.2f} N"
+            )
 
 
 if __name__ == "__main__":

@@ -201,14 +201,16 @@ def plate_coefficients(
         raise ValueError(f"alpha must be within 0..90 deg, got {alpha_deg}")
     if not math.isfinite(aspect_ratio) or aspect_ratio <= 0:
         raise ValueError(f"aspect ratio must be a positive number, got {aspect_ratio}")
-    cl, cd, r = coefficients(math.radians(alpha_deg), aspect_ratio, model_code(model), TABLE, R_TABLE)
+    cl, cd, r = coefficients(
+        math.radians(alpha_deg), aspect_ratio, model_code(model), TABLE, R_TABLE
+    )
     return float(cl), float(cd), float(r)
 
 
 def forces(
     u: np.ndarray, normal: np.ndarray, area: float, cl: float, cd: float, rho: float = 1.225
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Eqs. (1)–(2) for one plate: lift and drag (3,) N from flow ``u`` (3,) m/s and unit ``normal``.
+    """Eqs. (1)–(2) for one plate: lift and drag (3,) N from flow ``u`` (3,) m/s, unit ``normal``.
 
     ``cl`` and ``cd`` are the coefficients at the plate's acute angle of attack (CL ≥ 0); the
     lift's direction is that of (U × n) × U turned to the leeward side, its magnitude ½ CL ρ S |U|².

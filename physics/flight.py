@@ -124,12 +124,15 @@ def fly(
     """
     sim.check_dt(params, plan.dt)
     st = state if state is not None else sim.initial_state(params, plan.wind_dir_deg)
-    n_block = int(round(plan.record_every / plan.dt))
-    n_rows = int(math.floor(plan.seconds / plan.record_every + 1e-9))
+    n_block = round(plan.record_every / plan.dt)
+    n_rows = math.floor(plan.seconds / plan.record_every + 1e-9)
     upwind = -wind.direction_vector(plan.wind_dir_deg)
     hand0 = st.hand.copy()
-    inputs = sim.Inputs(hand0.copy(), np.full(len(params.kites), plan.reel_rate),
-                        np.full(len(params.kites), plan.beta_f))
+    inputs = sim.Inputs(
+        hand0.copy(),
+        np.full(len(params.kites), plan.reel_rate),
+        np.full(len(params.kites), plan.beta_f),
+    )
     raw = np.zeros((n_rows, 12))
     quats = np.zeros((n_rows, 4))
     t_start = st.time

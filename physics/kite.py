@@ -104,7 +104,7 @@ def deflection_profile(x: np.ndarray, tension: float, span: float, ei: float) ->
     """Bow d(x) (m) of the cross spar at span positions ``x`` (m from the centre, |x| ≤ l′/2).
 
     The curve is eq. (6) scaled so that the spar keeps its length (paper Fig. 9(b)); d is measured
-    toward the back of the sail (+z) relative to the tips, so the centre is at d(0) and the tips at 0.
+    toward the back of the sail (+z) relative to the tips: the centre is at d(0), the tips at 0.
     """
     x = np.asarray(x, dtype=float)
     d0, ratio = bow(float(tension), float(span), float(ei))

@@ -9,6 +9,7 @@ in the body frame (origin at the CG).
 
 from __future__ import annotations
 
+import itertools
 import math
 import tomllib
 from dataclasses import dataclass, field
@@ -48,11 +49,9 @@ def decompose(rects: np.ndarray, axis: int) -> np.ndarray:
     edges = np.unique(np.concatenate([rects[:, lo], rects[:, hi]]))
     strips: list[list[float]] = []
     prev_cover: list[tuple[float, float]] | None = None
-    for a, b in zip(edges[:-1], edges[1:], strict=True):
+    for a, b in itertools.pairwise(edges):
         mid = 0.5 * (a + b)
-        cover = _union_intervals(
-            [(r[olo], r[ohi]) for r in rects if r[lo] < mid < r[hi]]
-        )
+        cover = _union_intervals([(r[olo], r[ohi]) for r in rects if r[lo] < mid < r[hi]])
         if not cover:
             prev_cover = None
             continue
@@ -199,10 +198,12 @@ def rod_inertia(spar: Spar) -> tuple[float, np.ndarray, np.ndarray]:
     return m, (p0 + p1) / 2, inertia
 
 
-def combine(parts: list[tuple[float, np.ndarray, np.ndarray]]) -> tuple[float, np.ndarray, np.ndarray]:
+def combine(
+    parts: list[tuple[float, np.ndarray, np.ndarray]],
+) -> tuple[float, np.ndarray, np.ndarray]:
     """Total mass, CG (3,) and inertia (3, 3) about the CG of parts (mass, centre, I_centre)."""
-    m_tot = sum(p[0] for p in parts)
-    cg = sum(p[0] * p[1] for p in parts) / m_tot
+    m_tot = float(sum(p[0] for p in parts))
+    cg = np.sum([p[0] * p[1] for p in parts], axis=0) / m_tot
     inertia = np.zeros((3, 3))
     for m, c, i_c in parts:
         r = c - cg
@@ -240,7 +241,7 @@ def _point(v: Any, where: str, n: int) -> tuple[float, ...]:
 
 
 def _rectangle(v: Any, where: str) -> tuple[float, float, float, float]:
-    """[x0, y0, x1, y1] bounds, or a polygon [[x, y], ...] that must be an axis-aligned rectangle."""
+    """[x0, y0, x1, y1] bounds, or a polygon [[x, y], ...] that is an axis-aligned rectangle."""
     if isinstance(v, list) and v and all(isinstance(p, list) for p in v):
         pts = np.array([_point(p, f"{where}[{i}]", 2) for i, p in enumerate(v)])
         xs, ys = np.unique(pts[:, 0]), np.unique(pts[:, 1])
@@ -360,7 +361,9 @@ def from_dict(doc: dict[str, Any], name: str = "custom") -> KiteParams:
     if not isinstance(aero, dict):
         raise KiteFileError("[aero] must be a table")
     _check_keys(aero, {"yaw_damping"}, "aero")
-    yaw_damping = _num(aero, "yaw_damping", "aero", positive=False) if "yaw_damping" in aero else 0.0
+    yaw_damping = (
+        _num(aero, "yaw_damping", "aero", positive=False) if "yaw_damping" in aero else 0.0
+    )
     if yaw_damping < 0:
         raise KiteFileError(f"aero.yaw_damping must be >= 0, got {yaw_damping}")
 
@@ -370,7 +373,9 @@ def from_dict(doc: dict[str, Any], name: str = "custom") -> KiteParams:
     else:
         if not isinstance(outline_in, list) or len(outline_in) < 3:
             raise KiteFileError("sail.outline must be a list of at least 3 [x, y] points")
-        outline = np.array([body(_point(p, f"sail.outline[{i}]", 2)) for i, p in enumerate(outline_in)])
+        outline = np.array(
+            [body(_point(p, f"sail.outline[{i}]", 2)) for i, p in enumerate(outline_in)]
+        )
 
     span = float(rects[:, 2].max() - rects[:, 0].min())
     height = float(rects[:, 3].max() - rects[:, 1].min())

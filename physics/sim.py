@@ -232,7 +232,8 @@ class SimState:
     node_mass: (M,) kg. node_area: (M,) m² drag area. seg_rest: (C,) m segment rest length.
     line_length: (K,) m string rest length. hand: (K, 3) m hand position.
     Read-outs of the last step: tension: (K,) N string tension at the bridle; tension_peak: (K,) N
-    its highest value during the last advance() call (a one-step snatch shows here); hand_force: (K, 3) N
+    its highest value during the last advance() call (a one-step snatch shows here);
+    hand_force: (K, 3) N
     the string's pull on the hand (F_spring); chain_pull: (C, 3) N each chain's pull on its kite;
     aero_force: (K, 3) N lift + drag; lift: (K, 3) N; alpha: (K,) rad centreline angle of attack;
     airspeed: (K,) m/s; area_ratio: (K,) S/S₀; bow: (K,) m spar centre deflection;
@@ -353,7 +354,9 @@ def initial_state(
     )
     line = params.line
     for i, kp in enumerate(params.kites):
-        hand = side * params.hand_spacing * (i - (k_n - 1) / 2) + np.array([0, 0, params.hand_height])
+        hand = side * params.hand_spacing * (i - (k_n - 1) / 2) + np.array(
+            [0, 0, params.hand_height]
+        )
         st.hand[i] = hand
         reach = 0.97 * line.length
         bridle = hand + reach * (math.cos(el) * d + math.sin(el) * np.array([0, 0, 1.0]))
@@ -391,8 +394,13 @@ def _update_string_masses(params: SimParams, st: SimState) -> None:
     for ki in range(len(params.kites)):
         c = pk.c_string[ki]
         _string_masses(
-            pk.c_start[c], pk.c_count[c], st.line_length[ki], params.line.mass_per_length,
-            params.line.diameter, st.node_mass, st.node_area,
+            pk.c_start[c],
+            pk.c_count[c],
+            st.line_length[ki],
+            params.line.mass_per_length,
+            params.line.diameter,
+            st.node_mass,
+            st.node_area,
         )
         st.seg_rest[c] = st.line_length[ki] / (pk.c_count[c] - 1)
 
@@ -518,14 +526,42 @@ def _check_state(state: SimState) -> None:
         bad = ~np.isfinite(getattr(state, name))
         if bad.any():
             row = int(np.argwhere(bad)[0][0])
-            raise SimulationDiverged(f"state.{name} is non-finite (row {row}) at t = {state.time} s")
+            raise SimulationDiverged(
+                f"state.{name} is non-finite (row {row}) at t = {state.time} s"
+            )
 
 
 @nb.njit(cache=True)
 def _kite_loads(
-    ki, dt, rho, g, model, k_mass, k_bow, k_yaw_damping, s_rect, s_plane, s_kite, table, r_table,
-    strip_wind, kite_pos, kite_vel, kite_quat, kite_omega, tension, chain_pull, c_kite, c_kind,
-    c_attach, force, moment, aero_force, lift_out, area_ratio, bow_out,
+    ki,
+    dt,
+    rho,
+    g,
+    model,
+    k_mass,
+    k_bow,
+    k_yaw_damping,
+    s_rect,
+    s_plane,
+    s_kite,
+    table,
+    r_table,
+    strip_wind,
+    kite_pos,
+    kite_vel,
+    kite_quat,
+    kite_omega,
+    tension,
+    chain_pull,
+    c_kite,
+    c_kind,
+    c_attach,
+    force,
+    moment,
+    aero_force,
+    lift_out,
+    area_ratio,
+    bow_out,
 ):
     """Phases 3–4 for kite ``ki``: lift and drag of its strips, gravity, tails, yaw damping.
 
@@ -597,12 +633,61 @@ def _kite_loads(
 
 @nb.njit(cache=True)
 def _advance(
-    n_steps, dt, consts, k_mass, k_inv_inertia, k_inertia, k_bridle, k_yaw_damping, k_bow,
-    s_rect, s_plane, s_kite, c_start, c_count, c_kind, c_kite, c_attach, c_string, n_cd,
-    table, r_table, w_profile, w_base, w_grid0, w_grid1, w_grid_meta, w_gust, w_gust_meta, w_pulse,
-    hand_end, reel_rate, t_arr, kite_pos, kite_vel, kite_quat, kite_omega, node_pos, node_vel,
-    node_mass, node_area, seg_rest, line_length, hand, tension, tension_peak, hand_force, chain_pull,
-    aero_force, lift, alpha, airspeed, area_ratio, bow, crashed, status,
+    n_steps,
+    dt,
+    consts,
+    k_mass,
+    k_inv_inertia,
+    k_inertia,
+    k_bridle,
+    k_yaw_damping,
+    k_bow,
+    s_rect,
+    s_plane,
+    s_kite,
+    c_start,
+    c_count,
+    c_kind,
+    c_kite,
+    c_attach,
+    c_string,
+    n_cd,
+    table,
+    r_table,
+    w_profile,
+    w_base,
+    w_grid0,
+    w_grid1,
+    w_grid_meta,
+    w_gust,
+    w_gust_meta,
+    w_pulse,
+    hand_end,
+    reel_rate,
+    t_arr,
+    kite_pos,
+    kite_vel,
+    kite_quat,
+    kite_omega,
+    node_pos,
+    node_vel,
+    node_mass,
+    node_area,
+    seg_rest,
+    line_length,
+    hand,
+    tension,
+    tension_peak,
+    hand_force,
+    chain_pull,
+    aero_force,
+    lift,
+    alpha,
+    airspeed,
+    area_ratio,
+    bow,
+    crashed,
+    status,
 ):
     rho, g = consts[0], consts[1]
     model = int(consts[2])
@@ -659,36 +744,92 @@ def _advance(
 
         # The wind at every mass and at every strip's centre.
         wind.sample_into(
-            w_profile, w_base, w_grid0, w_grid1, w_grid_meta, w_gust, w_gust_meta, w_pulse,
-            node_pos, t, node_wind,
+            w_profile,
+            w_base,
+            w_grid0,
+            w_grid1,
+            w_grid_meta,
+            w_gust,
+            w_gust_meta,
+            w_pulse,
+            node_pos,
+            t,
+            node_wind,
         )
         for s in range(s_n):
             ki = s_kite[s]
             kite.rotate(
-                kite_quat[ki], 0.5 * (s_rect[s, 0] + s_rect[s, 2]),
-                0.5 * (s_rect[s, 1] + s_rect[s, 3]), 0.0, tmp,
+                kite_quat[ki],
+                0.5 * (s_rect[s, 0] + s_rect[s, 2]),
+                0.5 * (s_rect[s, 1] + s_rect[s, 3]),
+                0.0,
+                tmp,
             )
             for a in range(3):
                 strip_pts[s, a] = kite_pos[ki, a] + tmp[a]
         wind.sample_into(
-            w_profile, w_base, w_grid0, w_grid1, w_grid_meta, w_gust, w_gust_meta, w_pulse,
-            strip_pts, t, strip_wind,
+            w_profile,
+            w_base,
+            w_grid0,
+            w_grid1,
+            w_grid_meta,
+            w_gust,
+            w_gust_meta,
+            w_pulse,
+            strip_pts,
+            t,
+            strip_wind,
         )
 
         # 2. String and tail masses: gravity and drag.
         for c in range(c_n):
             tether.node_forces(
-                node_pos, node_vel, node_wind, node_mass, node_area, n_cd, c_start[c],
-                c_count[c], c_kind[c], rho, g, node_f,
+                node_pos,
+                node_vel,
+                node_wind,
+                node_mass,
+                node_area,
+                n_cd,
+                c_start[c],
+                c_count[c],
+                c_kind[c],
+                rho,
+                g,
+                node_f,
             )
 
         # 3–5. Lift and drag, F and M, translate and rotate each kite.
         for ki in range(k_n):
             _kite_loads(
-                ki, dt, rho, g, model, k_mass, k_bow, k_yaw_damping, s_rect, s_plane, s_kite,
-                table, r_table, strip_wind, kite_pos, kite_vel, kite_quat, kite_omega, tension,
-                chain_pull, c_kite, c_kind, c_attach, force, moment, aero_force, lift,
-                area_ratio, bow,
+                ki,
+                dt,
+                rho,
+                g,
+                model,
+                k_mass,
+                k_bow,
+                k_yaw_damping,
+                s_rect,
+                s_plane,
+                s_kite,
+                table,
+                r_table,
+                strip_wind,
+                kite_pos,
+                kite_vel,
+                kite_quat,
+                kite_omega,
+                tension,
+                chain_pull,
+                c_kite,
+                c_kind,
+                c_attach,
+                force,
+                moment,
+                aero_force,
+                lift,
+                area_ratio,
+                bow,
             )
             inv_mass = 1.0 / k_mass[ki]
             for a in range(3):
@@ -791,16 +932,18 @@ def _advance(
                 # Tensions at both ends from the multipliers.
                 nseg = cnt - 1
                 e = _seg_len(node_pos, top - 1)
-                tension[ki] = tether.segment_tension(lam[nseg - 1], seg_rest[c], e, dt)
+                tension[ki] = tether.segment_tension(float(lam[nseg - 1]), seg_rest[c], e, dt)
                 tension_peak[ki] = max(tension_peak[ki], tension[ki])
                 e0 = _seg_len(node_pos, s0)
-                t0 = tether.segment_tension(lam[0], seg_rest[c], e0, dt)
+                t0 = tether.segment_tension(float(lam[0]), seg_rest[c], e0, dt)
                 for a in range(3):
-                    hand_force[ki, a] = t0 * (node_pos[s0 + 1, a] - node_pos[s0, a]) / max(e0, 1e-12)
+                    hand_force[ki, a] = (
+                        t0 * (node_pos[s0 + 1, a] - node_pos[s0, a]) / max(e0, 1e-12)
+                    )
             else:
                 tether.project(node_pos, inv_m, s0, cnt, seg_rest[c], iters, tol, lam)
                 e = _seg_len(node_pos, s0)
-                tt = tether.segment_tension(lam[0], seg_rest[c], e, dt)
+                tt = tether.segment_tension(float(lam[0]), seg_rest[c], e, dt)
                 for a in range(3):
                     chain_pull[c, a] = tt * (node_pos[s0 + 1, a] - node_pos[s0, a]) / max(e, 1e-12)
 
@@ -832,11 +975,25 @@ def _advance(
             # Read-outs: airspeed and the centreline angle of attack at the CG.
             q = kite_quat[ki]
             wind.sample_point(
-                w_profile, w_base, w_grid0, w_grid1, w_grid_meta, w_gust, w_gust_meta, w_pulse,
-                kite_pos[ki, 0], kite_pos[ki, 1], kite_pos[ki, 2], t, tmp,
+                w_profile,
+                w_base,
+                w_grid0,
+                w_grid1,
+                w_grid_meta,
+                w_gust,
+                w_gust_meta,
+                w_pulse,
+                kite_pos[ki, 0],
+                kite_pos[ki, 1],
+                kite_pos[ki, 2],
+                t,
+                tmp,
             )
             kite.rotate_inv(
-                q, tmp[0] - kite_vel[ki, 0], tmp[1] - kite_vel[ki, 1], tmp[2] - kite_vel[ki, 2],
+                q,
+                tmp[0] - kite_vel[ki, 0],
+                tmp[1] - kite_vel[ki, 1],
+                tmp[2] - kite_vel[ki, 2],
                 tmp2,
             )
             airspeed[ki] = math.sqrt(tmp2[0] ** 2 + tmp2[1] ** 2 + tmp2[2] ** 2)
@@ -845,7 +1002,9 @@ def _advance(
             for a in range(3):
                 tmp[a] -= kite_vel[ki, a]
             u2 = tmp[0] ** 2 + tmp[1] ** 2 + tmp[2] ** 2
-            fu = aero_force[ki, 0] * tmp[0] + aero_force[ki, 1] * tmp[1] + aero_force[ki, 2] * tmp[2]
+            fu = (
+                aero_force[ki, 0] * tmp[0] + aero_force[ki, 1] * tmp[1] + aero_force[ki, 2] * tmp[2]
+            )
             for a in range(3):
                 lift[ki, a] = aero_force[ki, a] - (fu / u2 * tmp[a] if u2 > 1e-18 else 0.0)
             code = _check_finite(kite_pos, kite_vel, kite_quat, kite_omega, ki)

@@ -16,6 +16,7 @@ undo the same stretch in one step: the paper's "tension taken before the shorten
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numba as nb
 import numpy as np
@@ -133,7 +134,9 @@ def project(
             else:
                 diag[j] = 1.0
             if j < nseg - 1 and active[j] and active[j + 1]:
-                off[j] = -inv_mass[a + 1] * (gx[j] * gx[j + 1] + gy[j] * gy[j + 1] + gz[j] * gz[j + 1])
+                off[j] = -inv_mass[a + 1] * (
+                    gx[j] * gx[j + 1] + gy[j] * gy[j + 1] + gz[j] * gz[j + 1]
+                )
             else:
                 off[j] = 0.0
         # Thomas algorithm (symmetric tridiagonal, diagonally dominant for a chain).
@@ -177,6 +180,7 @@ def catenary(span: float, sag: float, weight_per_length: float) -> tuple[float, 
     from scipy.optimize import brentq
 
     half = span / 2.0
-    a = brentq(lambda a: a * (math.cosh(half / a) - 1.0) - sag, 1e-3 * span, 1e6 * span)
+    root: Any = brentq(lambda a: a * (math.cosh(half / a) - 1.0) - sag, 1e-3 * span, 1e6 * span)
+    a = float(root)
     h = a * weight_per_length
     return h, h * math.cosh(half / a), 2.0 * a * math.sinh(half / a)

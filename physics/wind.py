@@ -41,7 +41,8 @@ B_SPEED, B_DX, B_DY, B_DZ, B_ZREF, B_Z0, B_GROUND = 0, 1, 2, 3, 4, 5, 6
 G_OX, G_OY, G_OZ, G_HX, G_HY, G_HZ, G_T0, G_T1 = 0, 1, 2, 3, 4, 5, 6, 7
 # Indices into WindField.gust_meta.
 U_DS, U_CONVECT, U_ON = 0, 1, 2
-# Indices into WindField.pulse: a uniform extra velocity (vx, vy, vz) m/s active t_start <= t < t_end.
+# Indices into WindField.pulse: a uniform extra velocity (vx, vy, vz) m/s, active while
+# t_start <= t < t_end.
 P_VX, P_VY, P_VZ, P_T0, P_T1 = 0, 1, 2, 3, 4
 
 
@@ -136,7 +137,9 @@ def _log_factor(z: float, z_ref: float, z0: float) -> float:
 
 
 @nb.njit(cache=True)
-def _trilinear(grid: np.ndarray, meta: np.ndarray, px: float, py: float, pz: float, out: np.ndarray):
+def _trilinear(
+    grid: np.ndarray, meta: np.ndarray, px: float, py: float, pz: float, out: np.ndarray
+):
     """Add the trilinear sample of ``grid`` at (px, py, pz) to ``out`` (3,); clamps to the box."""
     nx, ny, nz = grid.shape[0], grid.shape[1], grid.shape[2]
     fx = (px - meta[G_OX]) / meta[G_HX]
@@ -237,12 +240,23 @@ def sample_into(
     t: float,
     out: np.ndarray,
 ):
-    """Wind at ``points`` (N, 3) m at time ``t`` s into ``out`` (N, 3) m/s (the fields of WindField)."""
+    """Wind at ``points`` (N, 3) m, time ``t`` s, into ``out`` (N, 3) m/s (fields of WindField)."""
     tmp = np.zeros(3)
     for n in range(points.shape[0]):
         sample_point(
-            profile, base, grid0, grid1, grid_meta, gust, gust_meta, pulse,
-            points[n, 0], points[n, 1], points[n, 2], t, tmp,
+            profile,
+            base,
+            grid0,
+            grid1,
+            grid_meta,
+            gust,
+            gust_meta,
+            pulse,
+            points[n, 0],
+            points[n, 1],
+            points[n, 2],
+            t,
+            tmp,
         )
         out[n, 0] = tmp[0]
         out[n, 1] = tmp[1]
@@ -305,7 +319,8 @@ class AnalyticWind:
 
 
 def log_law(z: np.ndarray, speed_ref: float, z_ref: float, z0: float) -> np.ndarray:
-    """Log-law speed (m/s) at heights ``z`` (m above ground): U_ref·ln(z/z0)/ln(z_ref/z0), 0 below z0."""
+    """Log-law speed (m/s) at heights ``z`` (m above ground): U_ref·ln(z/z0)/ln(z_ref/z0), zero
+    at and below z0."""
     z = np.asarray(z, dtype=float)
     with np.errstate(divide="ignore", invalid="ignore"):
         u = speed_ref * np.log(np.maximum(z, z0) / z0) / math.log(z_ref / z0)
@@ -332,7 +347,11 @@ def make(
         from physics import fluid
 
         base = fluid.make_wind(
-            terrain, grid=grid, speed=speed, direction_deg=direction_deg, z0=z0,
+            terrain,
+            grid=grid,
+            speed=speed,
+            direction_deg=direction_deg,
+            z0=z0,
             line_length=line_length,
         )
     else:

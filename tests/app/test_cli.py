@@ -14,8 +14,13 @@ ROOT = Path(__file__).resolve().parents[2]
 
 
 def run(*args, timeout=300):
-    return subprocess.run([sys.executable, "-m", "app.cli", *args], cwd=ROOT, capture_output=True,
-                          text=True, timeout=timeout)
+    return subprocess.run(
+        [sys.executable, "-m", "app.cli", *args],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
 
 
 def test_fly_json_summary_and_csv(tmp_path):
@@ -23,15 +28,35 @@ def test_fly_json_summary_and_csv(tmp_path):
     r = run("fly", "--seconds", "6", "--json", "--out", str(out_csv))
     assert r.returncode == 0, r.stderr
     s = json.loads(r.stdout)
-    for key in ("altitude_m_final", "altitude_m_max", "elevation_deg_mean", "elevation_deg_std",
-                "azimuth_deg_std", "tension_N_mean", "roll_deg_rms", "pitch_deg_rms", "crashed",
-                "steps_per_second"):
+    for key in (
+        "altitude_m_final",
+        "altitude_m_max",
+        "elevation_deg_mean",
+        "elevation_deg_std",
+        "azimuth_deg_std",
+        "tension_N_mean",
+        "roll_deg_rms",
+        "pitch_deg_rms",
+        "crashed",
+        "steps_per_second",
+    ):
         assert key in s
     assert s["altitude_m_final"] > 10 and s["crashed"] is False
     rows = list(csv.DictReader(out_csv.open()))
     assert len(rows) == 600  # one row per 10 ms
-    for col in ("t", "x", "y", "z", "roll_deg", "pitch_deg", "yaw_deg", "alpha_deg",
-                "elevation_deg", "tension_N", "feedback_N"):
+    for col in (
+        "t",
+        "x",
+        "y",
+        "z",
+        "roll_deg",
+        "pitch_deg",
+        "yaw_deg",
+        "alpha_deg",
+        "elevation_deg",
+        "tension_N",
+        "feedback_N",
+    ):
         assert col in rows[0]
     assert float(rows[-1]["t"]) == pytest.approx(6.0)
 
@@ -39,8 +64,13 @@ def test_fly_json_summary_and_csv(tmp_path):
 def test_aero_single_and_table_json(capsys):
     assert cli.main(["aero", "--alpha", "20", "--aspect-ratio", "1.48", "--json"]) == 0
     one = json.loads(capsys.readouterr().out)
-    assert one == {"alpha_deg": 20.0, "aspect_ratio": 1.48, "CL": 0.9965, "CD": 0.3759,
-                   "r": pytest.approx(0.2873)}
+    assert one == {
+        "alpha_deg": 20.0,
+        "aspect_ratio": 1.48,
+        "CL": 0.9965,
+        "CD": 0.3759,
+        "r": pytest.approx(0.2873),
+    }
     assert cli.main(["aero", "--json", "--model", "flat-plate"]) == 0
     table = json.loads(capsys.readouterr().out)
     assert len(table) == 91 and table[-1]["CD"] == pytest.approx(1.17)
@@ -69,8 +99,10 @@ def test_bad_input_gets_a_clear_message(args, message, capsys):
 
 def test_bad_kite_file_names_the_field(tmp_path, capsys):
     f = tmp_path / "kite.toml"
-    f.write_text('[sail]\nrectangles = [[0, 0, -1, 1]]\nareal_density = 0.04\n'
-                 '[bridle]\npoint = [0, 0, -0.2]\n')
+    f.write_text(
+        "[sail]\nrectangles = [[0, 0, -1, 1]]\nareal_density = 0.04\n"
+        "[bridle]\npoint = [0, 0, -0.2]\n"
+    )
     assert cli.main(["fly", "--kite", str(f), "--seconds", "1"]) == 1
     assert "sail.rectangles[0]" in capsys.readouterr().err
 

@@ -109,7 +109,19 @@ def test_forces_vanish_in_still_air():
 def _strip(u, plane=aero.PLANE_PITCH, rect=(-0.25, -0.35, 0.25, 0.35)):
     f, p = np.zeros(3), np.zeros(3)
     a = aero.strip_force(
-        np.asarray(u, float), plane, *rect, 1.0, 1.225, 0, aero.TABLE, aero.R_TABLE, f, p
+        np.asarray(u, float),
+        plane,
+        rect[0],
+        rect[1],
+        rect[2],
+        rect[3],
+        1.0,
+        1.225,
+        0,
+        aero.TABLE,
+        aero.R_TABLE,
+        f,
+        p,
     )
     return f, p, a
 

@@ -43,7 +43,7 @@ def test_each_preset_flies_stably_in_level_wind(level_flight):
 
 
 def test_symmetric_kite_stays_in_the_symmetry_plane(level_flight):
-    name, f = level_flight
+    _name, f = level_flight
     # Only round-off (1e-16) breaks the symmetry; the launch transient amplifies it to ~1 mm at
     # most. A real lateral asymmetry (a wrong sign, a one-sided force) shows up as metres.
     assert np.abs(f.column("y")).max() < 1e-2

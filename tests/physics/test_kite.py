@@ -1,5 +1,6 @@
 """The rigid body and the bending spar (paper §3.6)."""
 
+import itertools
 import math
 
 import numpy as np
@@ -20,7 +21,7 @@ def test_bowed_spar_keeps_its_length_and_shrinks_the_area():
     l, ei = 0.5, 0.243
     ratios = [kite.bow(p, l, ei)[1] for p in (0.5, 2.0, 5.0, 10.0)]
     assert all(r < 1 for r in ratios)
-    assert all(a > b for a, b in zip(ratios[:-1], ratios[1:], strict=True))
+    assert all(a > b for a, b in itertools.pairwise(ratios))
     assert kite.bow(0.0, l, ei) == (0.0, 1.0)
     # The scaled profile has the spar's length: arc length over the projected span equals l.
     p = 5.0
@@ -65,9 +66,9 @@ def test_rotate_matches_the_matrix():
         q /= np.linalg.norm(q)
         v = rng.normal(size=3)
         out = np.zeros(3)
-        kite.rotate(q, *v, out)
+        kite.rotate(q, v[0], v[1], v[2], out)
         np.testing.assert_allclose(out, kite.quat_to_matrix(q) @ v, atol=1e-12)
-        kite.rotate_inv(q, *out, out)
+        kite.rotate_inv(q, out[0], out[1], out[2], out)
         np.testing.assert_allclose(out, v, atol=1e-12)
 
 

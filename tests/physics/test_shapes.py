@@ -1,5 +1,6 @@
 """Planforms, strip decompositions (paper §3.7, Fig. 11), mass properties and preset validation."""
 
+import itertools
 import math
 
 import numpy as np
@@ -27,7 +28,7 @@ def test_strip_areas_sum_to_the_planform_area(name):
         assert area == pytest.approx(k.area, rel=1e-12)
     # Pitch strips have constant height: no two adjacent ones share the same y-interval.
     p = k.pitch_strips
-    for a, b in zip(p[:-1], p[1:], strict=True):
+    for a, b in itertools.pairwise(p):
         assert (a[1], a[3]) != (b[1], b[3])
 
 
@@ -71,7 +72,7 @@ def test_preset_mass_cg_and_bridle_are_realistic():
 
 def test_rod_inertia_thin_rod():
     s = shapes.Spar((0.0, -0.5), (0.0, 0.5), 0.01, 0.01, 1000.0, 1e9)
-    m, c, inertia = shapes.rod_inertia(s)
+    m, _c, inertia = shapes.rod_inertia(s)
     assert m == pytest.approx(0.1)
     assert inertia[0, 0] == pytest.approx(m / 12) and inertia[1, 1] == pytest.approx(0.0)
 
