@@ -254,11 +254,15 @@ def make_wind(args: argparse.Namespace, line_length: float = 30.0) -> Any:
 def cmd_fly(args: argparse.Namespace) -> int:
     from physics import flight, shapes, sim
 
+    from physics import wind
+
     kite = shapes.load(args.kite)
+    wind_model = make_wind(args, args.line_length)
     params = sim.SimParams(
         kites=(kite,),
         line=sim.LineParams(length=args.line_length),
         aero_model=args.aero_model,
+        terrain=wind.terrain_of(wind_model),
     )
     sim.check_dt(params, args.dt)
     plan = flight.FlightPlan(
@@ -271,7 +275,6 @@ def cmd_fly(args: argparse.Namespace) -> int:
         beta_f=args.beta_f,
         wind_dir_deg=args.wind_dir,
     )
-    wind_model = make_wind(args, args.line_length)
     # Compile (or load the numba cache) before timing.
     warm = sim.initial_state(params, args.wind_dir)
     sim.advance(params, warm, sim.Inputs.hold(warm), args.dt, wind_model, 1)

@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import Any
 
 import numba as nb
 import numpy as np
@@ -51,6 +52,12 @@ class LineParams:
     segments: number of segments (≥ 10; ≥ 50 recommended at 30 m to look smooth).
     cd: drag coefficient of the line's cross-flow (cylinder ≈ 1.0).
     min_length, max_length: m, reeling limits.
+    axial_stiffness: EA, N per unit strain (eq. 5's ks = EA / segment length). 1500 N: a 1 mm
+        braided polyester kite line stretches ~0.3 % at 5 N. ``math.inf`` makes it inextensible.
+    axial_damping: N s per unit strain rate (eq. 5's kd = this / segment length). Braided line
+        has internal friction but no published kd; 450 N s is chosen (tuning, not a measurement)
+        so that the kite's bounce on the elastic line (≈ 5 Hz at 30 m) dies out: at 45 N s the
+        kaku-dako bounced at ±1 m/s indefinitely, at 450 N s it holds still to 2 cm/s.
     """
 
     length: float = 30.0
@@ -60,6 +67,8 @@ class LineParams:
     cd: float = 1.0
     min_length: float = 5.0
     max_length: float = 200.0
+    axial_stiffness: float = 1500.0
+    axial_damping: float = 450.0
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.length) and self.min_length <= self.length <= self.max_length):
@@ -67,9 +76,9 @@ class LineParams:
                 f"line length must be within {self.min_length}..{self.max_length} m, "
                 f"got {self.length}"
             )
-        for name in ("diameter", "mass_per_length", "cd"):
+        for name in ("diameter", "mass_per_length", "cd", "axial_stiffness", "axial_damping"):
             v = getattr(self, name)
-            if not (math.isfinite(v) and v > 0):
+            if not (v > 0 and (math.isfinite(v) or name == "axial_stiffness")):
                 raise ValueError(f"line {name} must be > 0, got {v}")
         if not isinstance(self.segments, int) or not 10 <= self.segments <= 1000:
             raise ValueError(f"line segments must be an integer 10..1000, got {self.segments}")
@@ -87,6 +96,8 @@ class SimParams:
     hand_spacing: m between flyers along +Y when there are several kites.
     ground_friction: 0–1, fraction of horizontal speed a mass on the ground loses per step
         (a crude stand-in for grass; non-physical knob).
+    terrain: the ground (physics.terrain.Heightfield); None is flat ground at z = 0. It should
+        be the same heightfield the wind flows over (``FluidWind.grid.terrain``).
     """
 
     kites: tuple[KiteParams, ...]
@@ -99,6 +110,7 @@ class SimParams:
     hand_height: float = 1.2
     hand_spacing: float = 10.0
     ground_friction: float = 0.05
+    terrain: Any = None
 
     def __post_init__(self) -> None:
         if not self.kites:
@@ -140,6 +152,8 @@ class Packed:
     c_string: np.ndarray  # (K,) int, index of each kite's string chain
     n_cd: np.ndarray  # (M,)
     consts: np.ndarray  # (12,) see _pack
+    ground_h: np.ndarray  # (gx, gy) m ground heights
+    ground_meta: np.ndarray  # (4,) x0, y0, dx, dy m
     n_nodes: int
     max_segments: int
     dt_max: float
@@ -190,14 +204,23 @@ def _pack(p: SimParams) -> Packed:
             p.line.min_length,
             p.line.max_length,
             p.ground_friction,
-            0.0,
-            0.0,
+            0.0 if math.isinf(p.line.axial_stiffness) else 4.0 / p.line.axial_stiffness,
+            0.0
+            if math.isinf(p.line.axial_stiffness)
+            else p.line.axial_damping / p.line.axial_stiffness,
         ]
     )
     # Explicit stability: the fastest free mode is a tail's end mass on its last segment under the
     # tail's drag; the string itself is held by the projection. The rotational pitch mode of the
     # lightest kite against its bridle bounds dt too; 5 ms is where the flight tests stay bounded.
     dt_max = 5e-3
+    if p.terrain is None:
+        ground_h = np.zeros((2, 2))
+        ground_meta = np.array([-1.0, -1.0, 2.0, 2.0])
+    else:
+        ground_h = np.ascontiguousarray(p.terrain.heights, dtype=float)
+        dx, dy = p.terrain.spacing
+        ground_meta = np.array([p.terrain.extent[0], p.terrain.extent[2], dx, dy])
     return Packed(
         k_mass=np.array([k.mass for k in kites]),
         k_inertia=np.array([k.inertia for k in kites]),
@@ -216,6 +239,8 @@ def _pack(p: SimParams) -> Packed:
         c_string=np.array(c_string, dtype=np.int64),
         n_cd=np.array(n_cd, dtype=float),
         consts=consts,
+        ground_h=ground_h,
+        ground_meta=ground_meta,
         n_nodes=m,
         max_segments=int(max(c_count)) - 1,
         dt_max=dt_max,
@@ -313,7 +338,7 @@ def initial_state(
     elevation_deg: float = 45.0,
     pitch_deg: float = 60.0,
 ) -> SimState:
-    """Kites launched downwind of their flyers with slightly slack lines.
+    """Kites launched downwind of their flyers, at rest, on straight lines just short of taut.
 
     wind_dir_deg: direction the wind blows toward (the kites start downwind). elevation_deg: of the
     hand→kite direction. pitch_deg: attitude (90° − α in a level wind).
@@ -354,11 +379,11 @@ def initial_state(
     )
     line = params.line
     for i, kp in enumerate(params.kites):
-        hand = side * params.hand_spacing * (i - (k_n - 1) / 2) + np.array(
-            [0, 0, params.hand_height]
-        )
+        hand = side * params.hand_spacing * (i - (k_n - 1) / 2)
+        hand[2] = ground_height(params, hand[0], hand[1]) + params.hand_height
         st.hand[i] = hand
-        reach = 0.97 * line.length
+        # Nearly taut: a slack start lets the kite run downwind and snatch the line tight.
+        reach = 0.999 * line.length
         bridle = hand + reach * (math.cos(el) * d + math.sin(el) * np.array([0, 0, 1.0]))
         st.kite_pos[i] = bridle - rot @ kp.bridle
     for c in range(c_n):
@@ -383,6 +408,30 @@ def initial_state(
             st.node_area[s0 + cnt - 1] *= 0.5
     _update_string_masses(params, st)
     return st
+
+
+def ground_height(params: SimParams, x: float, y: float) -> float:
+    """Ground height (m) under the world point (x, y) m."""
+    pk = params.packed
+    return float(_ground(pk.ground_h, pk.ground_meta, x, y))
+
+
+@nb.njit(cache=True)
+def _ground(h, meta, x, y):
+    """Bilinear ground height (m) at (x, y) m; the ground continues level past the map's edge."""
+    nx, ny = h.shape
+    fx = min(max((x - meta[0]) / meta[2], 0.0), nx - 1.0)
+    fy = min(max((y - meta[1]) / meta[3], 0.0), ny - 1.0)
+    i = min(int(fx), nx - 2)
+    j = min(int(fy), ny - 2)
+    tx = fx - i
+    ty = fy - j
+    return (
+        h[i, j] * (1 - tx) * (1 - ty)
+        + h[i + 1, j] * tx * (1 - ty)
+        + h[i, j + 1] * (1 - tx) * ty
+        + h[i + 1, j + 1] * tx * ty
+    )
 
 
 def _tail_index(pk: Packed, c: int) -> int:
@@ -476,6 +525,8 @@ def advance(
         pk.c_attach,
         pk.c_string,
         pk.n_cd,
+        pk.ground_h,
+        pk.ground_meta,
         aero.TABLE,
         aero.R_TABLE,
         f.profile,
@@ -652,6 +703,8 @@ def _advance(
     c_attach,
     c_string,
     n_cd,
+    ground_h,
+    ground_meta,
     table,
     r_table,
     w_profile,
@@ -696,11 +749,14 @@ def _advance(
     mu, diam = consts[5], consts[6]
     len_min, len_max = consts[7], consts[8]
     friction = consts[9]
+    # Compliance per metre of segment: α̃ = 4 l / (EA dt²) (see tether.project).
+    compliance_per_m = consts[10] / (dt * dt)
+    # XPBD damping γ = kd / (ks dt) = (damping / EA) / dt, the same for every segment.
+    gamma = consts[11] / dt
     k_n = kite_pos.shape[0]
     m_n = node_pos.shape[0]
     c_n = c_start.shape[0]
     s_n = s_rect.shape[0]
-    ground = w_base[wind.B_GROUND]
 
     hand_start = hand.copy()
     node_wind = np.zeros((m_n, 3))
@@ -903,7 +959,19 @@ def _advance(
                 w_eff += cz * (ia[2, 0] * cx + ia[2, 1] * cy + ia[2, 2] * cz)
                 inv_m[top] = w_eff
                 px0, py0, pz0 = node_pos[top, 0], node_pos[top, 1], node_pos[top, 2]
-                tether.project(node_pos, inv_m, s0, cnt, seg_rest[c], iters, tol, lam)
+                tether.project(
+                    node_pos,
+                    inv_m,
+                    s0,
+                    cnt,
+                    seg_rest[c],
+                    iters,
+                    tol,
+                    lam,
+                    compliance_per_m * seg_rest[c],
+                    gamma,
+                    x_start,
+                )
                 # The bridle's displacement is the kite's: turn it into an impulse J on the kite.
                 jx = (node_pos[top, 0] - px0) / (w_eff * dt)
                 jy = (node_pos[top, 1] - py0) / (w_eff * dt)
@@ -951,6 +1019,7 @@ def _advance(
         for n in range(m_n):
             for a in range(3):
                 node_vel[n, a] = (node_pos[n, a] - x_start[n, a]) / dt
+            ground = _ground(ground_h, ground_meta, node_pos[n, 0], node_pos[n, 1])
             if node_pos[n, 2] < ground:
                 node_pos[n, 2] = ground
                 if node_vel[n, 2] < 0.0:
@@ -964,6 +1033,7 @@ def _advance(
                 node_vel[n0, a] = hand_vel[ki, a]
             # The kite's lowest point is within half its size of the CG; call a CG this close to
             # the ground a touch-down, and hold it there.
+            ground = _ground(ground_h, ground_meta, kite_pos[ki, 0], kite_pos[ki, 1])
             if kite_pos[ki, 2] < ground + 0.3:
                 crashed[ki] = True
                 kite_pos[ki, 2] = ground + 0.3

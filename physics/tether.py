@@ -83,6 +83,9 @@ def project(
     iterations: int,
     tol: float,
     lam: np.ndarray,
+    compliance: float = 0.0,
+    damping: float = 0.0,
+    prev: np.ndarray | None = None,
 ) -> int:
     """Fast projection of one chain onto its segment lengths (one-sided), in place.
 
@@ -90,6 +93,13 @@ def project(
     start, count: the chain's rows (count nodes, count − 1 segments). rest: m, segment rest length.
     iterations: at most this many Gauss–Newton steps. tol: stop when every stretch is below
     ``tol`` (relative strain). lam: (count − 1,) accumulated multipliers (kg m) out; zeroed first.
+    compliance: α̃ = α/dt² (1/kg) of each segment's spring, 0 for an inextensible chain. With
+        α = 4/ks the segment behaves as a spring of stiffness ks (N/m) solved implicitly
+        (XPBD, Macklin et al. 2016): (A + α̃ I) δλ = C − α̃ λ. It bounds the snatch of a line going
+        taut, which an inextensible chain answers with an unbounded one-step impulse.
+    damping: γ = kd/(ks dt) (dimensionless), eq. 5's damper kd (N s/m) in XPBD form:
+        ((1 + γ) A + α̃ I) δλ = C − α̃ λ + γ ∇C·(x − prev). Needs ``prev``, (M, 3) m, the
+        positions at the start of the step.
     Returns the number of iterations taken.
     """
     nseg = count - 1
@@ -118,24 +128,32 @@ def project(
             gz[j] = 2.0 * ez / rest
             # One-sided: only a stretched segment (or one already pulling) is held.
             active[j] = c > 0.0 or lam[j] > 0.0
-            rhs[j] = c if active[j] else 0.0
+            rhs[j] = (c - compliance * lam[j]) if active[j] else 0.0
+            if active[j] and damping > 0.0 and prev is not None:
+                # γ ∇C·Δx: the constraint's change over the step, so the damper resists stretching.
+                dcx = (pos[a + 1, 0] - prev[a + 1, 0]) - (pos[a, 0] - prev[a, 0])
+                dcy = (pos[a + 1, 1] - prev[a + 1, 1]) - (pos[a, 1] - prev[a, 1])
+                dcz = (pos[a + 1, 2] - prev[a + 1, 2]) - (pos[a, 2] - prev[a, 2])
+                rhs[j] += damping * (gx[j] * dcx + gy[j] * dcy + gz[j] * dcz)
             if active[j]:
-                worst = max(worst, abs(c) / (2.0 * rest))
+                worst = max(worst, abs(rhs[j]) / (2.0 * rest))
         if worst < tol:
             break
         for j in range(nseg):
             a = start + j
             if active[j]:
                 gg = gx[j] * gx[j] + gy[j] * gy[j] + gz[j] * gz[j]
-                diag[j] = (inv_mass[a] + inv_mass[a + 1]) * gg
+                diag[j] = (1.0 + damping) * (inv_mass[a] + inv_mass[a + 1]) * gg + compliance
                 if diag[j] <= 0.0:
                     diag[j] = 1.0
                     rhs[j] = 0.0
             else:
                 diag[j] = 1.0
             if j < nseg - 1 and active[j] and active[j + 1]:
-                off[j] = -inv_mass[a + 1] * (
-                    gx[j] * gx[j + 1] + gy[j] * gy[j + 1] + gz[j] * gz[j + 1]
+                off[j] = (
+                    -(1.0 + damping)
+                    * inv_mass[a + 1]
+                    * (gx[j] * gx[j + 1] + gy[j] * gy[j + 1] + gz[j] * gz[j + 1])
                 )
             else:
                 off[j] = 0.0

@@ -361,3 +361,13 @@ def make(
 
         return gusts.GustyWind(base, intensity=gust_intensity, seed=seed)
     return base
+
+
+def terrain_of(model: Wind) -> object | None:
+    """The heightfield a wind model flows over (a fluid's terrain), or None for open flat ground.
+
+    The simulation's ground contact should use the same ground: ``SimParams(terrain=...)``.
+    """
+    inner = getattr(model, "base_wind", model)
+    grid = getattr(inner, "grid", None)
+    return getattr(grid, "terrain", None)

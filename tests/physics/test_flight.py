@@ -80,20 +80,32 @@ def test_a_tug_makes_the_kite_climb():
     assert tug.column("tension_N")[pulling].mean() > 1.2 * plain.column("tension_N")[pulling].mean()
 
 
-def test_ramped_tug_spikes_tension_less_than_an_instant_step():
+def test_the_line_stretches_as_its_axial_stiffness_says():
     p = _params()
-    state = sim.initial_state(p)
-    sim.advance(p, state, sim.Inputs.hold(state), 1e-3, wind.AnalyticWind(3.0), 20000)
-    peaks = []
-    for ramp in (0.0, 0.3):
-        f = flight.fly(
-            p,
-            wind.AnalyticWind(3.0),
-            flight.FlightPlan(seconds=2.0, pull_speed=1.0, pull_start=0.5, pull_ramp=ramp),
-            state=state.copy(),
-        )
-        peaks.append(f.column("tension_N").max())
-    assert peaks[0] > 1.5 * peaks[1]
+    st = sim.initial_state(p)
+    sim.advance(p, st, sim.Inputs.hold(st), 1e-3, wind.AnalyticWind(5.0), 20000)
+    c = p.packed.c_string[0]
+    s0, n = p.packed.c_start[c], p.packed.c_count[c]
+    strain = np.linalg.norm(np.diff(st.node_pos[s0 : s0 + n], axis=0), axis=1) / st.seg_rest[c] - 1
+    # Steady flight: the top segment's strain is T / EA (eq. 5's ks = EA / l, solved implicitly).
+    assert strain[-1] == pytest.approx(st.tension[0] / p.line.axial_stiffness, rel=0.05)
+    assert strain.min() > 0  # a flying line is taut end to end
+
+
+def test_line_elasticity_bounds_the_snatch_of_a_line_going_taut():
+    peaks = {}
+    for ea in (1500.0, math.inf):
+        p = _params(line=sim.LineParams(axial_stiffness=ea))
+        st = sim.initial_state(p)
+        peak = 0.0
+        for _ in range(200):  # the launch: the kite at rest is yanked taut by the wind
+            sim.advance(p, st, sim.Inputs.hold(st), 1e-3, wind.AnalyticWind(5.0), 10)
+            peak = max(peak, float(st.tension_peak[0]))
+        peaks[ea] = peak
+    # An inextensible chain answers a jerk with a one-step impulse (> 100 N here); the elastic
+    # line spreads it over its stretch (< 4x the steady 5 N).
+    assert peaks[math.inf] > 5 * peaks[1500.0]
+    assert peaks[1500.0] < 20.0
 
 
 def test_feedback_is_exactly_beta_f_times_the_string_force_at_the_hand():
