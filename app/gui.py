@@ -432,7 +432,7 @@ class ControlPanel:
         if mode == "Flyer's eye":
             return hand - 1.5 * d + np.array([0, 0, 0.5]), k
         if mode == "Follow kite":
-            return k - 8.0 * d + 3.0 * side + np.array([0, 0, 1.0]), k
+            return k - 4.0 * d + 1.5 * side + np.array([0, 0, 0.5]), k
         mid = 0.5 * (k + hand)
         reach = float(np.linalg.norm(k - hand))
         if mode == "Side view":

@@ -315,11 +315,13 @@ class KiteScene:
         sc.set_up_direction("+z")
         sc.set_background_image(_sky(), format="png")
         sc.configure_fog(60.0, 400.0, color=(222, 236, 246))
+        # A sky-and-grass hemisphere so the kite's painted face reads from every side, plus a
+        # sun behind the flyer for some shading.
+        sc.add_light_hemisphere(
+            "/sky_light", sky_color=(235, 242, 255), ground_color=(150, 170, 120), intensity=0.9
+        )
         sc.add_light_directional(
-            "/sun",
-            color=(255, 248, 235),
-            intensity=1.6,
-            wxyz=_look_quat(np.array([-0.4, 0.3, -1.0])),
+            "/sun", color=(255, 248, 235), intensity=0.8, position=(-40.0, -20.0, 60.0)
         )
         self.ground: Any = None
         self.grid: Any = None
@@ -338,7 +340,7 @@ class KiteScene:
         self.tails = sc.add_line_segments(
             "/tails",
             chain_segments(snap, tether.KIND_TAIL),
-            (220, 40, 60),
+            (40, 80, 170),
             thickness=4.0,
             thickness_units="screen",
         )

@@ -190,7 +190,8 @@ class World:
     """One shared sky with one kite, stepped by a background thread.
 
     settings: the initial Settings (validated: an unknown kite raises ValueError here).
-    block_s: s of simulated time per compiled call (a whole number of dt).
+    block_s: s of simulated time per compiled call (rounded to a whole number of dt, see
+        :meth:`block_span`; 8 ms = 125 blocks per simulated second by default).
     on_event: called as ``on_event(kind, message)`` from the physics thread for things every viewer
         should be told about (kind: ``"reset"``, ``"error"``, ``"info"``); keep it quick.
 
@@ -200,7 +201,7 @@ class World:
     def __init__(
         self,
         settings: Settings | None = None,
-        block_s: float = 1.0 / 120.0,
+        block_s: float = 0.008,
         on_event: Callable[[str, str], None] | None = None,
     ) -> None:
         self._settings = settings or Settings()
@@ -356,6 +357,11 @@ class World:
         with self._lock:
             return self._snapshot
 
+    def block_span(self) -> float:
+        """Simulated seconds one block advances: a whole number of dt."""
+        dt = self.settings.dt
+        return max(1, round(self.block_s / dt)) * dt
+
     def hand_home(self) -> np.ndarray:
         """The launch position of the hand (3,) m."""
         return self._launch_hand.copy()
@@ -405,15 +411,16 @@ class World:
                 wall0, sim_done = time.perf_counter(), 0.0
                 continue
             now = time.perf_counter()
+            span = self.block_span()
             owed = (now - wall0) * speed - sim_done
             if owed > max_lag_s:  # fell behind: drop the debt instead of fast-forwarding
-                sim_done += owed - self.block_s
-                owed = self.block_s
-            if owed >= self.block_s:
+                sim_done += owed - span
+                owed = span
+            if owed >= span:
                 self._block()
-                sim_done += self.block_s
+                sim_done += span
             else:
-                self._wake.wait((self.block_s - owed) / max(speed, 1e-3))
+                self._wake.wait((span - owed) / max(speed, 1e-3))
                 self._wake.clear()
             if now - wall0 > 60.0:  # keep the float sums small
                 wall0 += now - wall0

@@ -1,0 +1,110 @@
+"""Every control at its extremes keeps the world finite (or resets it cleanly); connecting and
+disconnecting many browsers leaves nothing behind."""
+
+from __future__ import annotations
+
+import gc
+import math
+
+import numpy as np
+import psutil
+import pytest
+
+from app import probe, world
+from app.server import App
+from app.world import Settings, World
+
+pytestmark = pytest.mark.timeout(240)
+
+SLIDERS = {
+    "wind_speed": world.WIND_SPEED_RANGE,
+    "wind_dir_deg": (-180.0, 180.0),
+    "gust_intensity": world.GUST_RANGE,
+    "line_length": world.LINE_LENGTH_RANGE,
+    "beta_f": world.BETA_F_RANGE,
+    "speed": world.SPEED_RANGE,
+}
+SIM_SECONDS = 10.0
+
+
+def _finite(s: world.Snapshot) -> bool:
+    arrays = (s.kite_pos, s.kite_quat, s.node_pos, s.hand, s.feedback, s.aero_force)
+    return all(np.all(np.isfinite(a)) for a in arrays) and math.isfinite(s.tension)
+
+
+@pytest.mark.parametrize("key", sorted(SLIDERS))
+@pytest.mark.parametrize("end", [0, 1])
+def test_slider_extreme_for_10_simulated_seconds(key: str, end: int) -> None:
+    events: list[tuple[str, str]] = []
+    w = World(Settings(), on_event=lambda k, m: events.append((k, m)))
+    w.configure(**{key: SLIDERS[key][end]})
+    blocks = round(SIM_SECONDS / w.block_span())
+    w.run_blocks(blocks)
+    s = w.snapshot()
+    assert _finite(s)
+    # Either it flew the whole time, or it reset cleanly and told everyone.
+    resets = [m for k, m in events if k == "reset"]
+    assert s.resets == len(resets)
+    assert s.t > 0.0
+    if not resets:
+        assert s.t == pytest.approx(SIM_SECONDS, abs=2 * w.block_span())
+
+
+@pytest.mark.parametrize("hand", [(25.0, 25.0, 10.0), (-30.0, 0.0, -5.0), (0.0, 0.0, 0.2)])
+def test_hand_at_the_edge_of_reach(hand: tuple[float, float, float]) -> None:
+    w = World(Settings(wind_speed=15.0))
+    w.set_hand(hand)
+    w.tug()
+    w.run_blocks(round(5.0 / w.block_span()))
+    s = w.snapshot()
+    assert _finite(s)
+    assert math.hypot(s.hand[0], s.hand[1]) <= world.HAND_REACH + 1e-9
+    assert world.HAND_Z_RANGE[0] <= s.hand[2] <= world.HAND_Z_RANGE[1]
+
+
+def test_divergence_resets_and_notifies() -> None:
+    events: list[tuple[str, str]] = []
+    w = World(Settings(), on_event=lambda k, m: events.append((k, m)))
+    w.run_blocks(2)
+    w.state.kite_vel[0] = np.nan  # what a blow-up would leave
+    w.run_blocks(2)
+    assert [k for k, _ in events] == ["reset"]
+    assert _finite(w.snapshot()) and w.snapshot().resets == 1
+
+
+def test_every_kite_and_tails_toggle_flies() -> None:
+    from physics import shapes
+
+    for name in shapes.preset_names():
+        for tails in (True, False):
+            w = World(Settings(kite=name, tails=tails, wind_speed=8.0))
+            w.run_blocks(round(3.0 / w.block_span()))
+            assert _finite(w.snapshot()), (name, tails)
+
+
+def test_50_connect_disconnect_cycles_leave_no_memory_behind() -> None:
+    a = App(Settings(), port=0).start()
+    try:
+        url = f"ws://127.0.0.1:{a.port}"
+        proc = psutil.Process()
+        for _ in range(5):  # warm up caches, pools and the first allocations
+            probe.watch_sync(url, 0.3, warmup=0.0)
+        gc.collect()
+        rss0 = proc.memory_info().rss
+        for _ in range(50):
+            probe.watch_sync(url, 0.2, warmup=0.0)
+        # Disconnect teardown runs on viser's loop; give it a moment before counting.
+        for _ in range(50):
+            if not a.server.get_clients() and not a.panel._views:
+                break
+            import time
+
+            time.sleep(0.05)
+        gc.collect()
+        growth = proc.memory_info().rss - rss0
+        assert not a.server.get_clients()
+        assert not a.panel._views
+        assert a.classroom.clients() == []
+        assert growth < 10 * 2**20, f"RSS grew {growth / 2**20:.1f} MB"
+    finally:
+        a.stop()
