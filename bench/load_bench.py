@@ -1,0 +1,130 @@
+"""Load of the browser app: server CPU and delivered frame rate with 1, 8 and 30 headless
+websocket clients (app.probe, no browsers) while the server streams the scene at 60 Hz.
+
+The server runs in its own process (``python -m app.server --fps 60``) so its CPU can be measured
+with psutil (percent of ONE core, averaged over the window, including the physics thread, the
+publisher and viser's websocket loop). The clients run in this process on one asyncio loop and
+count /kite pose updates: "delivered fps" is the mean per client. Physics real-time factor is read
+from the server's own read-out afterwards via a probe of its steps: we report simulated seconds per
+wall second as the server measures it (printed to stdout at stop).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import os
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import psutil
+
+from app import probe
+
+ROOT = Path(__file__).resolve().parent.parent
+SERVER = """
+import sys, time
+from app.server import App
+app = App(port=int(sys.argv[1]), fps=60.0).start()
+print("READY", flush=True)
+t0 = time.perf_counter(); sim0 = app.world.snapshot().t
+try:
+    for line in sys.stdin:
+        if line.strip() == "RATE":
+            t1 = time.perf_counter(); sim1 = app.world.snapshot().t
+            print(f"RATE {(sim1 - sim0) / (t1 - t0):.4f}", flush=True)
+            t0, sim0 = t1, sim1
+        elif line.strip() == "STOP":
+            break
+finally:
+    app.stop()
+"""
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+async def _clients(url: str, n: int, seconds: float) -> list[probe.ProbeStats]:
+    return list(await asyncio.gather(*(probe.watch(url, seconds, warmup=2.0) for _ in range(n))))
+
+
+def measure(n_clients: int, seconds: float, proc: subprocess.Popen[str], url: str) -> dict:
+    ps = psutil.Process(proc.pid)
+    assert proc.stdin is not None and proc.stdout is not None
+    proc.stdin.write("RATE\n")
+    proc.stdin.flush()
+    proc.stdout.readline()
+    ps.cpu_percent(None)
+    t0 = time.perf_counter()
+    stats = asyncio.run(_clients(url, n_clients, seconds))
+    cpu = ps.cpu_percent(None)  # over the clients' whole connection, warm-up included
+    wall = time.perf_counter() - t0
+    proc.stdin.write("RATE\n")
+    proc.stdin.flush()
+    rate = float(proc.stdout.readline().split()[1])
+    fps = sum(s.fps for s in stats) / len(stats)
+    bw = sum(s.bytes_per_s for s in stats) / len(stats)
+    return {
+        "clients": n_clients,
+        "server_cpu_percent_of_one_core": round(cpu, 1),
+        "delivered_fps_mean": round(fps, 1),
+        "delivered_fps_min": round(min(s.fps for s in stats), 1),
+        "bytes_per_s_per_client": round(bw),
+        "physics_real_time_factor": round(rate, 3),
+        "wall_s": round(wall, 1),
+    }
+
+
+def run(quick: bool = False) -> dict:
+    seconds = 5.0 if quick else 12.0
+    port = _free_port()
+    env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    proc = subprocess.Popen(
+        [sys.executable, "-c", SERVER, str(port)],
+        cwd=ROOT,
+        env=env,
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.DEVNULL,
+        text=True,
+    )
+    out: dict = {}
+    try:
+        assert proc.stdout is not None
+        while True:  # the viser banner comes first
+            line = proc.stdout.readline()
+            if not line:
+                raise RuntimeError("the app server exited before it was ready")
+            if line.startswith("READY"):
+                break
+        url = f"ws://127.0.0.1:{port}"
+        idle = psutil.Process(proc.pid)
+        idle.cpu_percent(None)
+        time.sleep(2.0)
+        out["load_server_cpu_percent_no_clients"] = round(idle.cpu_percent(None), 1)
+        for n in (1, 8, 30):
+            r = measure(n, seconds, proc, url)
+            for k, v in r.items():
+                if k != "clients":
+                    out[f"load_{n}_clients_{k}"] = v
+    finally:
+        try:
+            if proc.stdin is not None:
+                proc.stdin.write("STOP\n")
+                proc.stdin.flush()
+            proc.wait(10)
+        except Exception:
+            proc.kill()
+            proc.wait(5)
+    return out
+
+
+if __name__ == "__main__":
+    import json
+
+    print(json.dumps(run(quick="--quick" in sys.argv), indent=1))
