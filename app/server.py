@@ -133,16 +133,11 @@ class App:
         if key == self._last_terrain:
             return
         self._last_terrain = key
-        hf = None
-        if s.terrain != "flat":
-            try:
-                from physics import fluid, terrain
-
-                dom = fluid.domain_for_line(key[2], s.grid)
-                hf = terrain.make(s.terrain, dom.extent_xy)
-            except Exception as e:
-                self._on_event("error", f"terrain {s.terrain!r} cannot be drawn: {e}")
-                hf = None
+        try:
+            hf = self.world.heightfield_for(s)
+        except Exception as e:
+            self._on_event("error", f"terrain {s.terrain!r} cannot be drawn: {e}")
+            hf = None
         self.scene.set_terrain(s.terrain, hf)
 
     def _publish(self) -> None:

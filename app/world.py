@@ -245,14 +245,36 @@ class World:
             seed=s.seed,
         )
 
+    @staticmethod
+    def heightfield_for(s: Settings) -> Any:
+        """The ground for settings ``s`` (physics.terrain.Heightfield), None for flat ground.
+
+        The same heightfield the fluid wind is built over (its domain follows the line length and
+        grid), so the drawn ground, the ground contact and the wind agree.
+        """
+        if s.terrain == "flat":
+            return None
+        from physics import fluid, terrain
+
+        dom = fluid.domain_for_line(max(s.line_length, 30.0), s.grid)
+        return terrain.make(s.terrain, dom.extent_xy)
+
     def _build(self, s: Settings, keep_wind: bool = False) -> None:
         kite = self._kite_params(s)
-        params = sim.SimParams(
-            kites=(kite,), line=sim.LineParams(length=s.line_length, segments=100)
-        )
-        sim.check_dt(params, s.dt)
         if not keep_wind:
             self.wind = self._make_wind(s)
+        hf = wind.terrain_of(self.wind)
+        if hf is None:
+            try:
+                hf = self.heightfield_for(s)
+            except Exception as e:  # a terrain that cannot be built falls back to flat ground
+                self._on_event("error", f"terrain {s.terrain!r} unavailable, flying over flat: {e}")
+                hf = None
+        params = sim.SimParams(
+            kites=(kite,), line=sim.LineParams(length=s.line_length, segments=100), terrain=hf
+        )
+        sim.check_dt(params, s.dt)
+        self.heightfield = hf
         self.kite = kite
         self.params = params
         self.state = sim.initial_state(params, s.wind_dir_deg)
@@ -457,6 +479,8 @@ class World:
             self._build(new, keep_wind=True)
             self._resets += 1
         else:
+            if wind_changed or p.wind is not None:
+                self._retarget_ground(new)
             if new.line_length != old.line_length:
                 self._line_target = new.line_length
             self.inputs.beta_f[:] = new.beta_f
@@ -465,6 +489,18 @@ class World:
         if p.tug:
             d = -wind.direction_vector(new.wind_dir_deg)
             self._tug = _Tug(self.state.time, d)
+
+    def _retarget_ground(self, s: Settings) -> None:
+        """Give the physics the ground of the current wind/terrain (the state carries over)."""
+        hf = wind.terrain_of(self.wind)
+        if hf is None:
+            try:
+                hf = self.heightfield_for(s)
+            except Exception:
+                hf = None
+        if hf is not self.heightfield:
+            self.heightfield = hf
+            self.params = dataclasses.replace(self.params, terrain=hf)
 
     @staticmethod
     def _wind_key(s: Settings) -> Settings:

@@ -365,7 +365,8 @@ def initial_state(grid: Grid, t: float = 0.0) -> FluidState:
 # Kernels
 
 # fastmath: the kernels have no NaN/inf to preserve and reassociation only moves round-off.
-_JIT = {"cache": True, "fastmath": True, "error_model": "numpy"}
+# nogil: the app's GUI and network threads keep running while the fluid steps.
+_JIT = {"cache": True, "fastmath": True, "error_model": "numpy", "nogil": True}
 
 
 @nb.njit(inline="always", **_JIT)

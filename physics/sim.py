@@ -682,7 +682,7 @@ def _kite_loads(
     moment[2] = mb[2]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)  # the GUI and network threads run while it steps
 def _advance(
     n_steps,
     dt,
