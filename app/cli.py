@@ -252,9 +252,7 @@ def make_wind(args: argparse.Namespace, line_length: float = 30.0) -> Any:
 
 
 def cmd_fly(args: argparse.Namespace) -> int:
-    from physics import flight, shapes, sim
-
-    from physics import wind
+    from physics import flight, shapes, sim, wind
 
     kite = shapes.load(args.kite)
     wind_model = make_wind(args, args.line_length)

@@ -8,8 +8,11 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLES = sorted((ROOT / "examples").glob("[0-9][0-9]_*.py"))
-FAST_ARGS = {"00_headless_flight.py": ["--seconds", "3"], "02_tug_and_reel.py": ["--seconds", "6"],
-             "01_serve.py": ["--seconds-limit", "3", "--port", "0"]}
+FAST_ARGS = {
+    "00_headless_flight.py": ["--seconds", "3"],
+    "02_tug_and_reel.py": ["--seconds", "6"],
+    "01_serve.py": ["--seconds-limit", "3", "--port", "0"],
+}
 
 
 def test_examples_exist_and_say_what_they_show():
@@ -23,7 +26,10 @@ def test_examples_exist_and_say_what_they_show():
 def test_example_runs(example):
     args = FAST_ARGS.get(example.name, [])
     out = subprocess.run(
-        [sys.executable, str(example), *args], cwd=ROOT, capture_output=True, text=True,
+        [sys.executable, str(example), *args],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
         timeout=180,
     )
     assert out.returncode == 0, out.stderr[-2000:]
