@@ -758,7 +758,14 @@ def project(params: FluidParams, grid: Grid, state: FluidState, solver: str | No
         # last (warm) solve needed, so a steady flow pays for one or two checks, not many.
         n = max(params.check_every, state.iterations - params.check_every)
         done, res = 0, math.inf
-        while done < params.max_iter:
+        if state.cfl < 0.1 and state.iterations <= params.check_every:
+            # A small step (CFL < 0.1: the fluid stepped at the kite's rate) after a quick solve:
+            # the warm start may already be within tolerance, and one residual costs a fifth of
+            # a batch. (At larger CFL the check rarely pays and skipping costs later sweeps.)
+            res = _residual(state.p, b, grid.ax, grid.ay, grid.az, grid.idiag)
+            if res <= target:
+                n = 0
+        while n > 0 and done < params.max_iter:
             n = min(n, params.max_iter - done)
             _sor(state.p, b, grid.ax, grid.ay, grid.az, grid.idiag, omega, n)
             done += n

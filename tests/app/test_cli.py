@@ -111,3 +111,58 @@ def test_help_for_every_subcommand():
     for sub in ("fly", "aero", "wind", "bench", "serve"):
         r = run(sub, "--help", timeout=60)
         assert r.returncode == 0 and "usage" in r.stdout
+
+
+def test_fly_over_the_fluid_wind_and_terrain():
+    r = run(
+        "fly",
+        "--wind-model",
+        "fluid",
+        "--terrain",
+        "slope",
+        "--grid",
+        "16",
+        "--seconds",
+        "5",
+        "--json",
+    )
+    assert r.returncode == 0, r.stderr
+    s = json.loads(r.stdout)
+    assert s["wind_model"] == "fluid" and s["altitude_m_final"] > 10
+
+
+def test_wind_summary_json():
+    r = run("wind", "--terrain", "slope", "--grid", "16", "--json")
+    assert r.returncode == 0, r.stderr
+    s = json.loads(r.stdout)
+    assert s["w_max_m_s"] > 0.1  # the slope turns the flow upward
+    assert s["max_divergence_rel"] < 1e-2
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["fly", "--wind-model", "fluid", "--terrain", "volcano", "--seconds", "1"], "volcano"),
+        (
+            ["fly", "--wind-model", "fluid", "--terrain", "missing.png", "--seconds", "1"],
+            "missing.png",
+        ),
+        (["fly", "--gust-intensity", "-0.5"], "gust intensity must be >= 0"),
+    ],
+)
+def test_bad_wind_input_is_named(args, message, capsys):
+    try:
+        code = cli.main(args)
+    except SystemExit as e:
+        code = e.code
+    assert code not in (0, None)
+    assert message in capsys.readouterr().err
+
+
+def test_gusty_flight_is_reproducible_with_a_seed():
+    a = run("fly", "--gust-intensity", "0.15", "--seed", "3", "--seconds", "4", "--json")
+    b = run("fly", "--gust-intensity", "0.15", "--seed", "3", "--seconds", "4", "--json")
+    c = run("fly", "--gust-intensity", "0.15", "--seed", "4", "--seconds", "4", "--json")
+    sa, sb, sc = (json.loads(x.stdout) for x in (a, b, c))
+    assert sa["altitude_m_final"] == sb["altitude_m_final"]
+    assert sa["altitude_m_final"] != sc["altitude_m_final"]

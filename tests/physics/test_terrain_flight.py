@@ -1,0 +1,51 @@
+"""The paper's Fig. 12 result: over a slope the kite flies less steadily than over flat ground.
+
+Both flights: the rectangular preset on a 30 m line in the same 5 m/s log-law inflow over a 16³
+fluid grid (MacCormack advection: the plain semi-Lagrangian step diffuses the slope's small
+time-dependent eddies away, leaving a steady field in which the kite hangs still), 60 s, the
+steadiness figures over the last third.
+"""
+
+import pytest
+
+from physics import flight, fluid, shapes, sim, wind
+
+FIGURES = ("elevation_deg_std", "roll_deg_rms", "pitch_deg_rms")
+
+
+def _fly(terrain: str) -> dict:
+    fw = fluid.make_wind(
+        terrain,
+        grid=16,
+        speed=5.0,
+        line_length=30.0,
+        params=fluid.FluidParams(advection="maccormack"),
+    )
+    p = sim.SimParams(kites=(shapes.load("rectangular"),), terrain=wind.terrain_of(fw))
+    return flight.fly(p, fw, flight.FlightPlan(seconds=60.0)).summary
+
+
+@pytest.fixture(scope="module")
+def flat():
+    return _fly("flat")
+
+
+def test_level_flow_over_flat_ground_is_steady(flat):
+    # Uniform-in-x inflow over flat ground is a steady field: the kite hangs still to round-off.
+    assert not flat["crashed"]
+    assert sum(flat[k] for k in FIGURES) < 1e-3
+
+
+@pytest.mark.parametrize(("terrain", "margin_deg"), [("slope", 0.05), ("hill", 1.0)])
+def test_terrain_makes_the_kite_fly_less_steadily(flat, terrain, margin_deg):
+    rough = _fly(terrain)
+    assert not rough["crashed"]
+    # Measured (this grid, this seed-free run): slope ≈ 0.08° elevation std and 0.07° roll and
+    # pitch RMS, hill (the kite sits in its wake) ≈ 9° and 0.5°/9°; flat < 1e-3°. The margins sit
+    # well below those and far above flat's round-off, so only a steady field would fail them.
+    total = sum(rough[k] for k in FIGURES)
+    assert total > margin_deg
+    assert total > 50 * sum(flat[k] for k in FIGURES)
+    # The slope's upward flow also lifts the kite: a higher mean elevation than over flat ground.
+    if terrain == "slope":
+        assert rough["elevation_deg_mean"] > flat["elevation_deg_mean"] + 1.0
