@@ -59,10 +59,15 @@ def measure(n_clients: int, seconds: float, proc: subprocess.Popen[str], url: st
     proc.stdin.write("RATE\n")
     proc.stdin.flush()
     proc.stdout.readline()
+    me = psutil.Process()
     ps.cpu_percent(None)
+    me.cpu_percent(None)
     t0 = time.perf_counter()
     stats = asyncio.run(_clients(url, n_clients, seconds))
     cpu = ps.cpu_percent(None)  # over the clients' whole connection, warm-up included
+    # The clients decode every frame in one Python process on the same 2-core machine; when this
+    # nears 100 % the delivered frame rate measures the clients, not the server.
+    client_cpu = me.cpu_percent(None)
     wall = time.perf_counter() - t0
     proc.stdin.write("RATE\n")
     proc.stdin.flush()
@@ -72,6 +77,7 @@ def measure(n_clients: int, seconds: float, proc: subprocess.Popen[str], url: st
     return {
         "clients": n_clients,
         "server_cpu_percent_of_one_core": round(cpu, 1),
+        "client_process_cpu_percent": round(client_cpu, 1),
         "delivered_fps_mean": round(fps, 1),
         "delivered_fps_min": round(min(s.fps for s in stats), 1),
         "bytes_per_s_per_client": round(bw),

@@ -408,14 +408,12 @@ def from_dict(doc: dict[str, Any], name: str = "custom") -> KiteParams:
 def _union_outline(rects: np.ndarray) -> np.ndarray:
     """Boundary polygon (P, 2) of a union of rectangles whose columns are single intervals."""
     cols = decompose(rects, 0)
-    top = [(c[0], c[3]) for c in cols] + [(cols[-1][2], cols[-1][3])]
     upper = []
     for c in cols:
         upper += [(c[0], c[3]), (c[2], c[3])]
     lower = []
     for c in cols[::-1]:
         lower += [(c[2], c[1]), (c[0], c[1])]
-    del top
     return np.array(upper + lower)
 
 

@@ -161,7 +161,6 @@ class Packed:
 
 def _pack(p: SimParams) -> Packed:
     kites = p.kites
-    k_n = len(kites)
     s_rect, s_plane, s_kite = [], [], []
     for i, k in enumerate(kites):
         for s in k.pitch_strips:
@@ -210,10 +209,10 @@ def _pack(p: SimParams) -> Packed:
             else p.line.axial_damping / p.line.axial_stiffness,
         ]
     )
-    # Explicit stability: the fastest free mode is a tail's end mass on its last segment under the
-    # tail's drag; the string itself is held by the projection. The rotational pitch mode of the
-    # lightest kite against its bridle bounds dt too; 5 ms is where the flight tests stay bounded.
-    dt_max = 5e-3
+    # Stability bound, measured: in a 15 m/s wind (the GUI's maximum) dt = 5 ms already makes
+    # every preset wobble by 1–2.4° of elevation from the explicit kite and tail integration alone,
+    # while 2 ms flies as steadily as 1 ms (elevation std < 0.003°). The line itself is implicit.
+    dt_max = 2e-3
     if p.terrain is None:
         ground_h = np.zeros((2, 2))
         ground_meta = np.array([-1.0, -1.0, 2.0, 2.0])
@@ -245,7 +244,6 @@ def _pack(p: SimParams) -> Packed:
         max_segments=int(max(c_count)) - 1,
         dt_max=dt_max,
     )
-    del k_n
 
 
 @dataclass
@@ -471,7 +469,8 @@ def check_dt(params: SimParams, dt: float) -> None:
     if dt > bound:
         raise ValueError(
             f"dt = {dt:g} s is beyond the stability bound of {bound:g} s for this kite and line "
-            "(explicit integration of the tails and the kite's pitch mode); use a smaller dt"
+            "(measured: beyond it the kite and tails wobble numerically in strong wind); "
+            "use a smaller dt"
         )
 
 

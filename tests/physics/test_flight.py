@@ -168,7 +168,7 @@ def test_reeling_changes_the_line_length():
 
 def test_too_large_dt_is_refused_with_the_bound():
     p = _params()
-    with pytest.raises(ValueError, match=r"stability bound of 0\.005 s"):
+    with pytest.raises(ValueError, match=r"stability bound of 0\.002 s"):
         sim.check_dt(p, 0.02)
     with pytest.raises(ValueError, match="positive"):
         sim.check_dt(p, -1e-3)
