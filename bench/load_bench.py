@@ -4,7 +4,8 @@ websocket clients (app.probe, no browsers) while the server streams the scene at
 The server runs in its own process (``python -m app.server --fps 60``) so its CPU can be measured
 with psutil (percent of ONE core, averaged over the window, including the physics thread, the
 publisher and viser's websocket loop). The clients run in this process on one asyncio loop and
-count /kite pose updates: "delivered fps" is the mean per client. Physics real-time factor is read
+count /kite pose updates: "delivered fps" is the mean per client (gusty wind keeps the kite moving,
+since viser does not re-send an unchanged pose). Physics real-time factor is read
 from the server's own read-out afterwards via a probe of its steps: we report simulated seconds per
 wall second as the server measures it (printed to stdout at stop).
 """
@@ -27,7 +28,10 @@ ROOT = Path(__file__).resolve().parent.parent
 SERVER = """
 import sys, time
 from app.server import App
-app = App(port=int(sys.argv[1]), fps=60.0).start()
+from app.world import Settings
+# Gusty wind keeps the kite moving: viser skips a pose that is allclose to the last one, so a kite
+# hanging still in steady wind would send (and this benchmark would count) almost no frames.
+app = App(Settings(gust_intensity=0.15), port=int(sys.argv[1]), fps=60.0).start()
 print("READY", flush=True)
 t0 = time.perf_counter(); sim0 = app.world.snapshot().t
 try:
