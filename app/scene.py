@@ -306,6 +306,7 @@ class KiteScene:
         self._lock = threading.RLock()
         self.kite = snap.kite
         self.design = design or design_names()[0]
+        self._last_scale: tuple[float, float, float] | None = None  # last bow scale sent
         self._rgb = load_painting(self.design)
         self.glb_bytes = 0
         self.show_forces = False
@@ -368,6 +369,7 @@ class KiteScene:
         glb = sail_glb(self.kite, rgba)
         self.glb_bytes = len(glb)
         self.sail = sc.add_glb("/kite/sail", glb, scale=(1.0, 1.0, MIN_BOW_SCALE))
+        self._last_scale = None  # a new sail starts unbowed: send the next bow
         pitch, roll = strip_outlines(self.kite)
         # Scene children do not inherit the sail node's scale: the strips get it themselves.
         self.strips = [
@@ -489,7 +491,16 @@ class KiteScene:
             self.frame.position = tuple(float(v) for v in snap.kite_pos)
             self.frame.wxyz = tuple(float(v) for v in snap.kite_quat)
             scale = (sx, 1.0, max(sz, MIN_BOW_SCALE))
-            self.sail.scale = scale
+            # The bow moves slowly; re-send it only when it changed visibly (0.5 mm of bow or 0.1 %
+            # of span), which saves one message per frame per browser most of the time.
+            last = self._last_scale
+            if (
+                last is None
+                or abs(scale[0] - last[0]) > 1e-3
+                or abs(scale[2] - last[2]) > 5e-4
+            ):
+                self.sail.scale = scale
+                self._last_scale = scale
             if self.show_strips:
                 for h in self.strips:
                     h.scale = scale
