@@ -494,11 +494,7 @@ class KiteScene:
             # The bow moves slowly; re-send it only when it changed visibly (0.5 mm of bow or 0.1 %
             # of span), which saves one message per frame per browser most of the time.
             last = self._last_scale
-            if (
-                last is None
-                or abs(scale[0] - last[0]) > 1e-3
-                or abs(scale[2] - last[2]) > 5e-4
-            ):
+            if last is None or abs(scale[0] - last[0]) > 1e-3 or abs(scale[2] - last[2]) > 5e-4:
                 self.sail.scale = scale
                 self._last_scale = scale
             if self.show_strips:
