@@ -261,6 +261,7 @@ def cmd_fly(args: argparse.Namespace) -> int:
         line=sim.LineParams(length=args.line_length),
         aero_model=args.aero_model,
         terrain=wind.terrain_of(wind_model),
+        terrain_heading_deg=wind.terrain_heading_of(wind_model),
     )
     sim.check_dt(params, args.dt)
     plan = flight.FlightPlan(

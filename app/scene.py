@@ -405,8 +405,9 @@ class KiteScene:
             self.kite = kite
             self._build_sail()
 
-    def set_terrain(self, name: str, heightfield: Any) -> None:
-        """Draw ``heightfield`` (physics.terrain.Heightfield) or, if None, a flat field."""
+    def set_terrain(self, name: str, heightfield: Any, heading_deg: float = 0.0) -> None:
+        """Draw ``heightfield`` (physics.terrain.Heightfield) or, if None, a flat field; the map's
+        own +x axis points ``heading_deg`` from world +X toward +Y (the wind direction)."""
         sc = self.server.scene
         with self._lock:
             if heightfield is None:
@@ -416,6 +417,8 @@ class KiteScene:
                 from physics import terrain
 
                 v, f = terrain.mesh(heightfield)
+                c, s = math.cos(math.radians(heading_deg)), math.sin(math.radians(heading_deg))
+                v = np.column_stack([c * v[:, 0] - s * v[:, 1], s * v[:, 0] + c * v[:, 1], v[:, 2]])
             self.ground = sc.add_mesh_simple(
                 "/ground",
                 v.astype(np.float32),

@@ -129,7 +129,7 @@ class App:
 
     def _terrain(self) -> None:
         s = self.world.settings
-        key = (s.terrain, s.grid, max(s.line_length, 30.0))
+        key = (s.terrain, s.grid, max(s.line_length, 30.0), s.wind_dir_deg)
         if key == self._last_terrain:
             return
         self._last_terrain = key
@@ -138,7 +138,7 @@ class App:
         except Exception as e:
             self._on_event("error", f"terrain {s.terrain!r} cannot be drawn: {e}")
             hf = None
-        self.scene.set_terrain(s.terrain, hf)
+        self.scene.set_terrain(s.terrain, hf, s.wind_dir_deg)
 
     def _publish(self) -> None:
         period = 1.0 / self.fps

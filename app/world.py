@@ -263,15 +263,12 @@ class World:
         kite = self._kite_params(s)
         if not keep_wind:
             self.wind = self._make_wind(s)
-        hf = wind.terrain_of(self.wind)
-        if hf is None:
-            try:
-                hf = self.heightfield_for(s)
-            except Exception as e:  # a terrain that cannot be built falls back to flat ground
-                self._on_event("error", f"terrain {s.terrain!r} unavailable, flying over flat: {e}")
-                hf = None
+        hf, heading = self._ground(s)
         params = sim.SimParams(
-            kites=(kite,), line=sim.LineParams(length=s.line_length, segments=100), terrain=hf
+            kites=(kite,),
+            line=sim.LineParams(length=s.line_length, segments=100),
+            terrain=hf,
+            terrain_heading_deg=heading,
         )
         sim.check_dt(params, s.dt)
         self.heightfield = hf
@@ -479,7 +476,7 @@ class World:
             self._build(new, keep_wind=True)
             self._resets += 1
         else:
-            if wind_changed or p.wind is not None:
+            if wind_changed or p.wind is not None or new.wind_dir_deg != old.wind_dir_deg:
                 self._retarget_ground(new)
             if new.line_length != old.line_length:
                 self._line_target = new.line_length
@@ -490,17 +487,24 @@ class World:
             d = -wind.direction_vector(new.wind_dir_deg)
             self._tug = _Tug(self.state.time, d)
 
+    def _ground(self, s: Settings) -> tuple[Any, float]:
+        """The heightfield under the current wind (the fluid's own, or built for ``s``) and its
+        heading (deg): the field is laid out along the wind direction."""
+        hf = wind.terrain_of(self.wind)
+        if hf is not None:
+            return hf, wind.terrain_heading_of(self.wind)
+        try:
+            return self.heightfield_for(s), s.wind_dir_deg
+        except Exception as e:  # a terrain that cannot be built falls back to flat ground
+            self._on_event("error", f"terrain {s.terrain!r} unavailable, flying over flat: {e}")
+            return None, 0.0
+
     def _retarget_ground(self, s: Settings) -> None:
         """Give the physics the ground of the current wind/terrain (the state carries over)."""
-        hf = wind.terrain_of(self.wind)
-        if hf is None:
-            try:
-                hf = self.heightfield_for(s)
-            except Exception:
-                hf = None
-        if hf is not self.heightfield:
+        hf, heading = self._ground(s)
+        if hf is not self.heightfield or heading != self.params.terrain_heading_deg:
             self.heightfield = hf
-            self.params = dataclasses.replace(self.params, terrain=hf)
+            self.params = dataclasses.replace(self.params, terrain=hf, terrain_heading_deg=heading)
 
     @staticmethod
     def _wind_key(s: Settings) -> Settings:

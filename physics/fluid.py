@@ -850,6 +850,9 @@ class FluidWind:
     params, domain, heightfield: the set-up. t0: s, the start time.
     line_length_m: if given, checked to fit (see :func:`check_line_fits`) with the hand at
         (0, 0, ``heightfield.hand_height``).
+    direction_deg: the wind direction (deg from +X toward +Y): the grid, its terrain and its flow
+        are laid out in their own frame, +x downwind, turned by this angle about the world z axis
+        through the origin; :attr:`heading_deg` tells the simulation and the renderer.
     """
 
     def __init__(
@@ -859,7 +862,9 @@ class FluidWind:
         heightfield: terrain_mod.Heightfield,
         t0: float = 0.0,
         line_length_m: float | None = None,
+        direction_deg: float = 0.0,
     ) -> None:
+        self.heading_deg = float(direction_deg)
         if line_length_m is not None:
             check_line_fits(domain, line_length_m, (0.0, 0.0, heightfield.hand_height))
         self.params = params
@@ -868,9 +873,6 @@ class FluidWind:
         # A first projection converged harder than a play step, so the warm start starts sane.
         project(replace(params, max_iter=max(params.max_iter, 400)), self.grid, self.state)
         self.state.p[...] = 0.0  # that p undid the initial guess, not a time step's divergence
-        self._base = wind.make_field(
-            wind.PROFILE_GRID, params.speed, 0.0, params.z_ref, params.z0
-        ).base
         self._g0 = node_velocities(self.grid, self.state)
         self._g1 = self._g0.copy()
         self._meta = grid_meta(self.grid, t0, t0)
@@ -920,7 +922,7 @@ class FluidWind:
         return wind.make_field(
             wind.PROFILE_GRID,
             self.params.speed,
-            0.0,
+            self.heading_deg,
             self.params.z_ref,
             self.params.z0,
             grid0=self._g0,
@@ -948,21 +950,20 @@ def make_wind(
     """A spun-up :class:`FluidWind` over a named terrain or PNG for a line of ``line_length`` m.
 
     grid: cells per axis (8..128). speed: m/s at ``z_ref`` m (log-law inflow, roughness ``z0`` m).
-    direction_deg: must be 0: the grid's inflow face is x_min, so the fluid wind blows toward +X
-        (turn the terrain, not the wind). params: other fluid settings (speed, z0, z_ref are taken
+    direction_deg: the direction the wind blows toward (deg from +X toward +Y). The grid and its
+        terrain lie in their own frame, +x downwind, turned by this angle about the world z axis
+        through the flyer's launch point: the field is laid out along the wind.
+    params: other fluid settings (speed, z0, z_ref are taken
         from the arguments). spin_up_s: s of spin-up; None = two flow-through times of the domain.
     terrain_params: shape parameters for :func:`physics.terrain.make` (m).
     """
-    if direction_deg != 0.0:
-        raise ValueError(
-            f"the fluid wind blows toward +X (inflow on the x_min face); got direction "
-            f"{direction_deg} deg: rotate the terrain instead"
-        )
+    if not math.isfinite(direction_deg):
+        raise ValueError(f"wind direction must be finite, got {direction_deg} deg")
     base = FluidParams() if params is None else params
     p = replace(base, speed=speed, z0=z0, z_ref=z_ref)
     domain = domain_for_line(line_length, grid)
     hf = terrain_mod.make(terrain_name, domain.extent_xy, **terrain_params)
-    fw = FluidWind(p, domain, hf, line_length_m=line_length)
+    fw = FluidWind(p, domain, hf, line_length_m=line_length, direction_deg=direction_deg)
     if spin_up_s is None:
         spin_up_s = 2.0 * domain.size[0] / max(speed, 0.5)
     fw.spin_up(spin_up_s)

@@ -98,6 +98,8 @@ class SimParams:
         (a crude stand-in for grass; non-physical knob).
     terrain: the ground (physics.terrain.Heightfield); None is flat ground at z = 0. It should
         be the same heightfield the wind flows over (``FluidWind.grid.terrain``).
+    terrain_heading_deg: direction (deg from +X toward +Y) the terrain's own +x axis points in
+        the world, about the z axis through the origin (a fluid wind's ``heading_deg``).
     """
 
     kites: tuple[KiteParams, ...]
@@ -111,6 +113,7 @@ class SimParams:
     hand_spacing: float = 10.0
     ground_friction: float = 0.05
     terrain: Any = None
+    terrain_heading_deg: float = 0.0
 
     def __post_init__(self) -> None:
         if not self.kites:
@@ -153,7 +156,7 @@ class Packed:
     n_cd: np.ndarray  # (M,)
     consts: np.ndarray  # (12,) see _pack
     ground_h: np.ndarray  # (gx, gy) m ground heights
-    ground_meta: np.ndarray  # (4,) x0, y0, dx, dy m
+    ground_meta: np.ndarray  # (6,) x0, y0, dx, dy m, cos and sin of the terrain's heading
     n_nodes: int
     max_segments: int
     dt_max: float
@@ -213,13 +216,16 @@ def _pack(p: SimParams) -> Packed:
     # every preset wobble by 1–2.4° of elevation from the explicit kite and tail integration alone,
     # while 2 ms flies as steadily as 1 ms (elevation std < 0.003°). The line itself is implicit.
     dt_max = 2e-3
+    heading = math.radians(p.terrain_heading_deg)
     if p.terrain is None:
         ground_h = np.zeros((2, 2))
-        ground_meta = np.array([-1.0, -1.0, 2.0, 2.0])
+        ground_meta = np.array([-1.0, -1.0, 2.0, 2.0, 1.0, 0.0])
     else:
         ground_h = np.ascontiguousarray(p.terrain.heights, dtype=float)
         dx, dy = p.terrain.spacing
-        ground_meta = np.array([p.terrain.extent[0], p.terrain.extent[2], dx, dy])
+        ground_meta = np.array(
+            [p.terrain.extent[0], p.terrain.extent[2], dx, dy, math.cos(heading), math.sin(heading)]
+        )
     return Packed(
         k_mass=np.array([k.mass for k in kites]),
         k_inertia=np.array([k.inertia for k in kites]),
@@ -416,10 +422,13 @@ def ground_height(params: SimParams, x: float, y: float) -> float:
 
 @nb.njit(cache=True)
 def _ground(h, meta, x, y):
-    """Bilinear ground height (m) at (x, y) m; the ground continues level past the map's edge."""
+    """Bilinear ground height (m) at world (x, y) m; the ground continues level past the map's
+    edge. The map lies in its own frame, turned by its heading about the world z axis."""
     nx, ny = h.shape
-    fx = min(max((x - meta[0]) / meta[2], 0.0), nx - 1.0)
-    fy = min(max((y - meta[1]) / meta[3], 0.0), ny - 1.0)
+    xl = meta[4] * x + meta[5] * y
+    yl = -meta[5] * x + meta[4] * y
+    fx = min(max((xl - meta[0]) / meta[2], 0.0), nx - 1.0)
+    fy = min(max((yl - meta[1]) / meta[3], 0.0), ny - 1.0)
     i = min(int(fx), nx - 2)
     j = min(int(fy), ny - 2)
     tx = fx - i

@@ -12,7 +12,9 @@ Profiles understood by :func:`sample_into` (``WindField.profile``):
   the ground (z measured from ``ground_z``), zero at and below ``z0``.
 - ``PROFILE_GRID`` (2): trilinear sampling of node-centred velocities on a regular grid, blended
   linearly in time between two snapshots (``grid0`` at ``t0`` and ``grid1`` at ``t1``) so that a
-  fluid stepped at its own rate still gives a smooth wind between its steps.
+  fluid stepped at its own rate still gives a smooth wind between its steps. The grid lies in its
+  own frame, whose +x axis is the wind direction (``base`` direction), turned about the world z
+  axis through the origin.
 
 On top of any profile, a frozen-turbulence gust series (Taylor's hypothesis) may be added: a
 fluctuation series ``gust`` (M, 3) m/s laid out along the mean wind direction with spacing ``ds``
@@ -188,6 +190,11 @@ def sample_point(
     out[1] = 0.0
     out[2] = 0.0
     if profile == PROFILE_GRID:
+        # The grid lies in its own frame, +x downwind: turn the point into it (about the world z
+        # axis through the origin, the flyer's launch point) and the velocity back out.
+        c, s = base[B_DX], base[B_DY]
+        gx = c * px + s * py
+        gy = -s * px + c * py
         t0 = grid_meta[G_T0]
         t1 = grid_meta[G_T1]
         w1 = 0.0
@@ -195,14 +202,17 @@ def sample_point(
             w1 = min(max((t - t0) / (t1 - t0), 0.0), 1.0)
         if w1 < 1.0:
             tmp = np.zeros(3)
-            _trilinear(grid0, grid_meta, px, py, pz, tmp)
-            for c in range(3):
-                out[c] += (1.0 - w1) * tmp[c]
+            _trilinear(grid0, grid_meta, gx, gy, pz, tmp)
+            for k in range(3):
+                out[k] += (1.0 - w1) * tmp[k]
         if w1 > 0.0:
             tmp = np.zeros(3)
-            _trilinear(grid1, grid_meta, px, py, pz, tmp)
-            for c in range(3):
-                out[c] += w1 * tmp[c]
+            _trilinear(grid1, grid_meta, gx, gy, pz, tmp)
+            for k in range(3):
+                out[k] += w1 * tmp[k]
+        ux = c * out[0] - s * out[1]
+        out[1] = s * out[0] + c * out[1]
+        out[0] = ux
     else:
         s = base[B_SPEED]
         if profile == PROFILE_LOG:
@@ -371,3 +381,10 @@ def terrain_of(model: Wind) -> object | None:
     inner = getattr(model, "base_wind", model)
     grid = getattr(inner, "grid", None)
     return getattr(grid, "terrain", None)
+
+
+def terrain_heading_of(model: Wind) -> float:
+    """Direction (deg from +X toward +Y) of the terrain's +x axis for a fluid wind (its wind
+    direction; the fluid lays its grid out along the wind), 0 for any other wind."""
+    inner = getattr(model, "base_wind", model)
+    return float(getattr(inner, "heading_deg", 0.0))

@@ -49,3 +49,28 @@ def test_terrain_makes_the_kite_fly_less_steadily(flat, terrain, margin_deg):
     # The slope's upward flow also lifts the kite: a higher mean elevation than over flat ground.
     if terrain == "slope":
         assert rough["elevation_deg_mean"] > flat["elevation_deg_mean"] + 1.0
+
+
+def test_the_field_is_laid_out_along_the_wind():
+    # The same slope with the wind toward 90°: wind and ground are the 0° case turned about z.
+    import math
+
+    import numpy as np
+
+    w0 = fluid.make_wind("slope", grid=16, speed=5.0, line_length=30.0, spin_up_s=5.0)
+    w90 = fluid.make_wind(
+        "slope", grid=16, speed=5.0, line_length=30.0, spin_up_s=5.0, direction_deg=90.0
+    )
+    pts = np.array([[15.0, 0.0, 8.0], [20.0, 3.0, 12.0], [5.0, -2.0, 3.0]])
+    rot = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    np.testing.assert_allclose(w90.sample(pts @ rot.T, 0.0), w0.sample(pts, 0.0) @ rot.T, atol=1e-9)
+    assert wind.terrain_heading_of(w90) == 90.0
+    p = sim.SimParams(
+        kites=(shapes.load("rectangular"),), terrain=wind.terrain_of(w90), terrain_heading_deg=90.0
+    )
+    hf = wind.terrain_of(w90)
+    for x in (5.0, 15.0, 22.0):
+        # Downwind is +Y now: the ground at world (0, x) is the map's height at (x, 0).
+        expected = float(hf.height_at(np.array([x]), np.array([0.0]))[0])
+        assert sim.ground_height(p, 0.0, x) == pytest.approx(expected, abs=1e-12)
+    assert math.isfinite(sim.ground_height(p, -50.0, 300.0))  # level beyond the map's edge

@@ -59,3 +59,20 @@ def test_bad_wind_parameters_are_named():
         wind.AnalyticWind(profile="log", z0=0)
     with pytest.raises(ValueError, match="unknown wind model"):
         wind.make("storm")
+
+
+def test_grid_field_turns_with_the_wind_direction():
+    # A grid in its own frame (+x downwind) sampled with the wind toward 90°: the world field is
+    # the grid's field turned by 90° about z (points and velocities alike).
+    rng = np.random.default_rng(4)
+    g = rng.normal(size=(4, 5, 3, 3))
+    meta = np.array([-3.0, -4.0, 0.0, 2.0, 2.0, 1.0, 0.0, 1.0])
+    f0 = wind.make_field(wind.PROFILE_GRID, 5.0, 0.0, grid0=g, grid_meta=meta)
+    f90 = wind.make_field(wind.PROFILE_GRID, 5.0, 90.0, grid0=g, grid_meta=meta)
+    local = rng.uniform([-3, -4, 0], [3, 4, 2], (30, 3))
+    rot = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    np.testing.assert_allclose(
+        wind.sample_field(f90, local @ rot.T, 0.0),
+        wind.sample_field(f0, local, 0.0) @ rot.T,
+        atol=1e-12,
+    )
