@@ -154,3 +154,72 @@ def euler_angles(q: np.ndarray, wind_dir_deg: float = 0.0) -> tuple[float, float
     rel = (rw @ UPRIGHT).T @ quat_to_matrix(np.asarray(q, float))
     pitch, roll, yaw = Rotation.from_matrix(rel).as_euler("XYZ", degrees=True)
     return float(-pitch), float(roll), float(yaw)
+
+
+@nb.njit(cache=True)
+def integrate(ki, force, moment, mass, inertia, inv_inertia, pos, vel, quat, omega, dt):
+    """Translate and rotate kite ``ki`` by one step (semi-implicit Euler), in place.
+
+    force: (3,) N world; moment: (3,) N m body, about the CG. mass: (K,) kg; inertia,
+    inv_inertia: (K, 3, 3) body. pos, vel: (K, 3) m, m/s; quat: (K, 4); omega: (K, 3) rad/s body.
+    Euler's equations with the gyroscopic term: I ω̇ = M − ω × I ω.
+    """
+    inv_mass = 1.0 / mass[ki]
+    for a in range(3):
+        vel[ki, a] += force[a] * inv_mass * dt
+        pos[ki, a] += vel[ki, a] * dt
+    w = omega[ki]
+    ii = inertia[ki]
+    iw0 = ii[0, 0] * w[0] + ii[0, 1] * w[1] + ii[0, 2] * w[2]
+    iw1 = ii[1, 0] * w[0] + ii[1, 1] * w[1] + ii[1, 2] * w[2]
+    iw2 = ii[2, 0] * w[0] + ii[2, 1] * w[1] + ii[2, 2] * w[2]
+    m0 = moment[0] - (w[1] * iw2 - w[2] * iw1)
+    m1 = moment[1] - (w[2] * iw0 - w[0] * iw2)
+    m2 = moment[2] - (w[0] * iw1 - w[1] * iw0)
+    inv_i = inv_inertia[ki]
+    for a in range(3):
+        w[a] += dt * (inv_i[a, 0] * m0 + inv_i[a, 1] * m1 + inv_i[a, 2] * m2)
+    integrate_rotation(quat[ki], w[0], w[1], w[2], dt)
+
+
+@nb.njit(cache=True)
+def inverse_mass_at(q, r, d0, d1, d2, mass, inv_inertia):
+    """Effective inverse mass (1/kg) of the body point ``r`` (3,) m body for a push along the
+    world unit vector d: 1/m + (r × d_b)ᵀ I⁻¹ (r × d_b), d_b the direction in the body frame."""
+    db = np.empty(3)
+    rotate_inv(q, d0, d1, d2, db)
+    cx = r[1] * db[2] - r[2] * db[1]
+    cy = r[2] * db[0] - r[0] * db[2]
+    cz = r[0] * db[1] - r[1] * db[0]
+    ia = inv_inertia
+    w = 1.0 / mass
+    w += cx * (ia[0, 0] * cx + ia[0, 1] * cy + ia[0, 2] * cz)
+    w += cy * (ia[1, 0] * cx + ia[1, 1] * cy + ia[1, 2] * cz)
+    w += cz * (ia[2, 0] * cx + ia[2, 1] * cy + ia[2, 2] * cz)
+    return w
+
+
+@nb.njit(cache=True)
+def apply_impulse(ki, jx, jy, jz, r, mass, inv_inertia, pos, vel, quat, omega, dt):
+    """An impulse J (N s, world) at the body point ``r`` (3,) m of kite ``ki``, as a velocity
+    change and the position and attitude change it makes over dt (the shortening's reaction)."""
+    inv_mass = 1.0 / mass
+    vel[ki, 0] += jx * inv_mass
+    vel[ki, 1] += jy * inv_mass
+    vel[ki, 2] += jz * inv_mass
+    pos[ki, 0] += jx * inv_mass * dt
+    pos[ki, 1] += jy * inv_mass * dt
+    pos[ki, 2] += jz * inv_mass * dt
+    jb = np.empty(3)
+    rotate_inv(quat[ki], jx, jy, jz, jb)
+    mx = r[1] * jb[2] - r[2] * jb[1]
+    my = r[2] * jb[0] - r[0] * jb[2]
+    mz = r[0] * jb[1] - r[1] * jb[0]
+    ia = inv_inertia
+    dw0 = ia[0, 0] * mx + ia[0, 1] * my + ia[0, 2] * mz
+    dw1 = ia[1, 0] * mx + ia[1, 1] * my + ia[1, 2] * mz
+    dw2 = ia[2, 0] * mx + ia[2, 1] * my + ia[2, 2] * mz
+    omega[ki, 0] += dw0
+    omega[ki, 1] += dw1
+    omega[ki, 2] += dw2
+    integrate_rotation(quat[ki], dw0, dw1, dw2, dt)

@@ -779,326 +779,78 @@ def _advance(
     lam = np.zeros(max_seg)
     force = np.zeros(3)
     moment = np.zeros(3)
-    tmp = np.zeros(3)
-    tmp2 = np.zeros(3)
     hand_vel = np.zeros((k_n, 3))
     for ki in range(k_n):
         tension_peak[ki] = 0.0
         for a in range(3):
             hand_vel[ki, a] = (hand_end[ki, a] - hand_start[ki, a]) / (n_steps * dt)
 
+    # The loop reads as the paper's procedure, one call a phase: keep it compact.
+    # fmt: off
     for it in range(n_steps):
         t = t_arr[0]
-        frac = (it + 1.0) / n_steps
         # 1. Move the end of the string by the input; reel.
-        for ki in range(k_n):
-            for a in range(3):
-                hand[ki, a] = hand_start[ki, a] + (hand_end[ki, a] - hand_start[ki, a]) * frac
-            c = c_string[ki]
-            if reel_rate[ki] != 0.0:
-                line_length[ki] = min(max(line_length[ki] + reel_rate[ki] * dt, len_min), len_max)
-                _string_masses(
-                    c_start[c], c_count[c], line_length[ki], mu, diam, node_mass, node_area
-                )
-                seg_rest[c] = line_length[ki] / (c_count[c] - 1)
-            n0 = c_start[c]
-            for a in range(3):
-                node_pos[n0, a] = hand[ki, a]
-                node_vel[n0, a] = hand_vel[ki, a]
-
-        # The wind at every mass and at every strip's centre.
-        wind.sample_into(
-            w_profile,
-            w_base,
-            w_grid0,
-            w_grid1,
-            w_grid_meta,
-            w_gust,
-            w_gust_meta,
-            w_pulse,
-            node_pos,
-            t,
-            node_wind,
+        _move_hand(
+            (it + 1.0) / n_steps, dt, hand_start, hand_end, hand_vel, hand, reel_rate,
+            line_length, len_min, len_max, mu, diam, c_string, c_start, c_count, seg_rest,
+            node_mass, node_area, node_pos, node_vel,
         )
-        for s in range(s_n):
-            ki = s_kite[s]
-            kite.rotate(
-                kite_quat[ki],
-                0.5 * (s_rect[s, 0] + s_rect[s, 2]),
-                0.5 * (s_rect[s, 1] + s_rect[s, 3]),
-                0.0,
-                tmp,
-            )
-            for a in range(3):
-                strip_pts[s, a] = kite_pos[ki, a] + tmp[a]
-        wind.sample_into(
-            w_profile,
-            w_base,
-            w_grid0,
-            w_grid1,
-            w_grid_meta,
-            w_gust,
-            w_gust_meta,
-            w_pulse,
-            strip_pts,
-            t,
-            strip_wind,
+        # The wind at every mass and at every strip's centre (each mass sees its own wind).
+        _sample_wind(
+            w_profile, w_base, w_grid0, w_grid1, w_grid_meta, w_gust, w_gust_meta, w_pulse, t,
+            node_pos, node_wind, s_rect, s_kite, kite_pos, kite_quat, strip_pts, strip_wind,
         )
-
         # 2. String and tail masses: gravity and drag.
         for c in range(c_n):
             tether.node_forces(
-                node_pos,
-                node_vel,
-                node_wind,
-                node_mass,
-                node_area,
-                n_cd,
-                c_start[c],
-                c_count[c],
-                c_kind[c],
-                rho,
-                g,
-                node_f,
+                node_pos, node_vel, node_wind, node_mass, node_area, n_cd, c_start[c],
+                c_count[c], c_kind[c], rho, g, node_f,
             )
-
-        # 3–5. Lift and drag, F and M, translate and rotate each kite.
+        # 3–5. Lift and drag; F = L + D + G + T_tail and M; translate and rotate each kite.
         for ki in range(k_n):
             _kite_loads(
-                ki,
-                dt,
-                rho,
-                g,
-                model,
-                k_mass,
-                k_bow,
-                k_yaw_damping,
-                s_rect,
-                s_plane,
-                s_kite,
-                table,
-                r_table,
-                strip_wind,
-                kite_pos,
-                kite_vel,
-                kite_quat,
-                kite_omega,
-                tension,
-                chain_pull,
-                c_kite,
-                c_kind,
-                c_attach,
-                force,
-                moment,
-                aero_force,
-                lift,
-                area_ratio,
-                bow,
+                ki, dt, rho, g, model, k_mass, k_bow, k_yaw_damping, s_rect, s_plane, s_kite,
+                table, r_table, strip_wind, kite_pos, kite_vel, kite_quat, kite_omega, tension,
+                chain_pull, c_kite, c_kind, c_attach, force, moment, aero_force, lift,
+                area_ratio, bow,
             )
-            inv_mass = 1.0 / k_mass[ki]
-            for a in range(3):
-                kite_vel[ki, a] += force[a] * inv_mass * dt
-                kite_pos[ki, a] += kite_vel[ki, a] * dt
-            w = kite_omega[ki]
-            ii = k_inertia[ki]
-            # Euler's equations: I ω̇ = M − ω × I ω.
-            for a in range(3):
-                tmp[a] = ii[a, 0] * w[0] + ii[a, 1] * w[1] + ii[a, 2] * w[2]
-            tmp2[0] = moment[0] - (w[1] * tmp[2] - w[2] * tmp[1])
-            tmp2[1] = moment[1] - (w[2] * tmp[0] - w[0] * tmp[2])
-            tmp2[2] = moment[2] - (w[0] * tmp[1] - w[1] * tmp[0])
-            inv_i = k_inv_inertia[ki]
-            for a in range(3):
-                w[a] += dt * (inv_i[a, 0] * tmp2[0] + inv_i[a, 1] * tmp2[1] + inv_i[a, 2] * tmp2[2])
-            kite.integrate_rotation(kite_quat[ki], w[0], w[1], w[2], dt)
-
-        # Move the free masses (semi-implicit Euler).
-        for n in range(m_n):
-            for a in range(3):
-                x_start[n, a] = node_pos[n, a]
-            if node_mass[n] > 0.0:
-                im = 1.0 / node_mass[n]
-                for a in range(3):
-                    node_vel[n, a] += node_f[n, a] * im * dt
-                    node_pos[n, a] += node_vel[n, a] * dt
-                inv_m[n] = im
-
-        # 6. Move the joints with the kite: the string's top node is the bridle, a tail's first node
-        # its attachment point.
+            kite.integrate(
+                ki, force, moment, k_mass, k_inertia, k_inv_inertia, kite_pos, kite_vel,
+                kite_quat, kite_omega, dt,
+            )
+        tether.integrate_free(node_pos, node_vel, node_f, node_mass, x_start, inv_m, dt)
+        # 6. Move the joints of the string and tails with the kite.
+        _move_joints(c_kind, c_kite, c_start, c_count, c_attach, kite_pos, kite_quat, hand,
+                     node_pos, inv_m)
+        # 7. Shorten: T_string is the shortening's constraint force, applied to the kite.
         for c in range(c_n):
-            ki = c_kite[c]
-            n = c_start[c] + c_count[c] - 1 if c_kind[c] == tether.KIND_STRING else c_start[c]
-            a3 = c_attach[c]
-            kite.rotate(kite_quat[ki], a3[0], a3[1], a3[2], tmp)
-            for a in range(3):
-                node_pos[n, a] = kite_pos[ki, a] + tmp[a]
-            inv_m[n] = 0.0
             if c_kind[c] == tether.KIND_STRING:
-                n0 = c_start[c]  # the hand holds its end
-                inv_m[n0] = 0.0
-                for a in range(3):
-                    node_pos[n0, a] = hand[ki, a]
-
-        # 7. Shorten. The string's top end moves with the kite's effective mass at the bridle.
-        for c in range(c_n):
-            s0 = c_start[c]
-            cnt = c_count[c]
-            ki = c_kite[c]
-            top = s0 + cnt - 1
-            w_eff = 0.0
-            rb = np.empty(3)
-            if c_kind[c] == tether.KIND_STRING:
-                # Effective inverse mass of the bridle point along the top segment.
-                for a in range(3):
-                    tmp[a] = node_pos[top - 1, a] - node_pos[top, a]
-                ln = math.sqrt(tmp[0] ** 2 + tmp[1] ** 2 + tmp[2] ** 2)
-                if ln > 1e-12:
-                    for a in range(3):
-                        tmp[a] /= ln
-                kite.rotate_inv(kite_quat[ki], tmp[0], tmp[1], tmp[2], tmp2)
-                rb[0], rb[1], rb[2] = k_bridle[ki, 0], k_bridle[ki, 1], k_bridle[ki, 2]
-                cx = rb[1] * tmp2[2] - rb[2] * tmp2[1]
-                cy = rb[2] * tmp2[0] - rb[0] * tmp2[2]
-                cz = rb[0] * tmp2[1] - rb[1] * tmp2[0]
-                ia = k_inv_inertia[ki]
-                w_eff = 1.0 / k_mass[ki]
-                w_eff += cx * (ia[0, 0] * cx + ia[0, 1] * cy + ia[0, 2] * cz)
-                w_eff += cy * (ia[1, 0] * cx + ia[1, 1] * cy + ia[1, 2] * cz)
-                w_eff += cz * (ia[2, 0] * cx + ia[2, 1] * cy + ia[2, 2] * cz)
-                inv_m[top] = w_eff
-                px0, py0, pz0 = node_pos[top, 0], node_pos[top, 1], node_pos[top, 2]
-                tether.project(
-                    node_pos,
-                    inv_m,
-                    s0,
-                    cnt,
-                    seg_rest[c],
-                    iters,
-                    tol,
-                    lam,
-                    compliance_per_m * seg_rest[c],
-                    gamma,
-                    x_start,
+                _shorten_string(
+                    c, dt, iters, tol, compliance_per_m * seg_rest[c], gamma, c_start, c_count,
+                    c_kite, seg_rest, k_bridle, k_mass, k_inv_inertia, node_pos, inv_m, x_start,
+                    lam, kite_pos, kite_vel, kite_quat, kite_omega, chain_pull, tension,
+                    tension_peak, hand_force,
                 )
-                # The bridle's displacement is the kite's: turn it into an impulse J on the kite.
-                jx = (node_pos[top, 0] - px0) / (w_eff * dt)
-                jy = (node_pos[top, 1] - py0) / (w_eff * dt)
-                jz = (node_pos[top, 2] - pz0) / (w_eff * dt)
-                inv_mass = 1.0 / k_mass[ki]
-                kite_vel[ki, 0] += jx * inv_mass
-                kite_vel[ki, 1] += jy * inv_mass
-                kite_vel[ki, 2] += jz * inv_mass
-                kite_pos[ki, 0] += jx * inv_mass * dt
-                kite_pos[ki, 1] += jy * inv_mass * dt
-                kite_pos[ki, 2] += jz * inv_mass * dt
-                kite.rotate_inv(kite_quat[ki], jx, jy, jz, tmp2)
-                mx = rb[1] * tmp2[2] - rb[2] * tmp2[1]
-                my = rb[2] * tmp2[0] - rb[0] * tmp2[2]
-                mz = rb[0] * tmp2[1] - rb[1] * tmp2[0]
-                dw0 = ia[0, 0] * mx + ia[0, 1] * my + ia[0, 2] * mz
-                dw1 = ia[1, 0] * mx + ia[1, 1] * my + ia[1, 2] * mz
-                dw2 = ia[2, 0] * mx + ia[2, 1] * my + ia[2, 2] * mz
-                kite_omega[ki, 0] += dw0
-                kite_omega[ki, 1] += dw1
-                kite_omega[ki, 2] += dw2
-                kite.integrate_rotation(kite_quat[ki], dw0, dw1, dw2, dt)
-                chain_pull[c, 0] = jx / dt
-                chain_pull[c, 1] = jy / dt
-                chain_pull[c, 2] = jz / dt
-                # Tensions at both ends from the multipliers.
-                nseg = cnt - 1
-                e = _seg_len(node_pos, top - 1)
-                tension[ki] = tether.segment_tension(float(lam[nseg - 1]), seg_rest[c], e, dt)
-                tension_peak[ki] = max(tension_peak[ki], tension[ki])
-                e0 = _seg_len(node_pos, s0)
-                t0 = tether.segment_tension(float(lam[0]), seg_rest[c], e0, dt)
-                for a in range(3):
-                    hand_force[ki, a] = (
-                        t0 * (node_pos[s0 + 1, a] - node_pos[s0, a]) / max(e0, 1e-12)
-                    )
             else:
-                tether.project(node_pos, inv_m, s0, cnt, seg_rest[c], iters, tol, lam)
-                e = _seg_len(node_pos, s0)
-                tt = tether.segment_tension(float(lam[0]), seg_rest[c], e, dt)
-                for a in range(3):
-                    chain_pull[c, a] = tt * (node_pos[s0 + 1, a] - node_pos[s0, a]) / max(e, 1e-12)
-
-        # Velocities from the projected positions (Goldenthal et al. 2007), then the ground.
-        for n in range(m_n):
-            for a in range(3):
-                node_vel[n, a] = (node_pos[n, a] - x_start[n, a]) / dt
-            ground = _ground(ground_h, ground_meta, node_pos[n, 0], node_pos[n, 1])
-            if node_pos[n, 2] < ground:
-                node_pos[n, 2] = ground
-                if node_vel[n, 2] < 0.0:
-                    node_vel[n, 2] = 0.0
-                node_vel[n, 0] *= 1.0 - friction
-                node_vel[n, 1] *= 1.0 - friction
-        for ki in range(k_n):
-            c = c_string[ki]
-            n0 = c_start[c]
-            for a in range(3):
-                node_vel[n0, a] = hand_vel[ki, a]
-            # The kite's lowest point is within half its size of the CG; call a CG this close to
-            # the ground a touch-down, and hold it there.
-            ground = _ground(ground_h, ground_meta, kite_pos[ki, 0], kite_pos[ki, 1])
-            if kite_pos[ki, 2] < ground + 0.3:
-                crashed[ki] = True
-                kite_pos[ki, 2] = ground + 0.3
-                if kite_vel[ki, 2] < 0.0:
-                    kite_vel[ki, 2] = 0.0
-                for a in range(3):
-                    kite_vel[ki, a] *= 1.0 - friction
-                    kite_omega[ki, a] *= 1.0 - friction
-            # Read-outs: airspeed and the centreline angle of attack at the CG.
-            q = kite_quat[ki]
-            wind.sample_point(
-                w_profile,
-                w_base,
-                w_grid0,
-                w_grid1,
-                w_grid_meta,
-                w_gust,
-                w_gust_meta,
-                w_pulse,
-                kite_pos[ki, 0],
-                kite_pos[ki, 1],
-                kite_pos[ki, 2],
-                t,
-                tmp,
-            )
-            kite.rotate_inv(
-                q,
-                tmp[0] - kite_vel[ki, 0],
-                tmp[1] - kite_vel[ki, 1],
-                tmp[2] - kite_vel[ki, 2],
-                tmp2,
-            )
-            airspeed[ki] = math.sqrt(tmp2[0] ** 2 + tmp2[1] ** 2 + tmp2[2] ** 2)
-            alpha[ki] = math.atan2(tmp2[2], -tmp2[1])
-            # Lift read-out: the aerodynamic force's part normal to the airflow at the CG.
-            for a in range(3):
-                tmp[a] -= kite_vel[ki, a]
-            u2 = tmp[0] ** 2 + tmp[1] ** 2 + tmp[2] ** 2
-            fu = (
-                aero_force[ki, 0] * tmp[0] + aero_force[ki, 1] * tmp[1] + aero_force[ki, 2] * tmp[2]
-            )
-            for a in range(3):
-                lift[ki, a] = aero_force[ki, a] - (fu / u2 * tmp[a] if u2 > 1e-18 else 0.0)
-            code = _check_finite(kite_pos, kite_vel, kite_quat, kite_omega, ki)
-            if code != 0:
-                status[0] = code
-                status[1] = ki
-                return
-        for n in range(m_n):
-            for a in range(3):
-                if not math.isfinite(node_pos[n, a]):
-                    status[0] = 5
-                    return
-                if not math.isfinite(node_vel[n, a]):
-                    status[0] = 6
-                    return
+                s0 = c_start[c]
+                tether.project(node_pos, inv_m, s0, c_count[c], seg_rest[c], iters, tol, lam)
+                tether.end_pull(node_pos, lam, s0, seg_rest[c], dt, chain_pull[c])
+        tether.velocities_from_positions(node_pos, node_vel, x_start, dt)
+        _ground_contact(
+            ground_h, ground_meta, friction, hand_vel, c_string, c_start, node_pos, node_vel,
+            kite_pos, kite_vel, kite_omega, crashed,
+        )
+        _readouts(
+            w_profile, w_base, w_grid0, w_grid1, w_grid_meta, w_gust, w_gust_meta, w_pulse, t,
+            kite_pos, kite_vel, kite_quat, aero_force, airspeed, alpha, lift,
+        )
+        code, which = _check_finite(kite_pos, kite_vel, kite_quat, kite_omega, node_pos, node_vel)
+        if code != 0:
+            status[0] = code
+            status[1] = which
+            return
         t_arr[0] = t + dt
+    # fmt: on
 
 
 @nb.njit(cache=True, inline="always")
@@ -1111,15 +863,311 @@ def _seg_len(pos, a):
 
 
 @nb.njit(cache=True)
-def _check_finite(kite_pos, kite_vel, kite_quat, kite_omega, ki):
-    for a in range(3):
-        if not math.isfinite(kite_pos[ki, a]):
-            return 1
-        if not math.isfinite(kite_vel[ki, a]):
-            return 2
-        if not math.isfinite(kite_omega[ki, a]):
-            return 4
-    for a in range(4):
-        if not math.isfinite(kite_quat[ki, a]):
-            return 3
-    return 0
+def _check_finite(kite_pos, kite_vel, kite_quat, kite_omega, node_pos, node_vel):
+    """(status code, kite index) of the first non-finite quantity; (0, 0) when all are finite."""
+    for ki in range(kite_pos.shape[0]):
+        for a in range(3):
+            if not math.isfinite(kite_pos[ki, a]):
+                return 1, ki
+            if not math.isfinite(kite_vel[ki, a]):
+                return 2, ki
+            if not math.isfinite(kite_omega[ki, a]):
+                return 4, ki
+        for a in range(4):
+            if not math.isfinite(kite_quat[ki, a]):
+                return 3, ki
+    for n in range(node_pos.shape[0]):
+        for a in range(3):
+            if not math.isfinite(node_pos[n, a]):
+                return 5, 0
+            if not math.isfinite(node_vel[n, a]):
+                return 6, 0
+    return 0, 0
+
+
+@nb.njit(cache=True)
+def _move_hand(
+    frac,
+    dt,
+    hand_start,
+    hand_end,
+    hand_vel,
+    hand,
+    reel_rate,
+    line_length,
+    len_min,
+    len_max,
+    mu,
+    diam,
+    c_string,
+    c_start,
+    c_count,
+    seg_rest,
+    node_mass,
+    node_area,
+    node_pos,
+    node_vel,
+):
+    """Phase 1: the hand moves linearly over the block (``frac`` of the way this step) and holds
+    the string's first node; a reel rate lengthens or shortens every segment alike."""
+    for ki in range(hand.shape[0]):
+        for a in range(3):
+            hand[ki, a] = hand_start[ki, a] + (hand_end[ki, a] - hand_start[ki, a]) * frac
+        c = c_string[ki]
+        if reel_rate[ki] != 0.0:
+            line_length[ki] = min(max(line_length[ki] + reel_rate[ki] * dt, len_min), len_max)
+            _string_masses(c_start[c], c_count[c], line_length[ki], mu, diam, node_mass, node_area)
+            seg_rest[c] = line_length[ki] / (c_count[c] - 1)
+        n0 = c_start[c]
+        for a in range(3):
+            node_pos[n0, a] = hand[ki, a]
+            node_vel[n0, a] = hand_vel[ki, a]
+
+
+@nb.njit(cache=True)
+def _sample_wind(
+    w_profile,
+    w_base,
+    w_grid0,
+    w_grid1,
+    w_grid_meta,
+    w_gust,
+    w_gust_meta,
+    w_pulse,
+    t,
+    node_pos,
+    node_wind,
+    s_rect,
+    s_kite,
+    kite_pos,
+    kite_quat,
+    strip_pts,
+    strip_wind,
+):
+    """The wind (m/s) at every mass and at every strip's centre (world frame)."""
+    wind.sample_into(
+        w_profile,
+        w_base,
+        w_grid0,
+        w_grid1,
+        w_grid_meta,
+        w_gust,
+        w_gust_meta,
+        w_pulse,
+        node_pos,
+        t,
+        node_wind,
+    )
+    tmp = np.empty(3)
+    for s in range(s_rect.shape[0]):
+        ki = s_kite[s]
+        kite.rotate(
+            kite_quat[ki],
+            0.5 * (s_rect[s, 0] + s_rect[s, 2]),
+            0.5 * (s_rect[s, 1] + s_rect[s, 3]),
+            0.0,
+            tmp,
+        )
+        for a in range(3):
+            strip_pts[s, a] = kite_pos[ki, a] + tmp[a]
+    wind.sample_into(
+        w_profile,
+        w_base,
+        w_grid0,
+        w_grid1,
+        w_grid_meta,
+        w_gust,
+        w_gust_meta,
+        w_pulse,
+        strip_pts,
+        t,
+        strip_wind,
+    )
+
+
+@nb.njit(cache=True)
+def _move_joints(
+    c_kind, c_kite, c_start, c_count, c_attach, kite_pos, kite_quat, hand, node_pos, inv_m
+):
+    """Phase 6: the string's top node is the bridle, a tail's first node its attachment point;
+    the hand holds the string's first node. Joints are pinned (inverse mass 0) for now."""
+    tmp = np.empty(3)
+    for c in range(c_kind.shape[0]):
+        ki = c_kite[c]
+        n = c_start[c] + c_count[c] - 1 if c_kind[c] == tether.KIND_STRING else c_start[c]
+        a3 = c_attach[c]
+        kite.rotate(kite_quat[ki], a3[0], a3[1], a3[2], tmp)
+        for a in range(3):
+            node_pos[n, a] = kite_pos[ki, a] + tmp[a]
+        inv_m[n] = 0.0
+        if c_kind[c] == tether.KIND_STRING:
+            n0 = c_start[c]
+            inv_m[n0] = 0.0
+            for a in range(3):
+                node_pos[n0, a] = hand[ki, a]
+
+
+@nb.njit(cache=True)
+def _shorten_string(
+    c,
+    dt,
+    iters,
+    tol,
+    compliance,
+    gamma,
+    c_start,
+    c_count,
+    c_kite,
+    seg_rest,
+    k_bridle,
+    k_mass,
+    k_inv_inertia,
+    node_pos,
+    inv_m,
+    x_start,
+    lam,
+    kite_pos,
+    kite_vel,
+    kite_quat,
+    kite_omega,
+    chain_pull,
+    tension,
+    tension_peak,
+    hand_force,
+):
+    """Phase 7 for a string: the fast projection moves the bridle with the kite's effective mass
+    along the top segment, and the bridle's displacement is applied to the kite as an impulse
+    (action and reaction in one solve). Tensions at both ends come from the multipliers."""
+    s0 = c_start[c]
+    cnt = c_count[c]
+    ki = c_kite[c]
+    top = s0 + cnt - 1
+    dx = node_pos[top - 1, 0] - node_pos[top, 0]
+    dy = node_pos[top - 1, 1] - node_pos[top, 1]
+    dz = node_pos[top - 1, 2] - node_pos[top, 2]
+    ln = math.sqrt(dx * dx + dy * dy + dz * dz)
+    if ln > 1e-12:
+        dx /= ln
+        dy /= ln
+        dz /= ln
+    rb = k_bridle[ki]
+    w_eff = kite.inverse_mass_at(kite_quat[ki], rb, dx, dy, dz, k_mass[ki], k_inv_inertia[ki])
+    inv_m[top] = w_eff
+    px0, py0, pz0 = node_pos[top, 0], node_pos[top, 1], node_pos[top, 2]
+    tether.project(
+        node_pos, inv_m, s0, cnt, seg_rest[c], iters, tol, lam, compliance, gamma, x_start
+    )
+    jx = (node_pos[top, 0] - px0) / (w_eff * dt)
+    jy = (node_pos[top, 1] - py0) / (w_eff * dt)
+    jz = (node_pos[top, 2] - pz0) / (w_eff * dt)
+    kite.apply_impulse(
+        ki,
+        jx,
+        jy,
+        jz,
+        rb,
+        k_mass[ki],
+        k_inv_inertia[ki],
+        kite_pos,
+        kite_vel,
+        kite_quat,
+        kite_omega,
+        dt,
+    )
+    chain_pull[c, 0] = jx / dt
+    chain_pull[c, 1] = jy / dt
+    chain_pull[c, 2] = jz / dt
+    e = _seg_len(node_pos, top - 1)
+    tension[ki] = tether.segment_tension(float(lam[cnt - 2]), seg_rest[c], e, dt)
+    tension_peak[ki] = max(tension_peak[ki], tension[ki])
+    tether.end_pull(node_pos, lam, s0, seg_rest[c], dt, hand_force[ki])
+
+
+@nb.njit(cache=True)
+def _ground_contact(
+    ground_h,
+    ground_meta,
+    friction,
+    hand_vel,
+    c_string,
+    c_start,
+    node_pos,
+    node_vel,
+    kite_pos,
+    kite_vel,
+    kite_omega,
+    crashed,
+):
+    """Masses below the ground go back onto it; a kite whose CG comes within 0.3 m of the ground
+    (its lowest point is within half its size) has touched down and is held there."""
+    for n in range(node_pos.shape[0]):
+        ground = _ground(ground_h, ground_meta, node_pos[n, 0], node_pos[n, 1])
+        if node_pos[n, 2] < ground:
+            node_pos[n, 2] = ground
+            if node_vel[n, 2] < 0.0:
+                node_vel[n, 2] = 0.0
+            node_vel[n, 0] *= 1.0 - friction
+            node_vel[n, 1] *= 1.0 - friction
+    for ki in range(kite_pos.shape[0]):
+        n0 = c_start[c_string[ki]]
+        for a in range(3):
+            node_vel[n0, a] = hand_vel[ki, a]
+        ground = _ground(ground_h, ground_meta, kite_pos[ki, 0], kite_pos[ki, 1])
+        if kite_pos[ki, 2] < ground + 0.3:
+            crashed[ki] = True
+            kite_pos[ki, 2] = ground + 0.3
+            if kite_vel[ki, 2] < 0.0:
+                kite_vel[ki, 2] = 0.0
+            for a in range(3):
+                kite_vel[ki, a] *= 1.0 - friction
+                kite_omega[ki, a] *= 1.0 - friction
+
+
+@nb.njit(cache=True)
+def _readouts(
+    w_profile,
+    w_base,
+    w_grid0,
+    w_grid1,
+    w_grid_meta,
+    w_gust,
+    w_gust_meta,
+    w_pulse,
+    t,
+    kite_pos,
+    kite_vel,
+    kite_quat,
+    aero_force,
+    airspeed,
+    alpha,
+    lift,
+):
+    """Airspeed, centreline angle of attack and lift (the aerodynamic force normal to the flow)
+    at each kite's CG."""
+    tmp = np.empty(3)
+    ub = np.empty(3)
+    for ki in range(kite_pos.shape[0]):
+        wind.sample_point(
+            w_profile,
+            w_base,
+            w_grid0,
+            w_grid1,
+            w_grid_meta,
+            w_gust,
+            w_gust_meta,
+            w_pulse,
+            kite_pos[ki, 0],
+            kite_pos[ki, 1],
+            kite_pos[ki, 2],
+            t,
+            tmp,
+        )
+        for a in range(3):
+            tmp[a] -= kite_vel[ki, a]
+        kite.rotate_inv(kite_quat[ki], tmp[0], tmp[1], tmp[2], ub)
+        airspeed[ki] = math.sqrt(ub[0] ** 2 + ub[1] ** 2 + ub[2] ** 2)
+        alpha[ki] = math.atan2(ub[2], -ub[1])
+        u2 = tmp[0] ** 2 + tmp[1] ** 2 + tmp[2] ** 2
+        fu = aero_force[ki, 0] * tmp[0] + aero_force[ki, 1] * tmp[1] + aero_force[ki, 2] * tmp[2]
+        for a in range(3):
+            lift[ki, a] = aero_force[ki, a] - (fu / u2 * tmp[a] if u2 > 1e-18 else 0.0)

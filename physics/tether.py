@@ -202,3 +202,43 @@ def catenary(span: float, sag: float, weight_per_length: float) -> tuple[float, 
     a = float(root)
     h = a * weight_per_length
     return h, h * math.cosh(half / a), 2.0 * a * math.sinh(half / a)
+
+
+@nb.njit(cache=True)
+def integrate_free(pos, vel, force, mass, start_pos, inv_mass, dt):
+    """Move every mass by one semi-implicit Euler step under ``force`` (M, 3) N, in place.
+
+    Keeps the start positions in ``start_pos`` (M, 3) m (the velocity update after the
+    projection needs them) and writes each node's inverse mass (1/kg) into ``inv_mass`` (M,).
+    """
+    for n in range(pos.shape[0]):
+        for a in range(3):
+            start_pos[n, a] = pos[n, a]
+        if mass[n] > 0.0:
+            im = 1.0 / mass[n]
+            for a in range(3):
+                vel[n, a] += force[n, a] * im * dt
+                pos[n, a] += vel[n, a] * dt
+            inv_mass[n] = im
+
+
+@nb.njit(cache=True)
+def velocities_from_positions(pos, vel, start_pos, dt):
+    """v = (x_projected − x_start) / dt for every mass (Goldenthal et al. 2007)."""
+    for n in range(pos.shape[0]):
+        for a in range(3):
+            vel[n, a] = (pos[n, a] - start_pos[n, a]) / dt
+
+
+@nb.njit(cache=True)
+def end_pull(pos, lam, start, rest, dt, out):
+    """The pull (3,) N of a chain's first segment on its first node, from its multiplier: the
+    tension along the segment, toward the second node."""
+    e = math.sqrt(
+        (pos[start + 1, 0] - pos[start, 0]) ** 2
+        + (pos[start + 1, 1] - pos[start, 1]) ** 2
+        + (pos[start + 1, 2] - pos[start, 2]) ** 2
+    )
+    t = segment_tension(float(lam[0]), rest, e, dt)
+    for a in range(3):
+        out[a] = t * (pos[start + 1, a] - pos[start, a]) / max(e, 1e-12)
