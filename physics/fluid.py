@@ -935,6 +935,22 @@ class FluidWind:
         return wind.sample_field(self.field(), points, t)
 
 
+def play_params(grid: int | tuple[int, int, int] = 16) -> FluidParams:
+    """Fluid settings for flying (the app and ``takoage fly``) on a grid of ``grid`` cells.
+
+    - advection: MacCormack up to 16³ (0.38 ms a step here, affordable at 100 Hz), which keeps the
+      small eddies a slope or hill sheds (the paper's Fig. 12(b) unsteadiness); plain
+      semi-Lagrangian above, where MacCormack would cost 3.6 ms (32³) and 30 ms (64³) a step.
+    - fluid_dt: 10 ms up to 32³; 50 ms at 64³ (16.5 ms a step: at 10 ms the fluid alone would
+      need 1.6 cores; 50 ms keeps the CFL number at 7 m/s near 0.7 on 0.53 m cells).
+    """
+    n = max(_cells(grid))
+    return FluidParams(
+        advection="maccormack" if n <= 16 else "semi_lagrangian",
+        fluid_dt=0.01 if n <= 32 else 0.05,
+    )
+
+
 def make_wind(
     terrain_name: str = "flat",
     grid: int | tuple[int, int, int] = 16,

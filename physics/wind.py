@@ -359,6 +359,7 @@ def make(
         base = fluid.make_wind(
             terrain,
             grid=grid,
+            params=fluid.play_params(grid),
             speed=speed,
             direction_deg=direction_deg,
             z0=z0,

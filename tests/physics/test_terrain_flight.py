@@ -1,9 +1,10 @@
 """The paper's Fig. 12 result: over a slope the kite flies less steadily than over flat ground.
 
 Both flights: the rectangular preset on a 30 m line in the same 5 m/s log-law inflow over a 16³
-fluid grid (MacCormack advection: the plain semi-Lagrangian step diffuses the slope's small
-time-dependent eddies away, leaving a steady field in which the kite hangs still), 60 s, the
-steadiness figures over the last third.
+fluid grid with the settings the app and CLI fly with (``fluid.play_params``: MacCormack
+advection, which keeps the small time-dependent eddies the terrain sheds; the plain
+semi-Lagrangian step diffuses them away and leaves a steady field in which the kite hangs still),
+60 s, the steadiness figures over the last third.
 """
 
 import pytest
@@ -14,13 +15,7 @@ FIGURES = ("elevation_deg_std", "roll_deg_rms", "pitch_deg_rms")
 
 
 def _fly(terrain: str) -> dict:
-    fw = fluid.make_wind(
-        terrain,
-        grid=16,
-        speed=5.0,
-        line_length=30.0,
-        params=fluid.FluidParams(advection="maccormack"),
-    )
+    fw = wind.make("fluid", speed=5.0, terrain=terrain, grid=16, line_length=30.0)
     p = sim.SimParams(kites=(shapes.load("rectangular"),), terrain=wind.terrain_of(fw))
     return flight.fly(p, fw, flight.FlightPlan(seconds=60.0)).summary
 
@@ -36,13 +31,14 @@ def test_level_flow_over_flat_ground_is_steady(flat):
     assert sum(flat[k] for k in FIGURES) < 1e-3
 
 
-@pytest.mark.parametrize(("terrain", "margin_deg"), [("slope", 0.05), ("hill", 1.0)])
+@pytest.mark.parametrize(("terrain", "margin_deg"), [("slope", 0.02), ("hill", 1.0)])
 def test_terrain_makes_the_kite_fly_less_steadily(flat, terrain, margin_deg):
     rough = _fly(terrain)
     assert not rough["crashed"]
-    # Measured (this grid, this seed-free run): slope ≈ 0.08° elevation std and 0.07° roll and
-    # pitch RMS, hill (the kite sits in its wake) ≈ 9° and 0.5°/9°; flat < 1e-3°. The margins sit
-    # well below those and far above flat's round-off, so only a steady field would fail them.
+    # Measured (this grid, deterministic run): slope ≈ 0.015° elevation std, 0.03° roll and 0.01°
+    # pitch RMS (0.056° together: small, the ramp sheds only weak eddies), hill (the kite sits in
+    # its wake) ≈ 7.4° and 0.3°/7.2°; flat < 1e-3°. The margins sit below those and far above
+    # flat's round-off, so only a steady field would fail them.
     total = sum(rough[k] for k in FIGURES)
     assert total > margin_deg
     assert total > 50 * sum(flat[k] for k in FIGURES)
