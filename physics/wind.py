@@ -28,10 +28,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import NamedTuple, Protocol
+from typing import TYPE_CHECKING, NamedTuple, Protocol
 
 import numba as nb
 import numpy as np
+
+if TYPE_CHECKING:
+    from physics.terrain import Heightfield
 
 PROFILE_UNIFORM = 0
 PROFILE_LOG = 1
@@ -374,7 +377,7 @@ def make(
     return base
 
 
-def terrain_of(model: Wind) -> object | None:
+def terrain_of(model: Wind) -> Heightfield | None:
     """The heightfield a wind model flows over (a fluid's terrain), or None for open flat ground.
 
     The simulation's ground contact should use the same ground: ``SimParams(terrain=...)``.

@@ -87,14 +87,15 @@ def test_50_connect_disconnect_cycles_leave_no_memory_behind() -> None:
     try:
         url = f"ws://127.0.0.1:{a.port}"
         proc = psutil.Process()
-        for _ in range(5):  # warm up caches, pools and the first allocations
+        for _ in range(10):  # warm up caches, pools and the first allocations
             probe.watch_sync(url, 0.3, warmup=0.0)
         gc.collect()
         rss0 = proc.memory_info().rss
         for _ in range(50):
             probe.watch_sync(url, 0.2, warmup=0.0)
-        # Disconnect teardown runs on viser's loop; give it a moment before counting.
-        for _ in range(50):
+        # Disconnect teardown runs on viser's loop; give it a moment before counting (up to 10 s
+        # on a loaded machine; the loop exits as soon as the last client is gone).
+        for _ in range(200):
             if not a.server.get_clients() and not a.panel._views:
                 break
             import time

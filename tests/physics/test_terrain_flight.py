@@ -65,6 +65,7 @@ def test_the_field_is_laid_out_along_the_wind():
         kites=(shapes.load("rectangular"),), terrain=wind.terrain_of(w90), terrain_heading_deg=90.0
     )
     hf = wind.terrain_of(w90)
+    assert hf is not None
     for x in (5.0, 15.0, 22.0):
         # Downwind is +Y now: the ground at world (0, x) is the map's height at (x, 0).
         expected = float(hf.height_at(np.array([x]), np.array([0.0]))[0])
