@@ -87,8 +87,12 @@ def test_50_connect_disconnect_cycles_leave_no_memory_behind() -> None:
     try:
         url = f"ws://127.0.0.1:{a.port}"
         proc = psutil.Process()
-        for _ in range(10):  # warm up caches, pools and the first allocations
-            probe.watch_sync(url, 0.3, warmup=0.0)
+        # Warm up caches, pools and the allocator's arenas first: on a cold start (a fresh clone,
+        # no numba cache, a long-lived test process) the first 50 cycles grew RSS by 4-11 MB and
+        # then it levels off (measured: +0.3-0.8 MB for each further 50). A leak keeps growing;
+        # warm-up does not.
+        for _ in range(50):
+            probe.watch_sync(url, 0.2, warmup=0.0)
         gc.collect()
         rss0 = proc.memory_info().rss
         for _ in range(50):
