@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: run test lint typecheck pytest bench fly clean textures
+.PHONY: run test lint typecheck pytest bench fly clean textures screenshot
 
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -32,6 +32,9 @@ pytest: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/takoage bench
+
+screenshot: $(STAMP)
+	TAKOAGE_UPDATE_SCREENSHOT=1 $(BIN)/python -m pytest -q tests/e2e
 
 textures: $(STAMP)
 	$(BIN)/python assets/textures/make_textures.py

@@ -4,6 +4,7 @@ slider moved in the browser changes the simulated wind; a screenshot is kept for
 from __future__ import annotations
 
 import io
+import os
 import shutil
 import time
 from collections.abc import Iterator
@@ -91,4 +92,8 @@ def test_page_shows_the_kite_and_the_wind_slider_works(app: App) -> None:
             page.screenshot(path=str(ARTIFACTS / "browser_wind15.png"))
         finally:
             browser.close()
-    shutil.copyfile(ARTIFACTS / "browser.png", ROOT / "docs" / "screenshot.png")
+    # The README's picture: refreshed on request (`make screenshot`) or when missing, so an
+    # ordinary test run leaves the working tree clean.
+    keep = ROOT / "docs" / "screenshot.png"
+    if os.environ.get("TAKOAGE_UPDATE_SCREENSHOT") == "1" or not keep.exists():
+        shutil.copyfile(ARTIFACTS / "browser.png", keep)
