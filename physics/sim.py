@@ -537,14 +537,7 @@ def advance(
         pk.ground_meta,
         aero.TABLE,
         aero.R_TABLE,
-        f.profile,
-        f.base,
-        f.grid0,
-        f.grid1,
-        f.grid_meta,
-        f.gust,
-        f.gust_meta,
-        f.pulse,
+        *f,
         np.ascontiguousarray(inputs.hand, dtype=float),
         np.ascontiguousarray(inputs.reel_rate, dtype=float),
         state.t,
@@ -750,6 +743,11 @@ def _advance(
     crashed,
     status,
 ):
+    # The wind arrives as separate arrays (a tuple argument costs ~25 µs of dispatch a call) and
+    # travels inside as one value.
+    wf = wind.WindField(
+        w_profile, w_base, w_grid0, w_grid1, w_grid_meta, w_gust, w_gust_meta, w_pulse
+    )
     rho, g = consts[0], consts[1]
     model = int(consts[2])
     iters = int(consts[3])
@@ -797,8 +795,7 @@ def _advance(
         )
         # The wind at every mass and at every strip's centre (each mass sees its own wind).
         _sample_wind(
-            w_profile, w_base, w_grid0, w_grid1, w_grid_meta, w_gust, w_gust_meta, w_pulse, t,
-            node_pos, node_wind, s_rect, s_kite, kite_pos, kite_quat, strip_pts, strip_wind,
+            wf, t, node_pos, node_wind, s_rect, s_kite, kite_pos, kite_quat, strip_pts, strip_wind,
         )
         # 2. String and tail masses: gravity and drag.
         for c in range(c_n):
@@ -840,10 +837,7 @@ def _advance(
             ground_h, ground_meta, friction, hand_vel, c_string, c_start, node_pos, node_vel,
             kite_pos, kite_vel, kite_omega, crashed,
         )
-        _readouts(
-            w_profile, w_base, w_grid0, w_grid1, w_grid_meta, w_gust, w_gust_meta, w_pulse, t,
-            kite_pos, kite_vel, kite_quat, aero_force, airspeed, alpha, lift,
-        )
+        _readouts(wf, t, kite_pos, kite_vel, kite_quat, aero_force, airspeed, alpha, lift)
         code, which = _check_finite(kite_pos, kite_vel, kite_quat, kite_omega, node_pos, node_vel)
         if code != 0:
             status[0] = code
@@ -926,38 +920,10 @@ def _move_hand(
 
 @nb.njit(cache=True)
 def _sample_wind(
-    w_profile,
-    w_base,
-    w_grid0,
-    w_grid1,
-    w_grid_meta,
-    w_gust,
-    w_gust_meta,
-    w_pulse,
-    t,
-    node_pos,
-    node_wind,
-    s_rect,
-    s_kite,
-    kite_pos,
-    kite_quat,
-    strip_pts,
-    strip_wind,
+    wf, t, node_pos, node_wind, s_rect, s_kite, kite_pos, kite_quat, strip_pts, strip_wind
 ):
     """The wind (m/s) at every mass and at every strip's centre (world frame)."""
-    wind.sample_into(
-        w_profile,
-        w_base,
-        w_grid0,
-        w_grid1,
-        w_grid_meta,
-        w_gust,
-        w_gust_meta,
-        w_pulse,
-        node_pos,
-        t,
-        node_wind,
-    )
+    wind.sample_field_into(wf, node_pos, t, node_wind)
     tmp = np.empty(3)
     for s in range(s_rect.shape[0]):
         ki = s_kite[s]
@@ -970,19 +936,7 @@ def _sample_wind(
         )
         for a in range(3):
             strip_pts[s, a] = kite_pos[ki, a] + tmp[a]
-    wind.sample_into(
-        w_profile,
-        w_base,
-        w_grid0,
-        w_grid1,
-        w_grid_meta,
-        w_gust,
-        w_gust_meta,
-        w_pulse,
-        strip_pts,
-        t,
-        strip_wind,
-    )
+    wind.sample_field_into(wf, strip_pts, t, strip_wind)
 
 
 @nb.njit(cache=True)
@@ -1124,44 +1078,13 @@ def _ground_contact(
 
 
 @nb.njit(cache=True)
-def _readouts(
-    w_profile,
-    w_base,
-    w_grid0,
-    w_grid1,
-    w_grid_meta,
-    w_gust,
-    w_gust_meta,
-    w_pulse,
-    t,
-    kite_pos,
-    kite_vel,
-    kite_quat,
-    aero_force,
-    airspeed,
-    alpha,
-    lift,
-):
+def _readouts(wf, t, kite_pos, kite_vel, kite_quat, aero_force, airspeed, alpha, lift):
     """Airspeed, centreline angle of attack and lift (the aerodynamic force normal to the flow)
     at each kite's CG."""
     tmp = np.empty(3)
     ub = np.empty(3)
     for ki in range(kite_pos.shape[0]):
-        wind.sample_point(
-            w_profile,
-            w_base,
-            w_grid0,
-            w_grid1,
-            w_grid_meta,
-            w_gust,
-            w_gust_meta,
-            w_pulse,
-            kite_pos[ki, 0],
-            kite_pos[ki, 1],
-            kite_pos[ki, 2],
-            t,
-            tmp,
-        )
+        wind.sample_field_point(wf, kite_pos[ki, 0], kite_pos[ki, 1], kite_pos[ki, 2], t, tmp)
         for a in range(3):
             tmp[a] -= kite_vel[ki, a]
         kite.rotate_inv(kite_quat[ki], tmp[0], tmp[1], tmp[2], ub)

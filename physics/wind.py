@@ -280,7 +280,7 @@ def sample_field(field: WindField, points: np.ndarray, t: float) -> np.ndarray:
     """Python-side sampling of a :class:`WindField`: ``points`` (N, 3) m → (N, 3) m/s."""
     pts = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 3)
     out = np.empty_like(pts)
-    sample_into(*field, pts, float(t), out)
+    sample_field_into(field, pts, float(t), out)
     return out
 
 
@@ -392,3 +392,41 @@ def terrain_heading_of(model: Wind) -> float:
     direction; the fluid lays its grid out along the wind), 0 for any other wind."""
     inner = getattr(model, "base_wind", model)
     return float(getattr(inner, "heading_deg", 0.0))
+
+
+@nb.njit(cache=True)
+def sample_field_into(field: WindField, points: np.ndarray, t: float, out: np.ndarray):
+    """:func:`sample_into` for a whole :class:`WindField` (one argument for compiled callers)."""
+    sample_into(
+        field.profile,
+        field.base,
+        field.grid0,
+        field.grid1,
+        field.grid_meta,
+        field.gust,
+        field.gust_meta,
+        field.pulse,
+        points,
+        t,
+        out,
+    )
+
+
+@nb.njit(cache=True)
+def sample_field_point(field: WindField, px: float, py: float, pz: float, t: float, out):
+    """:func:`sample_point` for a whole :class:`WindField`."""
+    sample_point(
+        field.profile,
+        field.base,
+        field.grid0,
+        field.grid1,
+        field.grid_meta,
+        field.gust,
+        field.gust_meta,
+        field.pulse,
+        px,
+        py,
+        pz,
+        t,
+        out,
+    )
