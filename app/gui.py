@@ -43,6 +43,20 @@ REEL_STEP = 5.0
 CAMERA_PRESETS = ("Overview", "Flyer's eye", "Side view", "Follow kite")
 
 
+#: Settings whose GUI control mirrors World.settings one to one (same name, same value).
+SYNCED_SETTINGS = (
+    "wind_speed",
+    "wind_dir_deg",
+    "gust_intensity",
+    "line_length",
+    "beta_f",
+    "speed",
+    "tails",
+    "wind_model",
+    "terrain",
+)
+
+
 class Classroom:
     """Who controls the shared world. The first browser controls; a browser that enters the host
     code takes control; the controller can hand it to another browser.
@@ -220,17 +234,7 @@ class ControlPanel:
             )
 
         # ---------------------------------------------------------------- callbacks
-        for key in (
-            "wind_speed",
-            "wind_dir_deg",
-            "gust_intensity",
-            "line_length",
-            "beta_f",
-            "speed",
-            "tails",
-            "wind_model",
-            "terrain",
-        ):
+        for key in SYNCED_SETTINGS:
             h[key].on_update(self._setting(key))
         h["kite"].on_update(self._guarded(lambda e: world.configure(kite=h["kite"].value)))
         h["painting"].on_update(self._guarded(lambda e: self._pick_painting(e)))
@@ -328,17 +332,7 @@ class ControlPanel:
         self._syncing.on = True
         try:
             h = self.handles
-            for key in (
-                "wind_speed",
-                "wind_dir_deg",
-                "gust_intensity",
-                "line_length",
-                "beta_f",
-                "speed",
-                "tails",
-                "wind_model",
-                "terrain",
-            ):
+            for key in SYNCED_SETTINGS:
                 v = getattr(s, key)
                 if key == "wind_dir_deg":
                     v = (v + 180.0) % 360.0 - 180.0

@@ -374,21 +374,17 @@ class KiteScene:
         # Scene children do not inherit the sail node's scale: the strips get it themselves.
         self.strips = [
             sc.add_line_segments(
-                "/kite/strips_pitch",
-                pitch,
-                (0, 90, 255),
+                f"/kite/strips_{name}",
+                segments,
+                colour,
                 thickness=2.0,
                 thickness_units="screen",
                 visible=self.show_strips,
-            ),
-            sc.add_line_segments(
-                "/kite/strips_roll",
-                roll,
-                (0, 180, 90),
-                thickness=2.0,
-                thickness_units="screen",
-                visible=self.show_strips,
-            ),
+            )
+            for name, segments, colour in (
+                ("pitch", pitch, (0, 90, 255)),
+                ("roll", roll, (0, 180, 90)),
+            )
         ]
 
     def set_painting(self, rgb: np.ndarray, name: str) -> None:
