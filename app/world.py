@@ -266,7 +266,7 @@ class World:
         hf, heading = self._ground(s)
         params = sim.SimParams(
             kites=(kite,),
-            line=sim.LineParams(length=s.line_length, segments=100),
+            line=sim.LineParams(length=s.line_length),
             terrain=hf,
             terrain_heading_deg=heading,
         )

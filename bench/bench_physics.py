@@ -52,11 +52,11 @@ def coupled_rate(quick: bool = False) -> float:
 
 def run(quick: bool = False) -> dict:
     kite = shapes.load("rectangular")
-    params = sim.SimParams(kites=(kite,), line=sim.LineParams(segments=100))
+    params = sim.SimParams(kites=(kite,), line=sim.LineParams())
     n = 2 if quick else 5
     block = _rate(params, 1, n, 5000 if quick else 20000)
     single = _rate(params, 500 if quick else 2000, n, 1)
-    many = sim.SimParams(kites=(kite,) * 8, line=sim.LineParams(segments=100))
+    many = sim.SimParams(kites=(kite,) * 8, line=sim.LineParams())
     eight = _rate(many, 1, n, 1000 if quick else 4000)
     return {
         "physics_steps_per_s_block (1 kite, 100-seg line, 2x10-seg tails)": round(block),

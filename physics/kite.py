@@ -38,13 +38,42 @@ def rotate(q: np.ndarray, v0: float, v1: float, v2: float, out: np.ndarray):
 
 @nb.njit(cache=True, inline="always")
 def rotate_inv(q: np.ndarray, v0: float, v1: float, v2: float, out: np.ndarray):
-    """out (3,) = R(q)ᵀ v."""
-    qc = np.empty(4)
-    qc[0] = q[0]
-    qc[1] = -q[1]
-    qc[2] = -q[2]
-    qc[3] = -q[3]
-    rotate(qc, v0, v1, v2, out)
+    """out (3,) = R(q)ᵀ v (no allocation: this runs for every strip of every step)."""
+    w, x, y, z = q[0], -q[1], -q[2], -q[3]
+    tx = 2.0 * (y * v2 - z * v1)
+    ty = 2.0 * (z * v0 - x * v2)
+    tz = 2.0 * (x * v1 - y * v0)
+    out[0] = v0 + w * tx + (y * tz - z * ty)
+    out[1] = v1 + w * ty + (z * tx - x * tz)
+    out[2] = v2 + w * tz + (x * ty - y * tx)
+
+
+@nb.njit(cache=True, inline="always")
+def rotate3(q: np.ndarray, v0: float, v1: float, v2: float) -> tuple[float, float, float]:
+    """R(q) v as three floats (no output array)."""
+    w, x, y, z = q[0], q[1], q[2], q[3]
+    tx = 2.0 * (y * v2 - z * v1)
+    ty = 2.0 * (z * v0 - x * v2)
+    tz = 2.0 * (x * v1 - y * v0)
+    return (
+        v0 + w * tx + (y * tz - z * ty),
+        v1 + w * ty + (z * tx - x * tz),
+        v2 + w * tz + (x * ty - y * tx),
+    )
+
+
+@nb.njit(cache=True, inline="always")
+def rotate_inv3(q: np.ndarray, v0: float, v1: float, v2: float) -> tuple[float, float, float]:
+    """R(q)ᵀ v as three floats (no output array)."""
+    w, x, y, z = q[0], -q[1], -q[2], -q[3]
+    tx = 2.0 * (y * v2 - z * v1)
+    ty = 2.0 * (z * v0 - x * v2)
+    tz = 2.0 * (x * v1 - y * v0)
+    return (
+        v0 + w * tx + (y * tz - z * ty),
+        v1 + w * ty + (z * tx - x * tz),
+        v2 + w * tz + (x * ty - y * tx),
+    )
 
 
 @nb.njit(cache=True)

@@ -84,6 +84,7 @@ class Spar:
     width: m, section width a (in the sail plane). thickness: m, section height h (bending
     direction, along the normal). density: kg/m³. youngs_modulus: Pa.
     bows: this is the cross spar whose bending the paper's eq. (6) describes.
+    strength: Pa, bending strength (modulus of rupture; bamboo 150–250 MPa).
     """
 
     p0: tuple[float, float]
@@ -93,6 +94,7 @@ class Spar:
     density: float
     youngs_modulus: float
     bows: bool = False
+    strength: float = 200e6
 
     @property
     def length(self) -> float:

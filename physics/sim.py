@@ -1,16 +1,24 @@
 """One simulation step, as the paper's procedure (§3.5), vectorised over kites and chains.
 
-``step(params, state, inputs, dt)`` advances every kite, its string and its tails by ``dt`` s; the
-body of the compiled loop (:func:`_advance`) is the paper's list of phases:
+``step(params, state, inputs, dt, wind)`` advances every kite, its string and its tails by ``dt`` s;
+the body of the compiled loop (:func:`_advance`) is the paper's list of phases:
 
-1. move the end of the string (the hand) by the input; reel the line in or out;
+1. move the end of the string (the hand) by the input; reel the line in or out (segments are
+   added or removed at the hand, so the line keeps its segment length);
 2. string and tail tensions: gravity and drag on every mass; the tails' pull on the kite;
 3. lift and drag on every pitch and roll strip of every kite, with the spar's bow shrinking S;
 4. F = L + D + G + T_string + T_tail and the moment about the CG (with artificial yaw damping);
 5. translate and rotate the kite; move the free masses;
 6. move the joints of the string and tails with the kite;
 7. shorten the string and tails (fast projection); the string's pull on the kite is the
-   projection's constraint impulse, so a taut line cannot stretch.
+   projection's constraint impulse, so a taut line cannot stretch beyond its elastic strain;
+8. check the invariants: every kite within its line's reach, the spar's stress below its
+   strength, the kite's speed and spin within what a kite on a line can reach.
+
+Chains are data (:class:`ChainTable`): each has its own rows, owner kite, ends, rest lengths,
+mass and drag per metre, stiffness and damping, so more lines per kite (fighting lines) add rows,
+not branches. The compiled loop takes its inputs as a few named structs (:class:`Model`,
+:class:`KernelState`, the wind's :class:`physics.wind.WindField`).
 
 ``state`` arrays are updated in place and the same object is returned. Parameters are frozen; the
 packed arrays the compiled loop needs are built once per :class:`SimParams`.
@@ -21,7 +29,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Any
+from typing import Any, NamedTuple
 
 import numba as nb
 import numpy as np
@@ -39,6 +47,41 @@ _STATUS_NAMES = {
     6: "string or tail node velocity",
 }
 
+#: The reach invariant: no kite's bridle is ever farther from its hand than its line's rest
+#: length × (1 + STRETCH_BOUND). 10 % is the elastic strain of the default line (EA = 1500 N) at
+#: 150 N, five times the pull of the biggest preset at 15 m/s; braided polyester parts at 10–15 %.
+STRETCH_BOUND = 0.10
+#: A kite whose speed exceeds SPEED_LIMIT_BASE + SPEED_LIMIT_PER_WIND × wind speed (m/s) or whose
+#: spin exceeds SPIN_LIMIT (rad/s) has stopped flying: it tumbled (a single-line kite on its line
+#: moves at most a few times the wind speed; 100 rad/s is 16 turns a second).
+SPEED_LIMIT_BASE = 30.0
+SPEED_LIMIT_PER_WIND = 4.0
+SPIN_LIMIT = 100.0
+#: Fewest segments of a string, whatever its length and segment length.
+MIN_SEGMENTS = 4
+#: Eq. 6 is small-deflection beam theory; beyond a centre deflection of BOW_LIMIT × span it
+#: overstates the bow (the elastica stiffens and the sail, tied to the spar's tips, holds it), so the
+#: deflection is clamped there. A broken spar sits at the limit.
+BOW_LIMIT = 0.2
+#: The gust/wind speed the default dt bound is stated for (the app's maximum), m/s.
+WIND_SPEED_MAX = 15.0
+
+# Chain ends (ChainTable.end0 / end1): what holds a chain's first and last node.
+END_FREE = 0  # nothing: a tail's tip
+END_HAND = 1  # the flyer's hand (the string's node 0)
+END_BRIDLE = 2  # the kite's bridle, coupled in the projection (action and reaction in one solve)
+END_KITE = 3  # a point on the kite, pinned; its pull acts on the kite in the next step
+
+# Kite status (SimState.kite_status).
+KITE_FLYING = 0
+KITE_TUMBLED = 1  # speed or spin beyond a kite's reach, or non-finite: it cannot fly
+_TUMBLE_SPEED, _TUMBLE_SPIN, _TUMBLE_NAN = 1, 2, 3
+TUMBLE_REASONS = {
+    _TUMBLE_SPEED: "its speed passed what a kite on a line can reach",
+    _TUMBLE_SPIN: f"it spun faster than {SPIN_LIMIT:g} rad/s",
+    _TUMBLE_NAN: "its state became non-finite",
+}
+
 
 class SimulationDiverged(FloatingPointError):
     """The state went non-finite; the message names the quantity, kite and time."""
@@ -46,68 +89,101 @@ class SimulationDiverged(FloatingPointError):
 
 @dataclass(frozen=True)
 class LineParams:
-    """The kite string (one per kite).
+    """A kite string: its length, how it is cut into masses, and its material.
 
-    length: m, rest length at the start (5–200). diameter: m. mass_per_length: kg/m.
-    segments: number of segments (≥ 10; ≥ 50 recommended at 30 m to look smooth).
-    cd: drag coefficient of the line's cross-flow (cylinder ≈ 1.0).
-    min_length, max_length: m, reeling limits.
+    length: m, rest length at the start (``min_length`` .. ``max_length``).
+    segment_length: m, the rest length of each segment (the discretisation follows the line's
+        length: a 5 m line has 17 segments, a 200 m line 667 at the default 0.3 m; at least
+        MIN_SEGMENTS). Reeling adds and removes segments at the hand.
+    diameter: m. mass_per_length: kg/m. cd: drag coefficient of the line's cross-flow (cylinder
+        ≈ 1.0). min_length, max_length: m, reeling limits.
     axial_stiffness: EA, N per unit strain (eq. 5's ks = EA / segment length). 1500 N: a 1 mm
         braided polyester kite line stretches ~0.3 % at 5 N. ``math.inf`` makes it inextensible.
     axial_damping: N s per unit strain rate (eq. 5's kd = this / segment length). Braided line
         has internal friction but no published kd; 450 N s is chosen (tuning, not a measurement)
-        so that the kite's bounce on the elastic line (≈ 5 Hz at 30 m) dies out: at 45 N s the
-        kaku-dako bounced at ±1 m/s indefinitely, at 450 N s it holds still to 2 cm/s.
+        so that the kite's bounce on the elastic line (≈ 5 Hz at 30 m) dies out.
+    material: a name for read-outs (later: abrasiveness in line-on-line contact).
     """
 
     length: float = 30.0
+    segment_length: float = 0.3
     diameter: float = 1.0e-3
     mass_per_length: float = 0.6e-3
-    segments: int = 100
     cd: float = 1.0
     min_length: float = 5.0
     max_length: float = 200.0
     axial_stiffness: float = 1500.0
     axial_damping: float = 450.0
+    material: str = "braided polyester"
 
     def __post_init__(self) -> None:
+        if not (math.isfinite(self.min_length) and 0.5 <= self.min_length):
+            raise ValueError(f"line min_length must be >= 0.5 m, got {self.min_length}")
+        if not (math.isfinite(self.max_length) and self.min_length <= self.max_length <= 2000):
+            raise ValueError(
+                f"line max_length must be within min_length..2000 m, got {self.max_length}"
+            )
         if not (math.isfinite(self.length) and self.min_length <= self.length <= self.max_length):
             raise ValueError(
-                f"line length must be within {self.min_length}..{self.max_length} m, "
+                f"line length must be within {self.min_length:g}..{self.max_length:g} m, "
                 f"got {self.length}"
+            )
+        if not (math.isfinite(self.segment_length) and 0.05 <= self.segment_length <= 10.0):
+            raise ValueError(
+                f"line segment_length must be within 0.05..10 m, got {self.segment_length}"
+            )
+        if self.segments_for(self.max_length) > 5000:
+            raise ValueError(
+                f"a {self.max_length:g} m line of {self.segment_length:g} m segments would need "
+                f"{self.segments_for(self.max_length)} segments (at most 5000): use longer ones"
             )
         for name in ("diameter", "mass_per_length", "cd", "axial_stiffness", "axial_damping"):
             v = getattr(self, name)
             if not (v > 0 and (math.isfinite(v) or name == "axial_stiffness")):
                 raise ValueError(f"line {name} must be > 0, got {v}")
-        if not isinstance(self.segments, int) or not 10 <= self.segments <= 1000:
-            raise ValueError(f"line segments must be an integer 10..1000, got {self.segments}")
+
+    def segments_for(self, length: float) -> int:
+        """Number of segments of a line of ``length`` m (≥ MIN_SEGMENTS)."""
+        return max(MIN_SEGMENTS, round(length / self.segment_length))
+
+    @property
+    def capacity(self) -> int:
+        """Nodes reserved for this line: enough for ``max_length`` plus the reeling margin."""
+        return self.segments_for(self.max_length) + 3
 
 
 @dataclass(frozen=True)
 class SimParams:
     """Static parameters of a simulated sky.
 
-    kites: the kites (each with its own string and tails). line: string description (shared).
-    rho: kg/m³ air density. gravity: m/s². aero_model: high-α model name (physics.aero.MODELS).
-    projection_iterations: Gauss–Newton steps of the fast projection per step.
-    projection_tol: relative strain below which the projection stops.
+    kites: the kites (each with its own string and tails).
+    line: the string of every kite that ``lines`` does not name.
+    lines: one LineParams per kite (empty: every kite flies ``line``).
+    hands: (x, y) m ground position of each kite's flyer (empty: flyers stand ``hand_spacing``
+        apart across the wind, centred on the origin).
+    rho: kg/m³ air density (0 = vacuum, for tests). gravity: m/s².
+    aero_model: high-α model name (physics.aero.MODELS).
+    projection_iterations: most Gauss–Newton steps of the fast projection per chain and step (it
+        stops as soon as every segment is within ``projection_tol``; a steady line needs 1–3).
+    projection_tol: relative strain residual at which the projection stops.
     hand_height: m above the ground where the flyer holds the line.
-    hand_spacing: m between flyers along +Y when there are several kites.
+    hand_spacing: m between flyers along the cross-wind axis when ``hands`` is empty.
     ground_friction: 0–1, fraction of horizontal speed a mass on the ground loses per step
         (a crude stand-in for grass; non-physical knob).
     terrain: the ground (physics.terrain.Heightfield); None is flat ground at z = 0. It should
-        be the same heightfield the wind flows over (``FluidWind.grid.terrain``).
+        be the same heightfield the wind flows over (``wind_model.terrain()``).
     terrain_heading_deg: direction (deg from +X toward +Y) the terrain's own +x axis points in
         the world, about the z axis through the origin (a fluid wind's ``heading_deg``).
     """
 
     kites: tuple[KiteParams, ...]
     line: LineParams = field(default_factory=LineParams)
+    lines: tuple[LineParams, ...] = ()
+    hands: tuple[tuple[float, float], ...] = ()
     rho: float = 1.225
     gravity: float = 9.81
     aero_model: str = "paper"
-    projection_iterations: int = 6
+    projection_iterations: int = 24
     projection_tol: float = 1e-6
     hand_height: float = 1.2
     hand_spacing: float = 10.0
@@ -121,153 +197,109 @@ class SimParams:
         for k in self.kites:
             if not k.mass > 0:
                 raise ValueError(f"kite {k.name!r} mass must be > 0 kg, got {k.mass}")
-        if not self.rho > 0:
-            raise ValueError(f"air density must be > 0 kg/m³, got {self.rho}")
+        if self.lines and len(self.lines) != len(self.kites):
+            raise ValueError(
+                f"lines must name one LineParams per kite: {len(self.lines)} lines for "
+                f"{len(self.kites)} kites"
+            )
+        if self.hands and len(self.hands) != len(self.kites):
+            raise ValueError(
+                f"hands must give one (x, y) per kite: {len(self.hands)} for {len(self.kites)}"
+            )
+        for h in self.hands:
+            if len(h) != 2 or not all(math.isfinite(v) for v in h):
+                raise ValueError(f"each hand position must be two finite numbers (m), got {h}")
+        if not (math.isfinite(self.rho) and self.rho >= 0):
+            raise ValueError(f"air density must be >= 0 kg/m³, got {self.rho}")
+        if not (math.isfinite(self.gravity) and self.gravity >= 0):
+            raise ValueError(f"gravity must be >= 0 m/s², got {self.gravity}")
+        if not (isinstance(self.projection_iterations, int) and self.projection_iterations >= 1):
+            raise ValueError(
+                f"projection_iterations must be an integer >= 1, got {self.projection_iterations}"
+            )
+        if not (0 <= self.ground_friction <= 1):
+            raise ValueError(f"ground_friction must be within 0..1, got {self.ground_friction}")
         aero.model_code(self.aero_model)
+
+    def line_of(self, kite_index: int) -> LineParams:
+        """The string of kite ``kite_index``."""
+        return self.lines[kite_index] if self.lines else self.line
 
     @cached_property
     def packed(self) -> Packed:
         return _pack(self)
 
-    def max_dt(self) -> float:
-        """Stability bound on dt (s), see :func:`check_dt`."""
-        return self.packed.dt_max
+    def max_dt(self, wind_speed: float = WIND_SPEED_MAX) -> float:
+        """Stability bound on dt (s) in winds up to ``wind_speed`` m/s, see :func:`dt_bound`."""
+        return dt_bound(self, wind_speed).dt
 
 
-@dataclass(frozen=True)
-class Packed:
-    """Flat arrays of SimParams for the compiled loop (shapes: K kites, S strips, C chains)."""
+class Model(NamedTuple):
+    """Everything static the compiled loop reads (shapes: K kites, S strips, C chains).
 
-    k_mass: np.ndarray  # (K,) kg
-    k_inertia: np.ndarray  # (K, 3, 3) kg m², body
-    k_inv_inertia: np.ndarray  # (K, 3, 3)
-    k_bridle: np.ndarray  # (K, 3) m, body
-    k_yaw_damping: np.ndarray  # (K,) N m s/rad
-    k_bow: np.ndarray  # (K, 2): spar length m, E·I N m²
-    s_rect: np.ndarray  # (S, 4) m, body
-    s_plane: np.ndarray  # (S,) int
-    s_kite: np.ndarray  # (S,) int
-    c_start: np.ndarray  # (C,) int
-    c_count: np.ndarray  # (C,) int, nodes
-    c_kind: np.ndarray  # (C,) int
-    c_kite: np.ndarray  # (C,) int
-    c_attach: np.ndarray  # (C, 3) m, body frame attach point on the kite
-    c_string: np.ndarray  # (K,) int, index of each kite's string chain
-    n_cd: np.ndarray  # (M,)
-    consts: np.ndarray  # (12,) see _pack
-    ground_h: np.ndarray  # (gx, gy) m ground heights
-    ground_meta: np.ndarray  # (6,) x0, y0, dx, dy m, cos and sin of the terrain's heading
-    n_nodes: int
-    max_segments: int
-    dt_max: float
-
-
-def _pack(p: SimParams) -> Packed:
-    kites = p.kites
-    s_rect, s_plane, s_kite = [], [], []
-    for i, k in enumerate(kites):
-        for s in k.pitch_strips:
-            s_rect.append(s)
-            s_plane.append(aero.PLANE_PITCH)
-            s_kite.append(i)
-        for s in k.roll_strips:
-            s_rect.append(s)
-            s_plane.append(aero.PLANE_ROLL)
-            s_kite.append(i)
-    c_start, c_count, c_kind, c_kite, c_attach, n_cd = [], [], [], [], [], []
-    c_string = []
-    m = 0
-    for i, k in enumerate(kites):
-        c_string.append(len(c_start))
-        c_start.append(m)
-        c_count.append(p.line.segments + 1)
-        c_kind.append(tether.KIND_STRING)
-        c_kite.append(i)
-        c_attach.append(k.bridle)
-        n_cd += [p.line.cd] * (p.line.segments + 1)
-        m += p.line.segments + 1
-        for t in k.tails:
-            c_start.append(m)
-            c_count.append(t.segments + 1)
-            c_kind.append(tether.KIND_TAIL)
-            c_kite.append(i)
-            c_attach.append(np.array([t.attach[0], t.attach[1], 0.0]))
-            n_cd += [t.cd] * (t.segments + 1)
-            m += t.segments + 1
-    consts = np.array(
-        [
-            p.rho,
-            p.gravity,
-            float(aero.model_code(p.aero_model)),
-            float(p.projection_iterations),
-            p.projection_tol,
-            p.line.mass_per_length,
-            p.line.diameter,
-            p.line.min_length,
-            p.line.max_length,
-            p.ground_friction,
-            0.0 if math.isinf(p.line.axial_stiffness) else 4.0 / p.line.axial_stiffness,
-            0.0
-            if math.isinf(p.line.axial_stiffness)
-            else p.line.axial_damping / p.line.axial_stiffness,
-        ]
-    )
-    # Stability bound, measured: in a 15 m/s wind (the GUI's maximum) dt = 5 ms already makes
-    # every preset wobble by 1–2.4° of elevation from the explicit kite and tail integration alone,
-    # while 2 ms flies as steadily as 1 ms (elevation std < 0.003°). The line itself is implicit.
-    dt_max = 2e-3
-    heading = math.radians(p.terrain_heading_deg)
-    if p.terrain is None:
-        ground_h = np.zeros((2, 2))
-        ground_meta = np.array([-1.0, -1.0, 2.0, 2.0, 1.0, 0.0])
-    else:
-        ground_h = np.ascontiguousarray(p.terrain.heights, dtype=float)
-        dx, dy = p.terrain.spacing
-        ground_meta = np.array(
-            [p.terrain.extent[0], p.terrain.extent[2], dx, dy, math.cos(heading), math.sin(heading)]
-        )
-    return Packed(
-        k_mass=np.array([k.mass for k in kites]),
-        k_inertia=np.array([k.inertia for k in kites]),
-        k_inv_inertia=np.array([np.linalg.inv(k.inertia) for k in kites]),
-        k_bridle=np.array([k.bridle for k in kites]),
-        k_yaw_damping=np.array([k.yaw_damping for k in kites]),
-        k_bow=np.array([[k.bow_span, min(k.bow_ei, 1e308)] for k in kites]),
-        s_rect=np.array(s_rect, dtype=float).reshape(-1, 4),
-        s_plane=np.array(s_plane, dtype=np.int64),
-        s_kite=np.array(s_kite, dtype=np.int64),
-        c_start=np.array(c_start, dtype=np.int64),
-        c_count=np.array(c_count, dtype=np.int64),
-        c_kind=np.array(c_kind, dtype=np.int64),
-        c_kite=np.array(c_kite, dtype=np.int64),
-        c_attach=np.array(c_attach, dtype=float).reshape(-1, 3),
-        c_string=np.array(c_string, dtype=np.int64),
-        n_cd=np.array(n_cd, dtype=float),
-        consts=consts,
-        ground_h=ground_h,
-        ground_meta=ground_meta,
-        n_nodes=m,
-        max_segments=int(max(c_count)) - 1,
-        dt_max=dt_max,
-    )
-
-
-@dataclass
-class SimState:
-    """Dynamic state (updated in place by :func:`step`). K kites, C chains, M nodes.
-
-    t: (1,) s. kite_pos: (K, 3) m CG, world. kite_vel: (K, 3) m/s. kite_quat: (K, 4) (w, x, y, z)
-    body→world. kite_omega: (K, 3) rad/s body. node_pos, node_vel: (M, 3) m, m/s.
-    node_mass: (M,) kg. node_area: (M,) m² drag area. seg_rest: (C,) m segment rest length.
-    line_length: (K,) m string rest length. hand: (K, 3) m hand position.
-    Read-outs of the last step: tension: (K,) N string tension at the bridle; tension_peak: (K,) N
-    its highest value during the last advance() call (a one-step snatch shows here);
-    hand_force: (K, 3) N
-    the string's pull on the hand (F_spring); chain_pull: (C, 3) N each chain's pull on its kite;
-    aero_force: (K, 3) N lift + drag; lift: (K, 3) N; alpha: (K,) rad centreline angle of attack;
-    airspeed: (K,) m/s; area_ratio: (K,) S/S₀; bow: (K,) m spar centre deflection;
-    crashed: (K,) bool, the kite has touched the ground.
+    Kites: k_mass (K,) kg; k_inertia, k_inv_inertia (K, 3, 3) kg m², body; k_bridle (K, 3) m,
+    body; k_yaw_damping (K,) N m s/rad; k_bow_span (K,) m, k_bow_ei (K,) N m² (1e308 = rigid),
+    k_bow_z (K,) m⁻¹ the bowing spar's h/(2I)·l/4 so that stress = k_bow_z × P (Pa per N),
+    k_bow_strength (K,) Pa; k_strip0, k_strip1 (K,) the kite's rows of the strip table; k_string (K,)
+    its string's chain.
+    Strips: s_rect (S, 4) m body; s_plane (S,) PLANE_PITCH / PLANE_ROLL.
+    Chains: c_start (C,) first row; c_cap (C,) rows reserved; c_kind (C,) KIND_STRING / KIND_TAIL
+    (for renderers); c_kite (C,) owner; c_end0, c_end1 (C,) END_*; c_attach (C, 3) m body point
+    of a kite-held end; c_seg (C,) m target segment length; c_min_seg (C,) fewest segments;
+    c_mu (C,) kg/m; c_width (C,) m drag width (line diameter, tail width); c_cd (C,);
+    c_drag (C,) DRAG_CROSS / DRAG_FULL; c_compliance (C,) 1/N = 4/EA (0 inextensible);
+    c_damping (C,) s = D/EA; c_len_min, c_len_max (C,) m reeling limits.
+    Ground: ground_h (gx, gy) m heights; ground_meta (6,) x0, y0, dx, dy m, cos and sin of the
+    terrain's heading. Air: rho kg/m³, g m/s², model (aero model code). Projection: iterations,
+    tol. friction: ground friction per step. stretch_bound: the reach invariant's strain.
     """
+
+    k_mass: np.ndarray
+    k_inertia: np.ndarray
+    k_inv_inertia: np.ndarray
+    k_bridle: np.ndarray
+    k_yaw_damping: np.ndarray
+    k_bow_span: np.ndarray
+    k_bow_ei: np.ndarray
+    k_bow_z: np.ndarray
+    k_bow_strength: np.ndarray
+    k_strip0: np.ndarray
+    k_strip1: np.ndarray
+    k_string: np.ndarray
+    s_rect: np.ndarray
+    s_plane: np.ndarray
+    c_start: np.ndarray
+    c_cap: np.ndarray
+    c_kind: np.ndarray
+    c_kite: np.ndarray
+    c_end0: np.ndarray
+    c_end1: np.ndarray
+    c_attach: np.ndarray
+    c_seg: np.ndarray
+    c_min_seg: np.ndarray
+    c_mu: np.ndarray
+    c_width: np.ndarray
+    c_cd: np.ndarray
+    c_drag: np.ndarray
+    c_compliance: np.ndarray
+    c_damping: np.ndarray
+    c_len_min: np.ndarray
+    c_len_max: np.ndarray
+    ground_h: np.ndarray
+    ground_meta: np.ndarray
+    table: np.ndarray
+    r_table: np.ndarray
+    rho: float
+    g: float
+    model: int
+    iterations: int
+    tol: float
+    friction: float
+    stretch_bound: float
+
+
+class KernelState(NamedTuple):
+    """The SimState arrays the compiled loop reads and writes (see :class:`SimState`)."""
 
     t: np.ndarray
     kite_pos: np.ndarray
@@ -279,6 +311,7 @@ class SimState:
     node_mass: np.ndarray
     node_area: np.ndarray
     seg_rest: np.ndarray
+    chain_count: np.ndarray
     line_length: np.ndarray
     hand: np.ndarray
     tension: np.ndarray
@@ -292,6 +325,372 @@ class SimState:
     area_ratio: np.ndarray
     bow: np.ndarray
     crashed: np.ndarray
+    kite_status: np.ndarray
+    status_time: np.ndarray
+    status_reason: np.ndarray
+    spar_stress: np.ndarray
+    spar_broken: np.ndarray
+    spar_broke_at: np.ndarray
+    reach: np.ndarray
+    reach_max: np.ndarray
+    reach_clamps: np.ndarray
+    projection_iters: np.ndarray
+
+
+@dataclass(frozen=True)
+class Packed:
+    """The compiled loop's view of SimParams: the :class:`Model` and the node layout.
+
+    model: the static struct. n_nodes: rows of the node arrays. dt_max: s, the default bound
+    (:func:`dt_bound` at WIND_SPEED_MAX). c_start, c_kind, c_kite, c_string: views of the model's
+    chain table for Python callers.
+    """
+
+    model: Model
+    n_nodes: int
+    dt_max: float
+
+    @property
+    def c_start(self) -> np.ndarray:
+        return self.model.c_start
+
+    @property
+    def c_kind(self) -> np.ndarray:
+        return self.model.c_kind
+
+    @property
+    def c_kite(self) -> np.ndarray:
+        return self.model.c_kite
+
+    @property
+    def c_string(self) -> np.ndarray:
+        return self.model.k_string
+
+
+def _bow_numbers(k: KiteParams) -> tuple[float, float, float, float]:
+    """Span (m), E·I (N m²), stress per newton of line pull (Pa/N) and strength (Pa) of the kite's
+    bowing spar; a kite with none is rigid and unbreakable."""
+    bowing = [s for s in k.spars if s.bows]
+    if not bowing:
+        return k.bow_span, min(k.bow_ei, 1e308), 0.0, math.inf
+    s = bowing[0]
+    i2 = s.second_moment
+    # A simply supported beam under a central load P: M = P l / 4 at the centre; σ = M (h/2) / I.
+    return s.length, s.youngs_modulus * i2, (s.length / 4.0) * (s.thickness / 2.0) / i2, s.strength
+
+
+def _pack(p: SimParams) -> Packed:
+    kites = p.kites
+    s_rect: list[np.ndarray] = []
+    s_plane: list[int] = []
+    k_strip0, k_strip1 = [], []
+    for k in kites:
+        k_strip0.append(len(s_rect))
+        for s in k.pitch_strips:
+            s_rect.append(s)
+            s_plane.append(aero.PLANE_PITCH)
+        for s in k.roll_strips:
+            s_rect.append(s)
+            s_plane.append(aero.PLANE_ROLL)
+        k_strip1.append(len(s_rect))
+    ch: dict[str, list[Any]] = {
+        n: []
+        for n in (
+            "start cap kind kite end0 end1 attach seg min_seg mu width cd drag compliance "
+            "damping len_min len_max"
+        ).split()
+    }
+    k_string = []
+    m = 0
+
+    def add(**kw: Any) -> None:
+        nonlocal m
+        ch["start"].append(m)
+        for key, v in kw.items():
+            ch[key].append(v)
+        m += kw["cap"]
+
+    for i, k in enumerate(kites):
+        ln = p.line_of(i)
+        k_string.append(len(ch["start"]))
+        ea = ln.axial_stiffness
+        add(
+            cap=ln.capacity,
+            kind=tether.KIND_STRING,
+            kite=i,
+            end0=END_HAND,
+            end1=END_BRIDLE,
+            attach=np.asarray(k.bridle, float),
+            seg=ln.segment_length,
+            min_seg=MIN_SEGMENTS,
+            mu=ln.mass_per_length,
+            width=ln.diameter,
+            cd=ln.cd,
+            drag=tether.DRAG_CROSS,
+            compliance=0.0 if math.isinf(ea) else 4.0 / ea,
+            damping=0.0 if math.isinf(ea) else ln.axial_damping / ea,
+            len_min=ln.min_length,
+            len_max=ln.max_length,
+        )
+        for t in k.tails:
+            add(
+                cap=t.segments + 1,
+                kind=tether.KIND_TAIL,
+                kite=i,
+                end0=END_KITE,
+                end1=END_FREE,
+                attach=np.array([t.attach[0], t.attach[1], 0.0]),
+                seg=t.length / t.segments,
+                min_seg=t.segments,
+                mu=t.mass_per_length,
+                width=t.width,
+                cd=t.cd,
+                drag=tether.DRAG_FULL,
+                compliance=0.0,
+                damping=0.0,
+                len_min=t.length,
+                len_max=t.length,
+            )
+    heading = math.radians(p.terrain_heading_deg)
+    if p.terrain is None:
+        ground_h = np.zeros((2, 2))
+        ground_meta = np.array([-1.0, -1.0, 2.0, 2.0, 1.0, 0.0])
+    else:
+        ground_h = np.ascontiguousarray(p.terrain.heights, dtype=float)
+        dx, dy = p.terrain.spacing
+        ground_meta = np.array(
+            [p.terrain.extent[0], p.terrain.extent[2], dx, dy, math.cos(heading), math.sin(heading)]
+        )
+    bows = np.array([_bow_numbers(k) for k in kites], dtype=float).reshape(-1, 4)
+
+    def ints(v: list[Any]) -> np.ndarray:
+        return np.array(v, dtype=np.int64)
+
+    def floats(v: list[Any]) -> np.ndarray:
+        return np.array(v, dtype=np.float64)
+
+    model = Model(
+        k_mass=floats([k.mass for k in kites]),
+        k_inertia=floats([k.inertia for k in kites]).reshape(-1, 3, 3),
+        k_inv_inertia=floats([np.linalg.inv(k.inertia) for k in kites]).reshape(-1, 3, 3),
+        k_bridle=floats([k.bridle for k in kites]).reshape(-1, 3),
+        k_yaw_damping=floats([k.yaw_damping for k in kites]),
+        k_bow_span=np.ascontiguousarray(bows[:, 0]),
+        k_bow_ei=np.ascontiguousarray(bows[:, 1]),
+        k_bow_z=np.ascontiguousarray(bows[:, 2]),
+        k_bow_strength=np.ascontiguousarray(bows[:, 3]),
+        k_strip0=ints(k_strip0),
+        k_strip1=ints(k_strip1),
+        k_string=ints(k_string),
+        s_rect=floats(s_rect).reshape(-1, 4),
+        s_plane=ints(s_plane),
+        c_start=ints(ch["start"]),
+        c_cap=ints(ch["cap"]),
+        c_kind=ints(ch["kind"]),
+        c_kite=ints(ch["kite"]),
+        c_end0=ints(ch["end0"]),
+        c_end1=ints(ch["end1"]),
+        c_attach=floats(ch["attach"]).reshape(-1, 3),
+        c_seg=floats(ch["seg"]),
+        c_min_seg=ints(ch["min_seg"]),
+        c_mu=floats(ch["mu"]),
+        c_width=floats(ch["width"]),
+        c_cd=floats(ch["cd"]),
+        c_drag=ints(ch["drag"]),
+        c_compliance=floats(ch["compliance"]),
+        c_damping=floats(ch["damping"]),
+        c_len_min=floats(ch["len_min"]),
+        c_len_max=floats(ch["len_max"]),
+        ground_h=ground_h,
+        ground_meta=ground_meta,
+        table=aero.TABLE,
+        r_table=aero.R_TABLE,
+        rho=float(p.rho),
+        g=float(p.gravity),
+        model=int(aero.model_code(p.aero_model)),
+        iterations=int(p.projection_iterations),
+        tol=float(p.projection_tol),
+        friction=float(p.ground_friction),
+        stretch_bound=STRETCH_BOUND,
+    )
+    packed = Packed(model=model, n_nodes=m, dt_max=0.0)
+    object.__setattr__(packed, "dt_max", _dt_bound(p, model, WIND_SPEED_MAX).dt)
+    return packed
+
+
+# ----------------------------------------------------------------------------- dt bound
+
+
+@dataclass(frozen=True)
+class DtBound:
+    """The largest stable dt (s) and what sets it.
+
+    dt: s. limit: the term that sets it, in words. terms: every term's bound (s), by name.
+    """
+
+    dt: float
+    limit: str
+    terms: dict[str, float]
+
+
+def _normal_force_slope() -> float:
+    """Largest |dC_N/dα| (per rad) of the plate tables over 0..90° and both models."""
+    best = 0.0
+    alphas = np.radians(np.linspace(0.0, 90.0, 181))
+    for model in range(len(aero.MODELS)):
+        for ar in (aero.AR_LOW, aero.AR_HIGH):
+            cn = []
+            for a in alphas:
+                cl, cd, _ = aero.coefficients(float(a), ar, model, aero.TABLE, aero.R_TABLE)
+                cn.append(cl * math.cos(a) + cd * math.sin(a))
+            best = max(best, float(np.max(np.abs(np.gradient(cn, alphas)))))
+    return best
+
+
+_CN_SLOPE: list[float] = []
+
+
+def _dt_bound(p: SimParams, m: Model, wind_speed: float) -> DtBound:
+    """The explicit parts of the step and the projection's linearisation each bound dt; the line's
+    spring and damper are implicit (no bound) and so is the yaw damping.
+
+    - chain masses' drag (explicit): a mass's drag relaxes its relative velocity at the rate
+      λ = ρ c_d w |u| / μ (w drag width m, μ kg/m); explicit Euler needs λ dt < 2, we keep
+      λ dt ≤ 1.
+    - the kite's translation: λ = ρ S C_N,max |u| / (2 m).
+    - the kite's rotation: a pitch or roll rate ω changes each strip's flow by ω r at its working
+      point (r at most the strip centre's distance plus (½ − r_min)·c), so the strips damp it at
+      λ = ½ ρ |u| (dC_N/dα)max Σ S r² / I about that axis.
+    - the projection: a node should move less than half a segment per step at the speed a line
+      can reach (twice the wind plus 10 m/s), or the Gauss–Newton linearisation fails to converge
+      (the 10 cm segments of a 10 m, 100-segment line at dt = 2 ms did).
+    |u| is taken as 1.5 × wind_speed + 5 m/s (the kite's own motion adds to the wind).
+    """
+    if not _CN_SLOPE:
+        _CN_SLOPE.append(_normal_force_slope())
+    u = 1.5 * max(wind_speed, 0.0) + 5.0
+    rho = p.rho
+    terms: dict[str, float] = {}
+
+    def put(name: str, rate: float) -> None:
+        if rate > 0:
+            terms[name] = min(terms.get(name, math.inf), 1.0 / rate)
+
+    for c in range(len(m.c_start)):
+        ki = int(m.c_kite[c])
+        what = "line" if m.c_kind[c] == tether.KIND_STRING else "tail"
+        put(
+            f"{what} drag of kite {ki}'s masses",
+            rho * m.c_cd[c] * m.c_width[c] * u / m.c_mu[c],
+        )
+        v_line = 2.0 * max(wind_speed, 0.0) + 10.0
+        put(f"{what} segment length of kite {ki}", v_line / (0.5 * m.c_seg[c]))
+    for ki, k in enumerate(p.kites):
+        put(f"kite {ki}'s translational drag", rho * k.area * 2.4 * u / (2.0 * k.mass))
+        # A strip's force acts at its working point, r(α)·c from the leading edge: at most
+        # |strip centre| + (½ − r_min)·c from the CG along the chord.
+        lever = 0.5 - float(np.min(aero.R_TABLE))
+        for axis, strips, lo, name in (
+            (0, k.pitch_strips, 1, "pitch"),
+            (1, k.roll_strips, 0, "roll"),
+        ):
+            chord = strips[:, lo + 2] - strips[:, lo]
+            area = (strips[:, 2] - strips[:, 0]) * (strips[:, 3] - strips[:, 1])
+            r = np.abs(0.5 * (strips[:, lo] + strips[:, lo + 2])) + lever * chord
+            damping = 0.5 * rho * u * _CN_SLOPE[0] * float(np.sum(area * r * r))
+            put(f"kite {ki}'s aerodynamic {name} damping", damping / k.inertia[axis, axis])
+    if not terms:
+        return DtBound(1e-2, "no explicit term", {})
+    limit = min(terms, key=lambda n: terms[n])
+    return DtBound(min(terms[limit], 1e-2), limit, terms)
+
+
+def dt_bound(params: SimParams, wind_speed: float = WIND_SPEED_MAX) -> DtBound:
+    """The stability bound on dt for ``params`` in winds up to ``wind_speed`` m/s."""
+    if not (math.isfinite(wind_speed) and wind_speed >= 0):
+        raise ValueError(f"wind speed must be finite and >= 0 m/s, got {wind_speed}")
+    return _dt_bound(params, params.packed.model, wind_speed)
+
+
+def default_dt(params: SimParams, wind_speed: float = WIND_SPEED_MAX) -> float:
+    """1 ms, or less where :func:`dt_bound` asks for it (s)."""
+    return min(1e-3, dt_bound(params, wind_speed).dt)
+
+
+def check_dt(params: SimParams, dt: float, wind_speed: float = WIND_SPEED_MAX) -> None:
+    """Refuse a dt (s) that is non-positive or beyond the stability bound, naming what sets it."""
+    if not (math.isfinite(dt) and dt > 0):
+        raise ValueError(f"dt must be a positive number of seconds, got {dt}")
+    b = dt_bound(params, wind_speed)
+    if dt > b.dt:
+        raise ValueError(
+            f"dt = {dt:g} s is beyond the stability bound of {b.dt:.3g} s for these kites and "
+            f"lines in winds up to {wind_speed:g} m/s (set by the {b.limit}); use a smaller dt"
+        )
+
+
+# ----------------------------------------------------------------------------- state
+
+
+@dataclass
+class SimState:
+    """Dynamic state (updated in place by :func:`step`). K kites, C chains, M node rows.
+
+    t: (1,) s. kite_pos: (K, 3) m CG, world. kite_vel: (K, 3) m/s. kite_quat: (K, 4) (w, x, y, z)
+    body→world. kite_omega: (K, 3) rad/s body. node_pos, node_vel: (M, 3) m, m/s (rows beyond a
+    chain's ``chain_count`` are unused). node_mass: (M,) kg. node_area: (M,) m² drag area.
+    seg_rest: (M,) m rest length of the segment from row i to row i + 1.
+    chain_count: (C,) int, nodes in use by each chain. line_length: (K,) m string rest length.
+    hand: (K, 3) m hand position.
+    Read-outs of the last step: tension: (K,) N string tension at the bridle; tension_peak: (K,) N
+    its highest value during the last advance() call (a one-step snatch shows here);
+    hand_force: (K, 3) N the string's pull on the hand (F_spring); chain_pull: (C, 3) N each
+    chain's pull on its kite; aero_force: (K, 3) N lift + drag; lift: (K, 3) N; alpha: (K,) rad
+    centreline angle of attack; airspeed: (K,) m/s; area_ratio: (K,) S/S₀; bow: (K,) m spar
+    centre deflection; crashed: (K,) bool, the kite has touched the ground.
+    Invariants and outcomes: kite_status: (K,) int KITE_FLYING / KITE_TUMBLED (a tumbled kite is
+    frozen where it stopped flying); status_time: (K,) s when it tumbled; status_reason: (K,) int
+    (TUMBLE_REASONS); spar_stress: (K,) Pa bending stress of the bowing spar; spar_broken: (K,)
+    bool; spar_broke_at: (K,) s; reach: (K,) bridle-to-hand distance over the line's rest length;
+    reach_max: (K,) its largest value so far; reach_clamps: (K,) int, steps in which the reach
+    invariant had to be enforced (0 in a sound flight); projection_iters: (1,) int, the most
+    Gauss–Newton iterations any projection took in the last advance() call.
+    """
+
+    t: np.ndarray
+    kite_pos: np.ndarray
+    kite_vel: np.ndarray
+    kite_quat: np.ndarray
+    kite_omega: np.ndarray
+    node_pos: np.ndarray
+    node_vel: np.ndarray
+    node_mass: np.ndarray
+    node_area: np.ndarray
+    seg_rest: np.ndarray
+    chain_count: np.ndarray
+    line_length: np.ndarray
+    hand: np.ndarray
+    tension: np.ndarray
+    tension_peak: np.ndarray
+    hand_force: np.ndarray
+    chain_pull: np.ndarray
+    aero_force: np.ndarray
+    lift: np.ndarray
+    alpha: np.ndarray
+    airspeed: np.ndarray
+    area_ratio: np.ndarray
+    bow: np.ndarray
+    crashed: np.ndarray
+    kite_status: np.ndarray
+    status_time: np.ndarray
+    status_reason: np.ndarray
+    spar_stress: np.ndarray
+    spar_broken: np.ndarray
+    spar_broke_at: np.ndarray
+    reach: np.ndarray
+    reach_max: np.ndarray
+    reach_clamps: np.ndarray
+    projection_iters: np.ndarray
 
     def copy(self) -> SimState:
         return SimState(**{k: v.copy() for k, v in self.__dict__.items()})
@@ -300,6 +699,25 @@ class SimState:
     def time(self) -> float:
         """s"""
         return float(self.t[0])
+
+    def kernel(self) -> KernelState:
+        return KernelState(**self.__dict__)
+
+    def tumbled(self, kite_index: int = 0) -> bool:
+        return bool(self.kite_status[kite_index] == KITE_TUMBLED)
+
+    def outcome(self, kite_index: int = 0) -> str:
+        """What became of kite ``kite_index`` in words ("flying", "crashed at ...", ...)."""
+        k = kite_index
+        if self.kite_status[k] == KITE_TUMBLED:
+            why = TUMBLE_REASONS.get(int(self.status_reason[k]), "it left any flight")
+            return f"this kite cannot fly: it tumbled at t = {self.status_time[k]:.2f} s ({why})"
+        parts = []
+        if self.spar_broken[k]:
+            parts.append(f"its spar broke at t = {self.spar_broke_at[k]:.2f} s")
+        if self.crashed[k]:
+            parts.append("it touched the ground")
+        return "; ".join(parts) if parts else "flying"
 
 
 @dataclass
@@ -320,6 +738,45 @@ class Inputs:
         return Inputs(state.hand.copy(), np.zeros(k), np.full(k, beta_f))
 
 
+@dataclass
+class Trace:
+    """Per-step read-outs of one advance() call, for sources that need the physics rate (a
+    haptic device's 1 kHz loop). Rows beyond the call's step count are left as they were.
+
+    t: (n,) s at the end of each step. hand_force: (n, K, 3) N the string's pull on each hand.
+    tension: (n, K) N string tension at each bridle.
+    """
+
+    t: np.ndarray
+    hand_force: np.ndarray
+    tension: np.ndarray
+
+    @staticmethod
+    def empty(n_steps: int, n_kites: int) -> Trace:
+        return Trace(
+            np.zeros(n_steps), np.zeros((n_steps, n_kites, 3)), np.zeros((n_steps, n_kites))
+        )
+
+
+class Chain(NamedTuple):
+    """One chain's rows of the node arrays: kind (KIND_STRING / KIND_TAIL), owner kite, first row,
+    nodes in use."""
+
+    kind: int
+    kite: int
+    start: int
+    count: int
+
+
+def chains(params: SimParams, state: SimState) -> tuple[Chain, ...]:
+    """Every chain's layout in ``state`` (it changes as lines are reeled)."""
+    m = params.packed.model
+    return tuple(
+        Chain(int(m.c_kind[c]), int(m.c_kite[c]), int(m.c_start[c]), int(state.chain_count[c]))
+        for c in range(len(m.c_start))
+    )
+
+
 def feedback(state: SimState, inputs: Inputs) -> np.ndarray:
     """Force (K, 3) N to render on the player's device: βF · F_spring (paper §4.2)."""
     return inputs.beta_f[:, None] * state.hand_force
@@ -336,6 +793,21 @@ def _attitude(wind_dir_deg: float, pitch_deg: float) -> np.ndarray:
     return kite.matrix_to_quat(rw @ kite.UPRIGHT @ rx)
 
 
+def hand_positions(params: SimParams, wind_dir_deg: float = 0.0) -> np.ndarray:
+    """Launch positions (K, 3) m of the flyers' hands (on the ground + hand_height)."""
+    k_n = len(params.kites)
+    d = wind.direction_vector(wind_dir_deg)
+    side = np.array([-d[1], d[0], 0.0])
+    out = np.zeros((k_n, 3))
+    for i in range(k_n):
+        if params.hands:
+            out[i, :2] = params.hands[i]
+        else:
+            out[i] = side * params.hand_spacing * (i - (k_n - 1) / 2)
+        out[i, 2] = ground_height(params, out[i, 0], out[i, 1]) + params.hand_height
+    return out
+
+
 def initial_state(
     params: SimParams,
     wind_dir_deg: float = 0.0,
@@ -348,11 +820,11 @@ def initial_state(
     hand→kite direction. pitch_deg: attitude (90° − α in a level wind).
     """
     pk = params.packed
+    md = pk.model
     k_n = len(params.kites)
     m = pk.n_nodes
-    c_n = len(pk.c_start)
+    c_n = len(md.c_start)
     d = wind.direction_vector(wind_dir_deg)
-    side = np.array([-d[1], d[0], 0.0])
     el = math.radians(elevation_deg)
     q0 = _attitude(wind_dir_deg, pitch_deg)
     rot = kite.quat_to_matrix(q0)
@@ -366,9 +838,10 @@ def initial_state(
         node_vel=np.zeros((m, 3)),
         node_mass=np.zeros(m),
         node_area=np.zeros(m),
-        seg_rest=np.zeros(c_n),
-        line_length=np.full(k_n, params.line.length),
-        hand=np.zeros((k_n, 3)),
+        seg_rest=np.ones(m),
+        chain_count=np.zeros(c_n, dtype=np.int64),
+        line_length=np.array([params.line_of(i).length for i in range(k_n)], dtype=float),
+        hand=hand_positions(params, wind_dir_deg),
         tension=np.zeros(k_n),
         tension_peak=np.zeros(k_n),
         hand_force=np.zeros((k_n, 3)),
@@ -380,44 +853,51 @@ def initial_state(
         area_ratio=np.ones(k_n),
         bow=np.zeros(k_n),
         crashed=np.zeros(k_n, dtype=np.bool_),
+        kite_status=np.zeros(k_n, dtype=np.int64),
+        status_time=np.zeros(k_n),
+        status_reason=np.zeros(k_n, dtype=np.int64),
+        spar_stress=np.zeros(k_n),
+        spar_broken=np.zeros(k_n, dtype=np.bool_),
+        spar_broke_at=np.zeros(k_n),
+        reach=np.zeros(k_n),
+        reach_max=np.zeros(k_n),
+        reach_clamps=np.zeros(k_n, dtype=np.int64),
+        projection_iters=np.zeros(1, dtype=np.int64),
     )
-    line = params.line
     for i, kp in enumerate(params.kites):
-        hand = side * params.hand_spacing * (i - (k_n - 1) / 2)
-        hand[2] = ground_height(params, hand[0], hand[1]) + params.hand_height
-        st.hand[i] = hand
+        length = params.line_of(i).length
         # Nearly taut: a slack start lets the kite run downwind and snatch the line tight.
-        reach = 0.999 * line.length
-        bridle = hand + reach * (math.cos(el) * d + math.sin(el) * np.array([0, 0, 1.0]))
+        reach = 0.999 * length
+        bridle = st.hand[i] + reach * (math.cos(el) * d + math.sin(el) * np.array([0, 0, 1.0]))
         st.kite_pos[i] = bridle - rot @ kp.bridle
     for c in range(c_n):
-        s0, cnt, ki = pk.c_start[c], pk.c_count[c], pk.c_kite[c]
-        nseg = cnt - 1
-        if pk.c_kind[c] == tether.KIND_STRING:
-            st.seg_rest[c] = line.length / nseg
+        s0, ki = int(md.c_start[c]), int(md.c_kite[c])
+        if md.c_end0[c] == END_HAND:
+            length = params.line_of(ki).length
+            nseg = params.line_of(ki).segments_for(length)
+            cnt = nseg + 1
             a = st.hand[ki]
-            b = st.kite_pos[ki] + rot @ pk.c_attach[c]
+            b = st.kite_pos[ki] + rot @ md.c_attach[c]
             st.node_pos[s0 : s0 + cnt] = a + np.linspace(0, 1, cnt)[:, None] * (b - a)
+            st.seg_rest[s0 : s0 + cnt] = length / nseg
         else:
-            tl = params.kites[ki].tails[_tail_index(pk, c)]
-            st.seg_rest[c] = tl.length / nseg
-            a = st.kite_pos[ki] + rot @ pk.c_attach[c]
-            st.node_pos[s0 : s0 + cnt] = a + np.linspace(0, tl.length, cnt)[:, None] * (
+            cnt = int(md.c_cap[c])
+            seg = float(md.c_seg[c])
+            a = st.kite_pos[ki] + rot @ md.c_attach[c]
+            st.node_pos[s0 : s0 + cnt] = a + np.linspace(0, seg * (cnt - 1), cnt)[:, None] * (
                 0.7 * d - 0.7 * np.array([0, 0, 1.0])
             )
-            st.node_mass[s0 : s0 + cnt] = tl.mass_per_length * st.seg_rest[c]
-            st.node_area[s0 : s0 + cnt] = tl.width * st.seg_rest[c]
-            # End masses carry half a segment.
-            st.node_mass[s0 + cnt - 1] *= 0.5
-            st.node_area[s0 + cnt - 1] *= 0.5
-    _update_string_masses(params, st)
+            st.seg_rest[s0 : s0 + cnt] = seg
+        st.chain_count[c] = cnt
+        _chain_masses(md, c, st.seg_rest, st.chain_count, st.node_mass, st.node_area)
+    _invariants(md, st.kernel(), 0)
     return st
 
 
 def ground_height(params: SimParams, x: float, y: float) -> float:
     """Ground height (m) under the world point (x, y) m."""
-    pk = params.packed
-    return float(_ground(pk.ground_h, pk.ground_meta, x, y))
+    md = params.packed.model
+    return float(_ground(md.ground_h, md.ground_meta, x, y))
 
 
 @nb.njit(cache=True)
@@ -441,46 +921,19 @@ def _ground(h, meta, x, y):
     )
 
 
-def _tail_index(pk: Packed, c: int) -> int:
-    return int(c - pk.c_string[pk.c_kite[c]] - 1)
-
-
-def _update_string_masses(params: SimParams, st: SimState) -> None:
-    pk = params.packed
-    for ki in range(len(params.kites)):
-        c = pk.c_string[ki]
-        _string_masses(
-            pk.c_start[c],
-            pk.c_count[c],
-            st.line_length[ki],
-            params.line.mass_per_length,
-            params.line.diameter,
-            st.node_mass,
-            st.node_area,
-        )
-        st.seg_rest[c] = st.line_length[ki] / (pk.c_count[c] - 1)
-
-
 @nb.njit(cache=True)
-def _string_masses(s0, cnt, length, mu, diam, node_mass, node_area):
-    seg = length / (cnt - 1)
+def _chain_masses(md, c, seg_rest, chain_count, node_mass, node_area):
+    """Each node of chain ``c`` carries half of each segment beside it (mass kg, drag area m²)."""
+    s0 = md.c_start[c]
+    cnt = chain_count[c]
     for i in range(cnt):
-        f = 0.5 if (i == 0 or i == cnt - 1) else 1.0
-        node_mass[s0 + i] = f * mu * seg
-        node_area[s0 + i] = f * diam * seg
-
-
-def check_dt(params: SimParams, dt: float) -> None:
-    """Refuse a dt (s) that is non-positive or beyond the stability bound, naming the bound."""
-    if not (math.isfinite(dt) and dt > 0):
-        raise ValueError(f"dt must be a positive number of seconds, got {dt}")
-    bound = params.packed.dt_max
-    if dt > bound:
-        raise ValueError(
-            f"dt = {dt:g} s is beyond the stability bound of {bound:g} s for this kite and line "
-            "(measured: beyond it the kite and tails wobble numerically in strong wind); "
-            "use a smaller dt"
-        )
+        half = 0.0
+        if i > 0:
+            half += 0.5 * seg_rest[s0 + i - 1]
+        if i < cnt - 1:
+            half += 0.5 * seg_rest[s0 + i]
+        node_mass[s0 + i] = md.c_mu[c] * half
+        node_area[s0 + i] = md.c_width[c] * half
 
 
 # ----------------------------------------------------------------------------- the step
@@ -493,6 +946,9 @@ def step(
     return advance(params, state, inputs, dt, wind_model, 1)
 
 
+_NO_TRACE = Trace.empty(1, 1)
+
+
 def advance(
     params: SimParams,
     state: SimState,
@@ -500,76 +956,47 @@ def advance(
     dt: float,
     wind_model: wind.Wind,
     n_steps: int,
+    trace: Trace | None = None,
 ) -> SimState:
     """Advance by ``n_steps`` steps of ``dt`` s in one compiled call; the hand moves linearly from
     where it is to ``inputs.hand`` over the block. The wind field is taken once for the block
     (analytic winds are exact; a grid wind blends its two snapshots in time inside).
 
-    Raises SimulationDiverged, naming the quantity, if the state goes non-finite (the state is then
-    left as it was at the failing step).
+    trace: if given (rows ≥ n_steps, columns = kites), receives every step's hand force, tension
+    and time. A kite that tumbles is frozen and flagged (``state.kite_status``), the others fly on.
+    Raises SimulationDiverged, naming the quantity, if the state given is non-finite.
     """
     check_dt(params, dt)
     _check_state(state)
-    pk = params.packed
-    f = wind_model.field()
-    status = np.zeros(2, dtype=np.int64)
+    n = int(n_steps)
+    if n < 1:
+        raise ValueError(f"n_steps must be >= 1, got {n_steps}")
+    k_n = len(params.kites)
+    if trace is None:
+        tr, record = _NO_TRACE, False
+    else:
+        if trace.hand_force.shape[0] < n or trace.hand_force.shape[1] != k_n:
+            raise ValueError(
+                f"trace holds {trace.hand_force.shape[:2]} (steps, kites), need ({n}, {k_n})"
+            )
+        tr, record = trace, True
+    hand_end = np.ascontiguousarray(inputs.hand, dtype=float).reshape(k_n, 3)
+    reel = np.ascontiguousarray(inputs.reel_rate, dtype=float).reshape(k_n)
+    if not (np.all(np.isfinite(hand_end)) and np.all(np.isfinite(reel))):
+        raise ValueError("inputs.hand and inputs.reel_rate must be finite (m, m/s)")
     _advance(
-        int(n_steps),
+        n,
         float(dt),
-        pk.consts,
-        pk.k_mass,
-        pk.k_inv_inertia,
-        pk.k_inertia,
-        pk.k_bridle,
-        pk.k_yaw_damping,
-        pk.k_bow,
-        pk.s_rect,
-        pk.s_plane,
-        pk.s_kite,
-        pk.c_start,
-        pk.c_count,
-        pk.c_kind,
-        pk.c_kite,
-        pk.c_attach,
-        pk.c_string,
-        pk.n_cd,
-        pk.ground_h,
-        pk.ground_meta,
-        aero.TABLE,
-        aero.R_TABLE,
-        *f,
-        np.ascontiguousarray(inputs.hand, dtype=float),
-        np.ascontiguousarray(inputs.reel_rate, dtype=float),
-        state.t,
-        state.kite_pos,
-        state.kite_vel,
-        state.kite_quat,
-        state.kite_omega,
-        state.node_pos,
-        state.node_vel,
-        state.node_mass,
-        state.node_area,
-        state.seg_rest,
-        state.line_length,
-        state.hand,
-        state.tension,
-        state.tension_peak,
-        state.hand_force,
-        state.chain_pull,
-        state.aero_force,
-        state.lift,
-        state.alpha,
-        state.airspeed,
-        state.area_ratio,
-        state.bow,
-        state.crashed,
-        status,
+        params.packed.model,
+        wind_model.field(),
+        hand_end,
+        reel,
+        state.kernel(),
+        record,
+        tr.t,
+        tr.hand_force,
+        tr.tension,
     )
-    if status[0] != STATUS_OK:
-        raise SimulationDiverged(
-            f"{_STATUS_NAMES.get(int(status[0]), 'state')} of kite {int(status[1])} became "
-            f"non-finite at t = {state.time:.4f} s"
-        )
     return state
 
 
@@ -583,268 +1010,406 @@ def _check_state(state: SimState) -> None:
             )
 
 
-@nb.njit(cache=True)
-def _kite_loads(
-    ki,
-    dt,
-    rho,
-    g,
-    model,
-    k_mass,
-    k_bow,
-    k_yaw_damping,
-    s_rect,
-    s_plane,
-    s_kite,
-    table,
-    r_table,
-    strip_wind,
-    kite_pos,
-    kite_vel,
-    kite_quat,
-    kite_omega,
-    tension,
-    chain_pull,
-    c_kite,
-    c_kind,
-    c_attach,
-    force,
-    moment,
-    aero_force,
-    lift_out,
-    area_ratio,
-    bow_out,
-):
-    """Phases 3–4 for kite ``ki``: lift and drag of its strips, gravity, tails, yaw damping.
-
-    force: (3,) N world out; moment: (3,) N m body out (about the CG).
-    """
-    q = kite_quat[ki]
-    d0, ratio = kite.bow(tension[ki], k_bow[ki, 0], k_bow[ki, 1])
-    area_ratio[ki] = ratio
-    bow_out[ki] = d0
-    vb = np.empty(3)
-    kite.rotate_inv(q, kite_vel[ki, 0], kite_vel[ki, 1], kite_vel[ki, 2], vb)
-    w = kite_omega[ki]
-    fb = np.zeros(3)  # body-frame aero force
-    mb = np.zeros(3)
-    u = np.empty(3)
-    wb = np.empty(3)
-    f = np.empty(3)
-    p = np.empty(3)
-    for s in range(s_rect.shape[0]):
-        if s_kite[s] != ki:
-            continue
-        x0, y0, x1, y1 = s_rect[s, 0], s_rect[s, 1], s_rect[s, 2], s_rect[s, 3]
-        kite.rotate_inv(q, strip_wind[s, 0], strip_wind[s, 1], strip_wind[s, 2], wb)
-        # First pass at the centroid finds the working point; the second takes the flow there,
-        # so that pitch and roll rates change the local angle of attack (aerodynamic damping).
-        px, py = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
-        for _ in range(2):
-            u[0] = wb[0] - vb[0] - (w[1] * 0.0 - w[2] * py)
-            u[1] = wb[1] - vb[1] - (w[2] * px - w[0] * 0.0)
-            u[2] = wb[2] - vb[2] - (w[0] * py - w[1] * px)
-            aero.strip_force(u, s_plane[s], x0, y0, x1, y1, ratio, rho, model, table, r_table, f, p)
-            px, py = p[0], p[1]
-        if s_plane[s] == aero.PLANE_PITCH:
-            fb[1] += f[1]
-            fb[2] += f[2]
-            # r × F with r = (px, py, 0), F = (0, f1, f2): keep pitch (x) and yaw (z) parts.
-            mb[0] += py * f[2]
-            mb[2] += px * f[1]
-        else:
-            fb[0] += f[0]  # side force from the roll plane
-            mb[1] += -px * f[2]  # roll moment
-            mb[2] += -py * f[0]
-    # Lift part (for display): the force component normal to the centreline flow.
-    kite.rotate(q, fb[0], fb[1], fb[2], f)
-    aero_force[ki, 0] = f[0]
-    aero_force[ki, 1] = f[1]
-    aero_force[ki, 2] = f[2]
-    force[0] = f[0]
-    force[1] = f[1]
-    force[2] = f[2] - k_mass[ki] * g
-    # Tails pull at their attachment points (tension taken before their shortening).
-    for c in range(c_kite.shape[0]):
-        if c_kite[c] != ki or c_kind[c] != tether.KIND_TAIL:
-            continue
-        force[0] += chain_pull[c, 0]
-        force[1] += chain_pull[c, 1]
-        force[2] += chain_pull[c, 2]
-        kite.rotate_inv(q, chain_pull[c, 0], chain_pull[c, 1], chain_pull[c, 2], f)
-        a = c_attach[c]
-        mb[0] += a[1] * f[2] - a[2] * f[1]
-        mb[1] += a[2] * f[0] - a[0] * f[2]
-        mb[2] += a[0] * f[1] - a[1] * f[0]
-    # Artificial yaw damping (paper §3.3): a flat plate has no aerodynamic yaw moment.
-    mb[2] -= k_yaw_damping[ki] * w[2]
-    moment[0] = mb[0]
-    moment[1] = mb[1]
-    moment[2] = mb[2]
-
-
 @nb.njit(cache=True, nogil=True)  # the GUI and network threads run while it steps
-def _advance(
-    n_steps,
-    dt,
-    consts,
-    k_mass,
-    k_inv_inertia,
-    k_inertia,
-    k_bridle,
-    k_yaw_damping,
-    k_bow,
-    s_rect,
-    s_plane,
-    s_kite,
-    c_start,
-    c_count,
-    c_kind,
-    c_kite,
-    c_attach,
-    c_string,
-    n_cd,
-    ground_h,
-    ground_meta,
-    table,
-    r_table,
-    w_profile,
-    w_base,
-    w_grid0,
-    w_grid1,
-    w_grid_meta,
-    w_gust,
-    w_gust_meta,
-    w_pulse,
-    hand_end,
-    reel_rate,
-    t_arr,
-    kite_pos,
-    kite_vel,
-    kite_quat,
-    kite_omega,
-    node_pos,
-    node_vel,
-    node_mass,
-    node_area,
-    seg_rest,
-    line_length,
-    hand,
-    tension,
-    tension_peak,
-    hand_force,
-    chain_pull,
-    aero_force,
-    lift,
-    alpha,
-    airspeed,
-    area_ratio,
-    bow,
-    crashed,
-    status,
-):
-    # The wind arrives as separate arrays (a tuple argument costs ~25 µs of dispatch a call) and
-    # travels inside as one value.
-    wf = wind.WindField(
-        w_profile, w_base, w_grid0, w_grid1, w_grid_meta, w_gust, w_gust_meta, w_pulse
-    )
-    rho, g = consts[0], consts[1]
-    model = int(consts[2])
-    iters = int(consts[3])
-    tol = consts[4]
-    mu, diam = consts[5], consts[6]
-    len_min, len_max = consts[7], consts[8]
-    friction = consts[9]
-    # Compliance per metre of segment: α̃ = 4 l / (EA dt²) (see tether.project).
-    compliance_per_m = consts[10] / (dt * dt)
-    # XPBD damping γ = kd / (ks dt) = (damping / EA) / dt, the same for every segment.
-    gamma = consts[11] / dt
-    k_n = kite_pos.shape[0]
-    m_n = node_pos.shape[0]
-    c_n = c_start.shape[0]
-    s_n = s_rect.shape[0]
-
-    hand_start = hand.copy()
+def _advance(n_steps, dt, md, wf, hand_end, reel_rate, st, record, tr_t, tr_force, tr_tension):
+    k_n = st.kite_pos.shape[0]
+    m_n = st.node_pos.shape[0]
+    c_n = md.c_start.shape[0]
+    s_n = md.s_rect.shape[0]
+    hand_start = st.hand.copy()
     node_wind = np.zeros((m_n, 3))
     node_f = np.zeros((m_n, 3))
-    strip_pts = np.zeros((s_n, 3))
     strip_wind = np.zeros((s_n, 3))
+    strip_pts = np.zeros((s_n, 3))
     x_start = np.zeros((m_n, 3))
     inv_m = np.zeros(m_n)
-    max_seg = 1
+    max_cap = 2
     for c in range(c_n):
-        max_seg = max(max_seg, c_count[c] - 1)
-    lam = np.zeros(max_seg)
+        max_cap = max(max_cap, md.c_cap[c])
+    lam = np.zeros(max_cap)
+    work = np.zeros((6, max_cap))
+    active = np.zeros(max_cap, dtype=np.bool_)
     force = np.zeros(3)
     moment = np.zeros(3)
     hand_vel = np.zeros((k_n, 3))
+    flying = np.ones(k_n, dtype=np.bool_)
+    # Speed beyond which a kite has tumbled, from the wind's mean speed.
+    v_limit = SPEED_LIMIT_BASE + SPEED_LIMIT_PER_WIND * abs(wf.base[wind.B_SPEED])
     for ki in range(k_n):
-        tension_peak[ki] = 0.0
+        st.tension_peak[ki] = 0.0
+        flying[ki] = st.kite_status[ki] == KITE_FLYING
         for a in range(3):
             hand_vel[ki, a] = (hand_end[ki, a] - hand_start[ki, a]) / (n_steps * dt)
+    st.projection_iters[0] = 0
 
     # The loop reads as the paper's procedure, one call a phase: keep it compact.
     # fmt: off
     for it in range(n_steps):
-        t = t_arr[0]
-        # 1. Move the end of the string by the input; reel.
-        _move_hand(
-            (it + 1.0) / n_steps, dt, hand_start, hand_end, hand_vel, hand, reel_rate,
-            line_length, len_min, len_max, mu, diam, c_string, c_start, c_count, seg_rest,
-            node_mass, node_area, node_pos, node_vel,
-        )
+        t = st.t[0]
+        # 1. Move the end of the string by the input; reel (segments come and go at the hand).
+        _move_hands(md, st, (it + 1.0) / n_steps, dt, hand_start, hand_end, hand_vel, reel_rate,
+                    flying)
         # The wind at every mass and at every strip's centre (each mass sees its own wind).
-        _sample_wind(
-            wf, t, node_pos, node_wind, s_rect, s_kite, kite_pos, kite_quat, strip_pts, strip_wind,
-        )
+        _sample_wind(md, st, wf, t, node_wind, strip_pts, strip_wind, flying)
         # 2. String and tail masses: gravity and drag.
         for c in range(c_n):
-            tether.node_forces(
-                node_pos, node_vel, node_wind, node_mass, node_area, n_cd, c_start[c],
-                c_count[c], c_kind[c], rho, g, node_f,
-            )
+            if flying[md.c_kite[c]]:
+                tether.node_forces(
+                    st.node_pos, st.node_vel, node_wind, st.node_mass, st.node_area, md.c_cd[c],
+                    md.c_start[c], st.chain_count[c], md.c_drag[c], md.rho, md.g, node_f,
+                )
         # 3–5. Lift and drag; F = L + D + G + T_tail and M; translate and rotate each kite.
         for ki in range(k_n):
-            _kite_loads(
-                ki, dt, rho, g, model, k_mass, k_bow, k_yaw_damping, s_rect, s_plane, s_kite,
-                table, r_table, strip_wind, kite_pos, kite_vel, kite_quat, kite_omega, tension,
-                chain_pull, c_kite, c_kind, c_attach, force, moment, aero_force, lift,
-                area_ratio, bow,
-            )
-            kite.integrate(
-                ki, force, moment, k_mass, k_inertia, k_inv_inertia, kite_pos, kite_vel,
-                kite_quat, kite_omega, dt,
-            )
-        tether.integrate_free(node_pos, node_vel, node_f, node_mass, x_start, inv_m, dt)
+            if flying[ki]:
+                _kite_loads(md, st, ki, dt, strip_wind, force, moment)
+                kite.integrate(
+                    ki, force, moment, md.k_mass, md.k_inertia, md.k_inv_inertia, st.kite_pos,
+                    st.kite_vel, st.kite_quat, st.kite_omega, dt,
+                )
+        _integrate_chains(md, st, node_f, x_start, inv_m, dt, flying)
         # 6. Move the joints of the string and tails with the kite.
-        _move_joints(c_kind, c_kite, c_start, c_count, c_attach, kite_pos, kite_quat, hand,
-                     node_pos, inv_m)
+        _move_joints(md, st, inv_m, flying)
         # 7. Shorten: T_string is the shortening's constraint force, applied to the kite.
         for c in range(c_n):
-            if c_kind[c] == tether.KIND_STRING:
-                _shorten_string(
-                    c, dt, iters, tol, compliance_per_m * seg_rest[c], gamma, c_start, c_count,
-                    c_kite, seg_rest, k_bridle, k_mass, k_inv_inertia, node_pos, inv_m, x_start,
-                    lam, kite_pos, kite_vel, kite_quat, kite_omega, chain_pull, tension,
-                    tension_peak, hand_force,
-                )
-            else:
-                s0 = c_start[c]
-                tether.project(node_pos, inv_m, s0, c_count[c], seg_rest[c], iters, tol, lam)
-                tether.end_pull(node_pos, lam, s0, seg_rest[c], dt, chain_pull[c])
-        tether.velocities_from_positions(node_pos, node_vel, x_start, dt)
-        _ground_contact(
-            ground_h, ground_meta, friction, hand_vel, c_string, c_start, node_pos, node_vel,
-            kite_pos, kite_vel, kite_omega, crashed,
-        )
-        _readouts(wf, t, kite_pos, kite_vel, kite_quat, aero_force, airspeed, alpha, lift)
-        code, which = _check_finite(kite_pos, kite_vel, kite_quat, kite_omega, node_pos, node_vel)
-        if code != 0:
-            status[0] = code
-            status[1] = which
-            return
-        t_arr[0] = t + dt
+            if flying[md.c_kite[c]]:
+                _shorten(md, st, c, dt, inv_m, x_start, lam, work, active)
+        _finish_chains(md, st, x_start, dt, hand_vel, flying)
+        _ground_contact(md, st, flying)
+        # 8. The invariants: reach, spar stress, a kite's speed and spin.
+        _readouts(md, st, wf, t)
+        st.t[0] = t + dt
+        _invariants(md, st, 1)
+        _check_flying(md, st, flying, v_limit, t + dt)
+        if record:
+            tr_t[it] = t + dt
+            for ki in range(k_n):
+                tr_tension[it, ki] = st.tension[ki]
+                for a in range(3):
+                    tr_force[it, ki, a] = st.hand_force[ki, a]
     # fmt: on
+
+
+@nb.njit(cache=True)
+def _move_hands(md, st, frac, dt, hand_start, hand_end, hand_vel, reel_rate, flying):
+    """Phase 1: the hand moves linearly over the block (``frac`` of the way this step) and holds
+    the string's first node; a reel rate changes the segment at the hand, which splits in two when
+    it grows past 1.5 segment lengths and merges with its neighbour below half of one."""
+    for ki in range(st.hand.shape[0]):
+        for a in range(3):
+            st.hand[ki, a] = hand_start[ki, a] + (hand_end[ki, a] - hand_start[ki, a]) * frac
+        c = md.k_string[ki]
+        n0 = md.c_start[c]
+        if reel_rate[ki] != 0.0 and flying[ki]:
+            new_len = min(
+                max(st.line_length[ki] + reel_rate[ki] * dt, md.c_len_min[c]), md.c_len_max[c]
+            )
+            st.seg_rest[n0] += new_len - st.line_length[ki]
+            st.line_length[ki] = new_len
+            _resegment(md, st, c)
+        for a in range(3):
+            st.node_pos[n0, a] = st.hand[ki, a]
+            st.node_vel[n0, a] = hand_vel[ki, a]
+
+
+@nb.njit(cache=True)
+def _resegment(md, st, c):
+    """Split or merge the hand segment of string ``c`` so every segment stays within half and one
+    and a half segment lengths; node masses follow the rest lengths."""
+    n0 = md.c_start[c]
+    seg = md.c_seg[c]
+    cnt = st.chain_count[c]
+    r0 = st.seg_rest[n0]
+    if r0 > 1.5 * seg and cnt < md.c_cap[c]:
+        # New line leaves the reel: a node appears on the hand segment, seg from its far end.
+        for i in range(n0 + cnt, n0 + 1, -1):
+            for a in range(3):
+                st.node_pos[i, a] = st.node_pos[i - 1, a]
+                st.node_vel[i, a] = st.node_vel[i - 1, a]
+            st.seg_rest[i] = st.seg_rest[i - 1]
+        f = (r0 - seg) / r0
+        for a in range(3):
+            st.node_pos[n0 + 1, a] = st.node_pos[n0, a] + f * (
+                st.node_pos[n0 + 2, a] - st.node_pos[n0, a]
+            )
+            st.node_vel[n0 + 1, a] = st.node_vel[n0, a] + f * (
+                st.node_vel[n0 + 2, a] - st.node_vel[n0, a]
+            )
+        st.seg_rest[n0] = r0 - seg
+        st.seg_rest[n0 + 1] = seg
+        st.chain_count[c] = cnt + 1
+        _chain_masses(md, c, st.seg_rest, st.chain_count, st.node_mass, st.node_area)
+    elif r0 < 0.5 * seg and cnt - 1 > md.c_min_seg[c]:
+        # Line goes onto the reel: the node next to the hand goes with it.
+        st.seg_rest[n0] = r0 + st.seg_rest[n0 + 1]
+        for i in range(n0 + 1, n0 + cnt - 1):
+            for a in range(3):
+                st.node_pos[i, a] = st.node_pos[i + 1, a]
+                st.node_vel[i, a] = st.node_vel[i + 1, a]
+            st.seg_rest[i] = st.seg_rest[i + 1]
+        st.chain_count[c] = cnt - 1
+        _chain_masses(md, c, st.seg_rest, st.chain_count, st.node_mass, st.node_area)
+    else:
+        # Only the two nodes beside the hand segment change mass.
+        mu, w = md.c_mu[c], md.c_width[c]
+        h0 = 0.5 * r0
+        h1 = 0.5 * (r0 + st.seg_rest[n0 + 1]) if cnt > 2 else 0.5 * r0
+        st.node_mass[n0] = mu * h0
+        st.node_area[n0] = w * h0
+        st.node_mass[n0 + 1] = mu * h1
+        st.node_area[n0 + 1] = w * h1
+
+
+@nb.njit(cache=True)
+def _sample_wind(md, st, wf, t, node_wind, strip_pts, strip_wind, flying):
+    """The wind (m/s) at every mass in use and at every strip's centre (world frame), sampled a
+    chain (or a kite's strips) at a time."""
+    p = np.empty(3)
+    for c in range(md.c_start.shape[0]):
+        if not flying[md.c_kite[c]]:
+            continue
+        s0 = md.c_start[c]
+        s1 = s0 + st.chain_count[c]
+        wind.sample_field_into(wf, st.node_pos[s0:s1], t, node_wind[s0:s1])
+    for ki in range(st.kite_pos.shape[0]):
+        if not flying[ki]:
+            continue
+        q = st.kite_quat[ki]
+        a0, a1 = md.k_strip0[ki], md.k_strip1[ki]
+        for s in range(a0, a1):
+            r = md.s_rect[s]
+            kite.rotate(q, 0.5 * (r[0] + r[2]), 0.5 * (r[1] + r[3]), 0.0, p)
+            for a in range(3):
+                strip_pts[s, a] = st.kite_pos[ki, a] + p[a]
+        wind.sample_field_into(wf, strip_pts[a0:a1], t, strip_wind[a0:a1])
+
+
+@nb.njit(cache=True)
+def _kite_loads(md, st, ki, dt, strip_wind, force, moment):
+    """Phases 3–4 for kite ``ki``: lift and drag of its strips, gravity, tails, yaw damping.
+
+    force: (3,) N world out; moment: (3,) N m body out (about the CG).
+    """
+    q = st.kite_quat[ki]
+    ei = md.k_bow_ei[ki]
+    span = md.k_bow_span[ki]
+    p_line = st.tension[ki]
+    if st.spar_broken[ki]:
+        # A broken spar no longer holds the sail: it sags to the bow limit.
+        d0, ratio = kite.bow(1.0, span, span**3 / (48.0 * BOW_LIMIT * span))
+    else:
+        d0, ratio = kite.bow(p_line, span, ei)
+        if d0 > BOW_LIMIT * span:
+            d0, ratio = kite.bow(1.0, span, span**3 / (48.0 * BOW_LIMIT * span))
+    st.area_ratio[ki] = ratio
+    st.bow[ki] = d0
+    vb0, vb1, vb2 = kite.rotate_inv3(q, st.kite_vel[ki, 0], st.kite_vel[ki, 1], st.kite_vel[ki, 2])
+    w = st.kite_omega[ki]
+    fb0 = fb1 = fb2 = 0.0  # body-frame aero force
+    mb0 = mb1 = mb2 = 0.0
+    u = np.empty(3)
+    f = np.empty(3)
+    p = np.empty(3)
+    for s in range(md.k_strip0[ki], md.k_strip1[ki]):
+        x0, y0, x1, y1 = md.s_rect[s, 0], md.s_rect[s, 1], md.s_rect[s, 2], md.s_rect[s, 3]
+        wb0, wb1, wb2 = kite.rotate_inv3(q, strip_wind[s, 0], strip_wind[s, 1], strip_wind[s, 2])
+        # First pass at the centroid finds the working point; the second takes the flow there,
+        # so that pitch and roll rates change the local angle of attack (aerodynamic damping).
+        px, py = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
+        for _ in range(2):
+            u[0] = wb0 - vb0 + w[2] * py
+            u[1] = wb1 - vb1 - w[2] * px
+            u[2] = wb2 - vb2 - (w[0] * py - w[1] * px)
+            aero.strip_force(
+                u,
+                md.s_plane[s],
+                x0,
+                y0,
+                x1,
+                y1,
+                ratio,
+                md.rho,
+                md.model,
+                md.table,
+                md.r_table,
+                f,
+                p,
+            )
+            px, py = p[0], p[1]
+        if md.s_plane[s] == aero.PLANE_PITCH:
+            fb1 += f[1]
+            fb2 += f[2]
+            # r × F with r = (px, py, 0), F = (0, f1, f2): keep pitch (x) and yaw (z) parts.
+            mb0 += py * f[2]
+            mb2 += px * f[1]
+        else:
+            fb0 += f[0]  # side force from the roll plane
+            mb1 += -px * f[2]  # roll moment
+            mb2 += -py * f[0]
+    f0, f1, f2 = kite.rotate3(q, fb0, fb1, fb2)
+    st.aero_force[ki, 0] = f0
+    st.aero_force[ki, 1] = f1
+    st.aero_force[ki, 2] = f2
+    force[0] = f0
+    force[1] = f1
+    force[2] = f2 - md.k_mass[ki] * md.g
+    # Kite-held chain ends (tails) pull at their attachment points (tension taken before their
+    # shortening, last step).
+    for c in range(md.c_start.shape[0]):
+        if md.c_kite[c] != ki or md.c_end0[c] != END_KITE:
+            continue
+        cp = st.chain_pull[c]
+        force[0] += cp[0]
+        force[1] += cp[1]
+        force[2] += cp[2]
+        g0, g1, g2 = kite.rotate_inv3(q, cp[0], cp[1], cp[2])
+        a = md.c_attach[c]
+        mb0 += a[1] * g2 - a[2] * g1
+        mb1 += a[2] * g0 - a[0] * g2
+        mb2 += a[0] * g1 - a[1] * g0
+    # Artificial yaw damping (paper §3.3): a flat plate has no aerodynamic yaw moment. Taken
+    # implicitly in ω_z (z is a principal axis of any flat kite), so no damping value can make
+    # the step unstable: M = −c ω_z / (1 + c dt / I_zz).
+    c_psi = md.k_yaw_damping[ki]
+    mb2 -= c_psi * w[2] / (1.0 + c_psi * dt / md.k_inertia[ki, 2, 2])
+    moment[0] = mb0
+    moment[1] = mb1
+    moment[2] = mb2
+
+
+@nb.njit(cache=True)
+def _integrate_chains(md, st, node_f, x_start, inv_m, dt, flying):
+    """Phase 5 for the chains' masses: one semi-implicit Euler step each (tether.integrate_free),
+    chain by chain over the rows in use."""
+    for c in range(md.c_start.shape[0]):
+        if flying[md.c_kite[c]]:
+            tether.integrate_free(
+                st.node_pos,
+                st.node_vel,
+                node_f,
+                st.node_mass,
+                x_start,
+                inv_m,
+                dt,
+                md.c_start[c],
+                st.chain_count[c],
+            )
+
+
+@nb.njit(cache=True)
+def _move_joints(md, st, inv_m, flying):
+    """Phase 6: a kite-held end sits on its point of the kite (the string's top node on the
+    bridle, a tail's first node on its attachment), the hand holds the string's first node.
+    Held nodes are pinned (inverse mass 0); the bridle gets the kite's in the projection."""
+    tmp = np.empty(3)
+    for c in range(md.c_start.shape[0]):
+        ki = md.c_kite[c]
+        if not flying[ki]:
+            continue
+        s0 = md.c_start[c]
+        top = s0 + st.chain_count[c] - 1
+        for end, n in ((md.c_end0[c], s0), (md.c_end1[c], top)):
+            if end == END_FREE:
+                continue
+            inv_m[n] = 0.0
+            if end == END_HAND:
+                for a in range(3):
+                    st.node_pos[n, a] = st.hand[ki, a]
+            else:
+                a3 = md.c_attach[c]
+                kite.rotate(st.kite_quat[ki], a3[0], a3[1], a3[2], tmp)
+                for a in range(3):
+                    st.node_pos[n, a] = st.kite_pos[ki, a] + tmp[a]
+
+
+@nb.njit(cache=True)
+def _shorten(md, st, c, dt, inv_m, x_start, lam, work, active):
+    """Phase 7 for chain ``c``. A bridle end moves in the projection with the kite's effective
+    mass along the top segment, and its displacement is applied to the kite as an impulse (action
+    and reaction in one solve); a pinned kite end's pull acts next step. Tensions at both ends come
+    from the multipliers."""
+    s0 = md.c_start[c]
+    cnt = st.chain_count[c]
+    ki = md.c_kite[c]
+    top = s0 + cnt - 1
+    bridle = md.c_end1[c] == END_BRIDLE
+    rb = md.c_attach[c]
+    w_eff = 0.0
+    px0 = py0 = pz0 = 0.0
+    if bridle:
+        ux = st.node_pos[top - 1, 0] - st.node_pos[top, 0]
+        uy = st.node_pos[top - 1, 1] - st.node_pos[top, 1]
+        uz = st.node_pos[top - 1, 2] - st.node_pos[top, 2]
+        ln = math.sqrt(ux * ux + uy * uy + uz * uz)
+        if ln > 1e-12:
+            ux /= ln
+            uy /= ln
+            uz /= ln
+        w_eff = kite.inverse_mass_at(
+            st.kite_quat[ki], rb, ux, uy, uz, md.k_mass[ki], md.k_inv_inertia[ki]
+        )
+        inv_m[top] = w_eff
+        px0, py0, pz0 = st.node_pos[top, 0], st.node_pos[top, 1], st.node_pos[top, 2]
+    iters = tether.project_chain(
+        st.node_pos,
+        inv_m,
+        s0,
+        cnt,
+        st.seg_rest,
+        md.iterations,
+        md.tol,
+        lam,
+        md.c_compliance[c] / (dt * dt),
+        md.c_damping[c] / dt,
+        x_start,
+        work,
+        active,
+    )
+    st.projection_iters[0] = max(st.projection_iters[0], iters)
+    if bridle:
+        jx = (st.node_pos[top, 0] - px0) / (w_eff * dt)
+        jy = (st.node_pos[top, 1] - py0) / (w_eff * dt)
+        jz = (st.node_pos[top, 2] - pz0) / (w_eff * dt)
+        kite.apply_impulse(
+            ki,
+            jx,
+            jy,
+            jz,
+            rb,
+            md.k_mass[ki],
+            md.k_inv_inertia[ki],
+            st.kite_pos,
+            st.kite_vel,
+            st.kite_quat,
+            st.kite_omega,
+            dt,
+        )
+        st.chain_pull[c, 0] = jx / dt
+        st.chain_pull[c, 1] = jy / dt
+        st.chain_pull[c, 2] = jz / dt
+        e = _seg_len(st.node_pos, top - 1)
+        st.tension[ki] = tether.segment_tension(float(lam[cnt - 2]), st.seg_rest[top - 1], e, dt)
+        st.tension_peak[ki] = max(st.tension_peak[ki], st.tension[ki])
+    if md.c_end0[c] == END_HAND:
+        tether.end_pull(st.node_pos, lam, s0, st.seg_rest[s0], dt, st.hand_force[ki])
+    elif md.c_end0[c] == END_KITE:
+        tether.end_pull(st.node_pos, lam, s0, st.seg_rest[s0], dt, st.chain_pull[c])
+
+
+@nb.njit(cache=True)
+def _finish_chains(md, st, x_start, dt, hand_vel, flying):
+    """Velocities from the projected positions (Goldenthal et al.); the hand's node moves with
+    the hand."""
+    for c in range(md.c_start.shape[0]):
+        ki = md.c_kite[c]
+        if not flying[ki]:
+            continue
+        s0 = md.c_start[c]
+        tether.velocities_from_positions(
+            st.node_pos, st.node_vel, x_start, dt, s0, st.chain_count[c]
+        )
+        if md.c_end0[c] == END_HAND:
+            for a in range(3):
+                st.node_vel[s0, a] = hand_vel[ki, a]
 
 
 @nb.njit(cache=True, inline="always")
@@ -857,240 +1422,171 @@ def _seg_len(pos, a):
 
 
 @nb.njit(cache=True)
-def _check_finite(kite_pos, kite_vel, kite_quat, kite_omega, node_pos, node_vel):
-    """(status code, kite index) of the first non-finite quantity; (0, 0) when all are finite."""
-    for ki in range(kite_pos.shape[0]):
-        for a in range(3):
-            if not math.isfinite(kite_pos[ki, a]):
-                return 1, ki
-            if not math.isfinite(kite_vel[ki, a]):
-                return 2, ki
-            if not math.isfinite(kite_omega[ki, a]):
-                return 4, ki
-        for a in range(4):
-            if not math.isfinite(kite_quat[ki, a]):
-                return 3, ki
-    for n in range(node_pos.shape[0]):
-        for a in range(3):
-            if not math.isfinite(node_pos[n, a]):
-                return 5, 0
-            if not math.isfinite(node_vel[n, a]):
-                return 6, 0
-    return 0, 0
-
-
-@nb.njit(cache=True)
-def _move_hand(
-    frac,
-    dt,
-    hand_start,
-    hand_end,
-    hand_vel,
-    hand,
-    reel_rate,
-    line_length,
-    len_min,
-    len_max,
-    mu,
-    diam,
-    c_string,
-    c_start,
-    c_count,
-    seg_rest,
-    node_mass,
-    node_area,
-    node_pos,
-    node_vel,
-):
-    """Phase 1: the hand moves linearly over the block (``frac`` of the way this step) and holds
-    the string's first node; a reel rate lengthens or shortens every segment alike."""
-    for ki in range(hand.shape[0]):
-        for a in range(3):
-            hand[ki, a] = hand_start[ki, a] + (hand_end[ki, a] - hand_start[ki, a]) * frac
-        c = c_string[ki]
-        if reel_rate[ki] != 0.0:
-            line_length[ki] = min(max(line_length[ki] + reel_rate[ki] * dt, len_min), len_max)
-            _string_masses(c_start[c], c_count[c], line_length[ki], mu, diam, node_mass, node_area)
-            seg_rest[c] = line_length[ki] / (c_count[c] - 1)
-        n0 = c_start[c]
-        for a in range(3):
-            node_pos[n0, a] = hand[ki, a]
-            node_vel[n0, a] = hand_vel[ki, a]
-
-
-@nb.njit(cache=True)
-def _sample_wind(
-    wf, t, node_pos, node_wind, s_rect, s_kite, kite_pos, kite_quat, strip_pts, strip_wind
-):
-    """The wind (m/s) at every mass and at every strip's centre (world frame)."""
-    wind.sample_field_into(wf, node_pos, t, node_wind)
-    tmp = np.empty(3)
-    for s in range(s_rect.shape[0]):
-        ki = s_kite[s]
-        kite.rotate(
-            kite_quat[ki],
-            0.5 * (s_rect[s, 0] + s_rect[s, 2]),
-            0.5 * (s_rect[s, 1] + s_rect[s, 3]),
-            0.0,
-            tmp,
-        )
-        for a in range(3):
-            strip_pts[s, a] = kite_pos[ki, a] + tmp[a]
-    wind.sample_field_into(wf, strip_pts, t, strip_wind)
-
-
-@nb.njit(cache=True)
-def _move_joints(
-    c_kind, c_kite, c_start, c_count, c_attach, kite_pos, kite_quat, hand, node_pos, inv_m
-):
-    """Phase 6: the string's top node is the bridle, a tail's first node its attachment point;
-    the hand holds the string's first node. Joints are pinned (inverse mass 0) for now."""
-    tmp = np.empty(3)
-    for c in range(c_kind.shape[0]):
-        ki = c_kite[c]
-        n = c_start[c] + c_count[c] - 1 if c_kind[c] == tether.KIND_STRING else c_start[c]
-        a3 = c_attach[c]
-        kite.rotate(kite_quat[ki], a3[0], a3[1], a3[2], tmp)
-        for a in range(3):
-            node_pos[n, a] = kite_pos[ki, a] + tmp[a]
-        inv_m[n] = 0.0
-        if c_kind[c] == tether.KIND_STRING:
-            n0 = c_start[c]
-            inv_m[n0] = 0.0
-            for a in range(3):
-                node_pos[n0, a] = hand[ki, a]
-
-
-@nb.njit(cache=True)
-def _shorten_string(
-    c,
-    dt,
-    iters,
-    tol,
-    compliance,
-    gamma,
-    c_start,
-    c_count,
-    c_kite,
-    seg_rest,
-    k_bridle,
-    k_mass,
-    k_inv_inertia,
-    node_pos,
-    inv_m,
-    x_start,
-    lam,
-    kite_pos,
-    kite_vel,
-    kite_quat,
-    kite_omega,
-    chain_pull,
-    tension,
-    tension_peak,
-    hand_force,
-):
-    """Phase 7 for a string: the fast projection moves the bridle with the kite's effective mass
-    along the top segment, and the bridle's displacement is applied to the kite as an impulse
-    (action and reaction in one solve). Tensions at both ends come from the multipliers."""
-    s0 = c_start[c]
-    cnt = c_count[c]
-    ki = c_kite[c]
-    top = s0 + cnt - 1
-    dx = node_pos[top - 1, 0] - node_pos[top, 0]
-    dy = node_pos[top - 1, 1] - node_pos[top, 1]
-    dz = node_pos[top - 1, 2] - node_pos[top, 2]
-    ln = math.sqrt(dx * dx + dy * dy + dz * dz)
-    if ln > 1e-12:
-        dx /= ln
-        dy /= ln
-        dz /= ln
-    rb = k_bridle[ki]
-    w_eff = kite.inverse_mass_at(kite_quat[ki], rb, dx, dy, dz, k_mass[ki], k_inv_inertia[ki])
-    inv_m[top] = w_eff
-    px0, py0, pz0 = node_pos[top, 0], node_pos[top, 1], node_pos[top, 2]
-    tether.project(
-        node_pos, inv_m, s0, cnt, seg_rest[c], iters, tol, lam, compliance, gamma, x_start
-    )
-    jx = (node_pos[top, 0] - px0) / (w_eff * dt)
-    jy = (node_pos[top, 1] - py0) / (w_eff * dt)
-    jz = (node_pos[top, 2] - pz0) / (w_eff * dt)
-    kite.apply_impulse(
-        ki,
-        jx,
-        jy,
-        jz,
-        rb,
-        k_mass[ki],
-        k_inv_inertia[ki],
-        kite_pos,
-        kite_vel,
-        kite_quat,
-        kite_omega,
-        dt,
-    )
-    chain_pull[c, 0] = jx / dt
-    chain_pull[c, 1] = jy / dt
-    chain_pull[c, 2] = jz / dt
-    e = _seg_len(node_pos, top - 1)
-    tension[ki] = tether.segment_tension(float(lam[cnt - 2]), seg_rest[c], e, dt)
-    tension_peak[ki] = max(tension_peak[ki], tension[ki])
-    tether.end_pull(node_pos, lam, s0, seg_rest[c], dt, hand_force[ki])
-
-
-@nb.njit(cache=True)
-def _ground_contact(
-    ground_h,
-    ground_meta,
-    friction,
-    hand_vel,
-    c_string,
-    c_start,
-    node_pos,
-    node_vel,
-    kite_pos,
-    kite_vel,
-    kite_omega,
-    crashed,
-):
+def _ground_contact(md, st, flying):
     """Masses below the ground go back onto it; a kite whose CG comes within 0.3 m of the ground
     (its lowest point is within half its size) has touched down and is held there."""
-    for n in range(node_pos.shape[0]):
-        ground = _ground(ground_h, ground_meta, node_pos[n, 0], node_pos[n, 1])
-        if node_pos[n, 2] < ground:
-            node_pos[n, 2] = ground
-            if node_vel[n, 2] < 0.0:
-                node_vel[n, 2] = 0.0
-            node_vel[n, 0] *= 1.0 - friction
-            node_vel[n, 1] *= 1.0 - friction
-    for ki in range(kite_pos.shape[0]):
-        n0 = c_start[c_string[ki]]
-        for a in range(3):
-            node_vel[n0, a] = hand_vel[ki, a]
-        ground = _ground(ground_h, ground_meta, kite_pos[ki, 0], kite_pos[ki, 1])
-        if kite_pos[ki, 2] < ground + 0.3:
-            crashed[ki] = True
-            kite_pos[ki, 2] = ground + 0.3
-            if kite_vel[ki, 2] < 0.0:
-                kite_vel[ki, 2] = 0.0
+    f = md.friction
+    for c in range(md.c_start.shape[0]):
+        if not flying[md.c_kite[c]]:
+            continue
+        s0 = md.c_start[c]
+        for n in range(s0 + (1 if md.c_end0[c] == END_HAND else 0), s0 + st.chain_count[c]):
+            ground = _ground(md.ground_h, md.ground_meta, st.node_pos[n, 0], st.node_pos[n, 1])
+            if st.node_pos[n, 2] < ground:
+                st.node_pos[n, 2] = ground
+                if st.node_vel[n, 2] < 0.0:
+                    st.node_vel[n, 2] = 0.0
+                st.node_vel[n, 0] *= 1.0 - f
+                st.node_vel[n, 1] *= 1.0 - f
+    for ki in range(st.kite_pos.shape[0]):
+        if not flying[ki]:
+            continue
+        ground = _ground(md.ground_h, md.ground_meta, st.kite_pos[ki, 0], st.kite_pos[ki, 1])
+        if st.kite_pos[ki, 2] < ground + 0.3:
+            st.crashed[ki] = True
+            st.kite_pos[ki, 2] = ground + 0.3
+            if st.kite_vel[ki, 2] < 0.0:
+                st.kite_vel[ki, 2] = 0.0
             for a in range(3):
-                kite_vel[ki, a] *= 1.0 - friction
-                kite_omega[ki, a] *= 1.0 - friction
+                st.kite_vel[ki, a] *= 1.0 - f
+                st.kite_omega[ki, a] *= 1.0 - f
 
 
 @nb.njit(cache=True)
-def _readouts(wf, t, kite_pos, kite_vel, kite_quat, aero_force, airspeed, alpha, lift):
+def _readouts(md, st, wf, t):
     """Airspeed, centreline angle of attack and lift (the aerodynamic force normal to the flow)
-    at each kite's CG."""
+    at each kite's CG; the bowing spar's bending stress."""
     tmp = np.empty(3)
-    ub = np.empty(3)
-    for ki in range(kite_pos.shape[0]):
-        wind.sample_field_point(wf, kite_pos[ki, 0], kite_pos[ki, 1], kite_pos[ki, 2], t, tmp)
+    for ki in range(st.kite_pos.shape[0]):
+        if st.kite_status[ki] != KITE_FLYING:
+            continue
+        wind.sample_field_point(
+            wf, st.kite_pos[ki, 0], st.kite_pos[ki, 1], st.kite_pos[ki, 2], t, tmp
+        )
         for a in range(3):
-            tmp[a] -= kite_vel[ki, a]
-        kite.rotate_inv(kite_quat[ki], tmp[0], tmp[1], tmp[2], ub)
-        airspeed[ki] = math.sqrt(ub[0] ** 2 + ub[1] ** 2 + ub[2] ** 2)
-        alpha[ki] = math.atan2(ub[2], -ub[1])
-        u2 = tmp[0] ** 2 + tmp[1] ** 2 + tmp[2] ** 2
-        fu = aero_force[ki, 0] * tmp[0] + aero_force[ki, 1] * tmp[1] + aero_force[ki, 2] * tmp[2]
+            tmp[a] -= st.kite_vel[ki, a]
+        u0, u1, u2 = kite.rotate_inv3(st.kite_quat[ki], tmp[0], tmp[1], tmp[2])
+        st.airspeed[ki] = math.sqrt(u0 * u0 + u1 * u1 + u2 * u2)
+        st.alpha[ki] = math.atan2(u2, -u1)
+        uu = tmp[0] ** 2 + tmp[1] ** 2 + tmp[2] ** 2
+        fa = st.aero_force[ki]
+        fu = fa[0] * tmp[0] + fa[1] * tmp[1] + fa[2] * tmp[2]
         for a in range(3):
-            lift[ki, a] = aero_force[ki, a] - (fu / u2 * tmp[a] if u2 > 1e-18 else 0.0)
+            st.lift[ki, a] = fa[a] - (fu / uu * tmp[a] if uu > 1e-18 else 0.0)
+        st.spar_stress[ki] = md.k_bow_z[ki] * st.tension[ki]
+        if not st.spar_broken[ki] and st.spar_stress[ki] > md.k_bow_strength[ki]:
+            st.spar_broken[ki] = True
+            st.spar_broke_at[ki] = t + 0.0
+
+
+@nb.njit(cache=True)
+def _invariants(md, st, enforce):
+    """Each kite's reach (bridle-to-hand distance over the line's rest length). With ``enforce``,
+    a kite beyond (1 + stretch_bound) is moved back onto that sphere and its outward speed removed;
+    every such step is counted (a sound flight has none)."""
+    tmp = np.empty(3)
+    for ki in range(st.kite_pos.shape[0]):
+        b = md.k_bridle[ki]
+        kite.rotate(st.kite_quat[ki], b[0], b[1], b[2], tmp)
+        dx = st.kite_pos[ki, 0] + tmp[0] - st.hand[ki, 0]
+        dy = st.kite_pos[ki, 1] + tmp[1] - st.hand[ki, 1]
+        dz = st.kite_pos[ki, 2] + tmp[2] - st.hand[ki, 2]
+        d = math.sqrt(dx * dx + dy * dy + dz * dz)
+        length = st.line_length[ki]
+        r = d / length
+        limit = 1.0 + md.stretch_bound
+        if enforce and r > limit and st.kite_status[ki] == KITE_FLYING and d > 0.0:
+            st.reach_clamps[ki] += 1
+            shift = (d - limit * length) / d
+            ux, uy, uz = dx / d, dy / d, dz / d
+            st.kite_pos[ki, 0] -= shift * dx
+            st.kite_pos[ki, 1] -= shift * dy
+            st.kite_pos[ki, 2] -= shift * dz
+            vr = st.kite_vel[ki, 0] * ux + st.kite_vel[ki, 1] * uy + st.kite_vel[ki, 2] * uz
+            if vr > 0.0:
+                st.kite_vel[ki, 0] -= vr * ux
+                st.kite_vel[ki, 1] -= vr * uy
+                st.kite_vel[ki, 2] -= vr * uz
+            r = limit
+        st.reach[ki] = r
+        st.reach_max[ki] = max(st.reach_max[ki], r)
+
+
+@nb.njit(cache=True)
+def _check_flying(md, st, flying, v_limit, t):
+    """A kite whose state is non-finite, whose speed passes ``v_limit`` m/s or whose spin passes
+    SPIN_LIMIT has tumbled: it is flagged with the time and frozen (its chains too), so the other
+    kites of the sky fly on and the caller reports a result rather than a NaN."""
+    for ki in range(st.kite_pos.shape[0]):
+        if not flying[ki]:
+            continue
+        reason = 0
+        v2 = 0.0
+        w2 = 0.0
+        for a in range(3):
+            v2 += st.kite_vel[ki, a] ** 2
+            w2 += st.kite_omega[ki, a] ** 2
+        if not (math.isfinite(v2) and math.isfinite(w2)):
+            reason = _TUMBLE_NAN
+        else:
+            for a in range(4):
+                if not math.isfinite(st.kite_quat[ki, a]):
+                    reason = _TUMBLE_NAN
+            for a in range(3):
+                if not math.isfinite(st.kite_pos[ki, a]):
+                    reason = _TUMBLE_NAN
+        if reason == 0:
+            for c in range(md.c_start.shape[0]):
+                if md.c_kite[c] != ki:
+                    continue
+                s0 = md.c_start[c]
+                for n in range(s0, s0 + st.chain_count[c]):
+                    for a in range(3):
+                        if not (
+                            math.isfinite(st.node_pos[n, a]) and math.isfinite(st.node_vel[n, a])
+                        ):
+                            reason = _TUMBLE_NAN
+        if reason == 0 and v2 > v_limit * v_limit:
+            reason = _TUMBLE_SPEED
+        if reason == 0 and w2 > SPIN_LIMIT * SPIN_LIMIT:
+            reason = _TUMBLE_SPIN
+        if reason != 0:
+            flying[ki] = False
+            st.kite_status[ki] = KITE_TUMBLED
+            st.status_time[ki] = t
+            st.status_reason[ki] = reason
+            _freeze(md, st, ki)
+
+
+@nb.njit(cache=True)
+def _freeze(md, st, ki):
+    """Stop kite ``ki`` and its chains where they are (non-finite values become the last finite
+    picture of the kite: its hand and a straight line)."""
+    ok = True
+    for a in range(3):
+        ok = ok and math.isfinite(st.kite_pos[ki, a])
+    if not ok:
+        for a in range(3):
+            st.kite_pos[ki, a] = st.hand[ki, a]
+        st.kite_quat[ki, 0] = 1.0
+        for a in range(1, 4):
+            st.kite_quat[ki, a] = 0.0
+    for a in range(3):
+        st.kite_vel[ki, a] = 0.0
+        st.kite_omega[ki, a] = 0.0
+        st.aero_force[ki, a] = 0.0
+        st.lift[ki, a] = 0.0
+        st.hand_force[ki, a] = 0.0
+    st.tension[ki] = 0.0
+    for c in range(md.c_start.shape[0]):
+        if md.c_kite[c] != ki:
+            continue
+        s0 = md.c_start[c]
+        cnt = st.chain_count[c]
+        for a in range(3):
+            st.chain_pull[c, a] = 0.0
+        for n in range(s0, s0 + cnt):
+            for a in range(3):
+                if not (math.isfinite(st.node_pos[n, a])):
+                    st.node_pos[n, a] = st.hand[ki, a]
+                st.node_vel[n, a] = 0.0

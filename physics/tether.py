@@ -24,6 +24,10 @@ import numpy as np
 KIND_STRING = 0
 KIND_TAIL = 1
 
+# How a chain's masses feel the air (a chain property, see node_forces).
+DRAG_CROSS = 0  # a thin line: only the flow normal to it (cylinder)
+DRAG_FULL = 1  # a paper streamer: the whole relative flow on its planform area
+
 
 @nb.njit(cache=True)
 def node_forces(
@@ -32,10 +36,10 @@ def node_forces(
     wind: np.ndarray,
     mass: np.ndarray,
     area: np.ndarray,
-    cd: np.ndarray,
+    cd: float,
     start: int,
     count: int,
-    kind: int,
+    drag_mode: int,
     rho: float,
     g: float,
     out: np.ndarray,
@@ -43,15 +47,15 @@ def node_forces(
     """Gravity and air drag (N) on the nodes of one chain, written into ``out`` rows.
 
     pos, vel: (M, 3) m, m/s world. wind: (M, 3) m/s at each node. mass: (M,) kg. area: (M,) m²
-    (line: diameter × length; tail: width × length). cd: (M,) drag coefficient.
-    start, count: the chain's rows. kind: KIND_STRING (normal flow only) or KIND_TAIL.
+    (line: diameter × length; tail: width × length). cd: the chain's drag coefficient.
+    start, count: the chain's rows. drag_mode: DRAG_CROSS (normal flow only) or DRAG_FULL.
     """
     for i in range(count):
         n = start + i
         ux = wind[n, 0] - vel[n, 0]
         uy = wind[n, 1] - vel[n, 1]
         uz = wind[n, 2] - vel[n, 2]
-        if kind == KIND_STRING:
+        if drag_mode == DRAG_CROSS:
             a = start + max(i - 1, 0)
             b = start + min(i + 1, count - 1)
             tx = pos[b, 0] - pos[a, 0]
@@ -67,39 +71,45 @@ def node_forces(
                 uy -= ut * ty
                 uz -= ut * tz
         s = math.sqrt(ux * ux + uy * uy + uz * uz)
-        k = 0.5 * rho * cd[n] * area[n] * s
+        k = 0.5 * rho * cd * area[n] * s
         out[n, 0] = k * ux
         out[n, 1] = k * uy
         out[n, 2] = k * uz - mass[n] * g
 
 
 @nb.njit(cache=True)
-def project(
+def project_chain(
     pos: np.ndarray,
     inv_mass: np.ndarray,
     start: int,
     count: int,
-    rest: float,
+    rest: np.ndarray,
     iterations: int,
     tol: float,
     lam: np.ndarray,
-    compliance: float = 0.0,
-    damping: float = 0.0,
-    prev: np.ndarray | None = None,
+    compliance_per_m: float,
+    damping: float,
+    prev: np.ndarray,
+    work: np.ndarray,
+    active: np.ndarray,
 ) -> int:
     """Fast projection of one chain onto its segment lengths (one-sided), in place.
 
     pos: (M, 3) m, node positions, moved in place. inv_mass: (M,) 1/kg (0 pins a node).
-    start, count: the chain's rows (count nodes, count − 1 segments). rest: m, segment rest length.
-    iterations: at most this many Gauss–Newton steps. tol: stop when every stretch is below
-    ``tol`` (relative strain). lam: (count − 1,) accumulated multipliers (kg m) out; zeroed first.
-    compliance: α̃ = α/dt² (1/kg) of each segment's spring, 0 for an inextensible chain. With
-        α = 4/ks the segment behaves as a spring of stiffness ks (N/m) solved implicitly
-        (XPBD, Macklin et al. 2016): (A + α̃ I) δλ = C − α̃ λ. It bounds the snatch of a line going
-        taut, which an inextensible chain answers with an unbounded one-step impulse.
-    damping: γ = kd/(ks dt) (dimensionless), eq. 5's damper kd (N s/m) in XPBD form:
-        ((1 + γ) A + α̃ I) δλ = C − α̃ λ + γ ∇C·(x − prev). Needs ``prev``, (M, 3) m, the
-        positions at the start of the step.
+    start, count: the chain's rows (count nodes, count − 1 segments). rest: (M,) m, rest length
+    of the segment from row i to row i + 1 (rows start .. start + count − 2 are read).
+    iterations: at most this many Gauss–Newton steps. tol: stop when every constraint residual is
+    below ``tol`` (relative strain). lam: (≥ count − 1,) accumulated multipliers (kg m) out;
+    zeroed first.
+    compliance_per_m: α̃/l = 4/(EA dt²) (1/(kg m)); segment j's compliance is this × rest_j, 0 for
+        an inextensible chain. With α = 4 l/EA each segment behaves as a spring of stiffness
+        ks = EA/l solved implicitly (XPBD, Macklin et al. 2016): (A + α̃ I) δλ = C − α̃ λ.
+        It bounds the snatch of a line going taut, which an inextensible chain answers with an
+        unbounded one-step impulse.
+    damping: γ = kd/(ks dt) (dimensionless), eq. 5's damper in XPBD form:
+        ((1 + γ) A + α̃ I) δλ = C − α̃ λ + γ ∇C·(x − prev). prev: (M, 3) m, the positions at the
+        start of the step (read only when damping > 0).
+    work: (≥ 6, ≥ count − 1) scratch; active: (≥ count − 1,) bool scratch (no allocation here).
     Returns the number of iterations taken.
     """
     nseg = count - 1
@@ -107,43 +117,51 @@ def project(
         lam[j] = 0.0
     if nseg <= 0:
         return 0
-    diag = np.empty(nseg)
-    off = np.empty(nseg)
-    rhs = np.empty(nseg)
-    gx = np.empty(nseg)
-    gy = np.empty(nseg)
-    gz = np.empty(nseg)
-    active = np.zeros(nseg, dtype=np.bool_)
+    diag = work[0]
+    off = work[1]
+    rhs = work[2]
+    gx = work[3]
+    gy = work[4]
+    gz = work[5]
     it = 0
     while it < iterations:
         worst = 0.0
         for j in range(nseg):
             a = start + j
+            r = rest[a]
             ex = pos[a + 1, 0] - pos[a, 0]
             ey = pos[a + 1, 1] - pos[a, 1]
             ez = pos[a + 1, 2] - pos[a, 2]
-            c = (ex * ex + ey * ey + ez * ez) / rest - rest
-            gx[j] = 2.0 * ex / rest
-            gy[j] = 2.0 * ey / rest
-            gz[j] = 2.0 * ez / rest
+            c = (ex * ex + ey * ey + ez * ez) / r - r
+            gx[j] = 2.0 * ex / r
+            gy[j] = 2.0 * ey / r
+            gz[j] = 2.0 * ez / r
+            comp = compliance_per_m * r
             # One-sided: only a stretched segment (or one already pulling) is held.
-            active[j] = c > 0.0 or lam[j] > 0.0
-            rhs[j] = (c - compliance * lam[j]) if active[j] else 0.0
-            if active[j] and damping > 0.0 and prev is not None:
-                # γ ∇C·Δx: the constraint's change over the step, so the damper resists stretching.
-                dcx = (pos[a + 1, 0] - prev[a + 1, 0]) - (pos[a, 0] - prev[a, 0])
-                dcy = (pos[a + 1, 1] - prev[a + 1, 1]) - (pos[a, 1] - prev[a, 1])
-                dcz = (pos[a + 1, 2] - prev[a + 1, 2]) - (pos[a, 2] - prev[a, 2])
-                rhs[j] += damping * (gx[j] * dcx + gy[j] * dcy + gz[j] * dcz)
-            if active[j]:
-                worst = max(worst, abs(rhs[j]) / (2.0 * rest))
+            act = c > 0.0 or lam[j] > 0.0
+            active[j] = act
+            if act:
+                rj = c - comp * lam[j]
+                if damping > 0.0:
+                    # γ ∇C·Δx: the constraint's change over the step, so the damper resists
+                    # stretching.
+                    dcx = (pos[a + 1, 0] - prev[a + 1, 0]) - (pos[a, 0] - prev[a, 0])
+                    dcy = (pos[a + 1, 1] - prev[a + 1, 1]) - (pos[a, 1] - prev[a, 1])
+                    dcz = (pos[a + 1, 2] - prev[a + 1, 2]) - (pos[a, 2] - prev[a, 2])
+                    rj += damping * (gx[j] * dcx + gy[j] * dcy + gz[j] * dcz)
+                rhs[j] = rj
+                worst = max(worst, abs(rj) / (2.0 * r))
+            else:
+                rhs[j] = 0.0
         if worst < tol:
             break
         for j in range(nseg):
             a = start + j
             if active[j]:
                 gg = gx[j] * gx[j] + gy[j] * gy[j] + gz[j] * gz[j]
-                diag[j] = (1.0 + damping) * (inv_mass[a] + inv_mass[a + 1]) * gg + compliance
+                diag[j] = (1.0 + damping) * (inv_mass[a] + inv_mass[a + 1]) * gg + (
+                    compliance_per_m * rest[a]
+                )
                 if diag[j] <= 0.0:
                     diag[j] = 1.0
                     rhs[j] = 0.0
@@ -184,6 +202,45 @@ def project(
 
 
 @nb.njit(cache=True)
+def project(
+    pos: np.ndarray,
+    inv_mass: np.ndarray,
+    start: int,
+    count: int,
+    rest: float,
+    iterations: int,
+    tol: float,
+    lam: np.ndarray,
+    compliance: float = 0.0,
+    damping: float = 0.0,
+    prev: np.ndarray | None = None,
+) -> int:
+    """:func:`project_chain` with one rest length ``rest`` (m) for every segment and the
+    compliance α̃ (1/kg) of a segment of that length; allocates its scratch (tests, tools)."""
+    n = pos.shape[0]
+    rest_arr = np.full(n, rest)
+    work = np.empty((6, max(count - 1, 1)))
+    active = np.zeros(max(count - 1, 1), dtype=np.bool_)
+    p = pos if prev is None else prev
+    d = damping if prev is not None else 0.0
+    return project_chain(
+        pos,
+        inv_mass,
+        start,
+        count,
+        rest_arr,
+        iterations,
+        tol,
+        lam,
+        compliance / rest,
+        d,
+        p,
+        work,
+        active,
+    )
+
+
+@nb.njit(cache=True)
 def segment_tension(lam: float, rest: float, length: float, dt: float) -> float:
     """Tension (N) of a segment from its multiplier ``lam`` (kg m): λ |∇C| / dt², |∇C| = 2|e|/l."""
     return max(lam, 0.0) * 2.0 * length / rest / (dt * dt)
@@ -205,13 +262,15 @@ def catenary(span: float, sag: float, weight_per_length: float) -> tuple[float, 
 
 
 @nb.njit(cache=True)
-def integrate_free(pos, vel, force, mass, start_pos, inv_mass, dt):
-    """Move every mass by one semi-implicit Euler step under ``force`` (M, 3) N, in place.
+def integrate_free(pos, vel, force, mass, start_pos, inv_mass, dt, start=0, count=-1):
+    """Move the masses of rows ``start`` .. ``start + count`` (all rows if count < 0) by one
+    semi-implicit Euler step under ``force`` (M, 3) N, in place.
 
     Keeps the start positions in ``start_pos`` (M, 3) m (the velocity update after the
     projection needs them) and writes each node's inverse mass (1/kg) into ``inv_mass`` (M,).
     """
-    for n in range(pos.shape[0]):
+    stop = pos.shape[0] if count < 0 else start + count
+    for n in range(start, stop):
         for a in range(3):
             start_pos[n, a] = pos[n, a]
         if mass[n] > 0.0:
@@ -220,12 +279,16 @@ def integrate_free(pos, vel, force, mass, start_pos, inv_mass, dt):
                 vel[n, a] += force[n, a] * im * dt
                 pos[n, a] += vel[n, a] * dt
             inv_mass[n] = im
+        else:
+            inv_mass[n] = 0.0
 
 
 @nb.njit(cache=True)
-def velocities_from_positions(pos, vel, start_pos, dt):
-    """v = (x_projected − x_start) / dt for every mass (Goldenthal et al. 2007)."""
-    for n in range(pos.shape[0]):
+def velocities_from_positions(pos, vel, start_pos, dt, start=0, count=-1):
+    """v = (x_projected − x_start) / dt for rows ``start`` .. ``start + count`` (Goldenthal et
+    al. 2007)."""
+    stop = pos.shape[0] if count < 0 else start + count
+    for n in range(start, stop):
         for a in range(3):
             vel[n, a] = (pos[n, a] - start_pos[n, a]) / dt
 

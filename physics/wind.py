@@ -141,7 +141,7 @@ def _log_factor(z: float, z_ref: float, z0: float) -> float:
     return math.log(z / z0) / math.log(z_ref / z0)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def _trilinear(
     grid: np.ndarray, meta: np.ndarray, px: float, py: float, pz: float, out: np.ndarray
 ):
@@ -172,7 +172,7 @@ def _trilinear(
         out[c] += c0 * (1 - tz) + c1 * tz
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def sample_point(
     profile: int,
     base: np.ndarray,

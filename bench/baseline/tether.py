@@ -1,0 +1,244 @@
+"""Kite string and tails: chains of point masses (paper §3.4) kept to length by fast projection.
+
+All chains of all kites live in flat arrays: node ``i`` of chain ``c`` is row ``start[c] + i`` of
+the node arrays. Each node carries its mass, gravity and the drag of the air flowing past it
+(eq. 2): a thin line feels only the flow normal to it (cylinder, CD ≈ 1), a paper tail the whole
+flow on its planform area (a fluttering ribbon).
+
+Segment lengths are held by Goldenthal et al.'s (2007) fast projection reduced to one dimension:
+one constraint per segment, C_j = |x_{j+1} − x_j|²/l_j − l_j, whose Gauss–Newton step is a
+tridiagonal system solved in O(N). Constraints are one-sided (a string pulls, never pushes): a
+segment shorter than its rest length is slack. The accumulated multipliers give each segment's
+tension, T_j = λ_j |∇C_j| / dt², which is what a stiff spring (eq. 5) would have to pull with to
+undo the same stretch in one step: the paper's "tension taken before the shortening".
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numba as nb
+import numpy as np
+
+KIND_STRING = 0
+KIND_TAIL = 1
+
+
+@nb.njit(cache=True)
+def node_forces(
+    pos: np.ndarray,
+    vel: np.ndarray,
+    wind: np.ndarray,
+    mass: np.ndarray,
+    area: np.ndarray,
+    cd: np.ndarray,
+    start: int,
+    count: int,
+    kind: int,
+    rho: float,
+    g: float,
+    out: np.ndarray,
+):
+    """Gravity and air drag (N) on the nodes of one chain, written into ``out`` rows.
+
+    pos, vel: (M, 3) m, m/s world. wind: (M, 3) m/s at each node. mass: (M,) kg. area: (M,) m²
+    (line: diameter × length; tail: width × length). cd: (M,) drag coefficient.
+    start, count: the chain's rows. kind: KIND_STRING (normal flow only) or KIND_TAIL.
+    """
+    for i in range(count):
+        n = start + i
+        ux = wind[n, 0] - vel[n, 0]
+        uy = wind[n, 1] - vel[n, 1]
+        uz = wind[n, 2] - vel[n, 2]
+        if kind == KIND_STRING:
+            a = start + max(i - 1, 0)
+            b = start + min(i + 1, count - 1)
+            tx = pos[b, 0] - pos[a, 0]
+            ty = pos[b, 1] - pos[a, 1]
+            tz = pos[b, 2] - pos[a, 2]
+            tn = math.sqrt(tx * tx + ty * ty + tz * tz)
+            if tn > 1e-12:
+                tx /= tn
+                ty /= tn
+                tz /= tn
+                ut = ux * tx + uy * ty + uz * tz
+                ux -= ut * tx
+                uy -= ut * ty
+                uz -= ut * tz
+        s = math.sqrt(ux * ux + uy * uy + uz * uz)
+        k = 0.5 * rho * cd[n] * area[n] * s
+        out[n, 0] = k * ux
+        out[n, 1] = k * uy
+        out[n, 2] = k * uz - mass[n] * g
+
+
+@nb.njit(cache=True)
+def project(
+    pos: np.ndarray,
+    inv_mass: np.ndarray,
+    start: int,
+    count: int,
+    rest: float,
+    iterations: int,
+    tol: float,
+    lam: np.ndarray,
+    compliance: float = 0.0,
+    damping: float = 0.0,
+    prev: np.ndarray | None = None,
+) -> int:
+    """Fast projection of one chain onto its segment lengths (one-sided), in place.
+
+    pos: (M, 3) m, node positions, moved in place. inv_mass: (M,) 1/kg (0 pins a node).
+    start, count: the chain's rows (count nodes, count − 1 segments). rest: m, segment rest length.
+    iterations: at most this many Gauss–Newton steps. tol: stop when every stretch is below
+    ``tol`` (relative strain). lam: (count − 1,) accumulated multipliers (kg m) out; zeroed first.
+    compliance: α̃ = α/dt² (1/kg) of each segment's spring, 0 for an inextensible chain. With
+        α = 4/ks the segment behaves as a spring of stiffness ks (N/m) solved implicitly
+        (XPBD, Macklin et al. 2016): (A + α̃ I) δλ = C − α̃ λ. It bounds the snatch of a line going
+        taut, which an inextensible chain answers with an unbounded one-step impulse.
+    damping: γ = kd/(ks dt) (dimensionless), eq. 5's damper kd (N s/m) in XPBD form:
+        ((1 + γ) A + α̃ I) δλ = C − α̃ λ + γ ∇C·(x − prev). Needs ``prev``, (M, 3) m, the
+        positions at the start of the step.
+    Returns the number of iterations taken.
+    """
+    nseg = count - 1
+    for j in range(nseg):
+        lam[j] = 0.0
+    if nseg <= 0:
+        return 0
+    diag = np.empty(nseg)
+    off = np.empty(nseg)
+    rhs = np.empty(nseg)
+    gx = np.empty(nseg)
+    gy = np.empty(nseg)
+    gz = np.empty(nseg)
+    active = np.zeros(nseg, dtype=np.bool_)
+    it = 0
+    while it < iterations:
+        worst = 0.0
+        for j in range(nseg):
+            a = start + j
+            ex = pos[a + 1, 0] - pos[a, 0]
+            ey = pos[a + 1, 1] - pos[a, 1]
+            ez = pos[a + 1, 2] - pos[a, 2]
+            c = (ex * ex + ey * ey + ez * ez) / rest - rest
+            gx[j] = 2.0 * ex / rest
+            gy[j] = 2.0 * ey / rest
+            gz[j] = 2.0 * ez / rest
+            # One-sided: only a stretched segment (or one already pulling) is held.
+            active[j] = c > 0.0 or lam[j] > 0.0
+            rhs[j] = (c - compliance * lam[j]) if active[j] else 0.0
+            if active[j] and damping > 0.0 and prev is not None:
+                # γ ∇C·Δx: the constraint's change over the step, so the damper resists stretching.
+                dcx = (pos[a + 1, 0] - prev[a + 1, 0]) - (pos[a, 0] - prev[a, 0])
+                dcy = (pos[a + 1, 1] - prev[a + 1, 1]) - (pos[a, 1] - prev[a, 1])
+                dcz = (pos[a + 1, 2] - prev[a + 1, 2]) - (pos[a, 2] - prev[a, 2])
+                rhs[j] += damping * (gx[j] * dcx + gy[j] * dcy + gz[j] * dcz)
+            if active[j]:
+                worst = max(worst, abs(rhs[j]) / (2.0 * rest))
+        if worst < tol:
+            break
+        for j in range(nseg):
+            a = start + j
+            if active[j]:
+                gg = gx[j] * gx[j] + gy[j] * gy[j] + gz[j] * gz[j]
+                diag[j] = (1.0 + damping) * (inv_mass[a] + inv_mass[a + 1]) * gg + compliance
+                if diag[j] <= 0.0:
+                    diag[j] = 1.0
+                    rhs[j] = 0.0
+            else:
+                diag[j] = 1.0
+            if j < nseg - 1 and active[j] and active[j + 1]:
+                off[j] = (
+                    -(1.0 + damping)
+                    * inv_mass[a + 1]
+                    * (gx[j] * gx[j + 1] + gy[j] * gy[j + 1] + gz[j] * gz[j + 1])
+                )
+            else:
+                off[j] = 0.0
+        # Thomas algorithm (symmetric tridiagonal, diagonally dominant for a chain).
+        for j in range(1, nseg):
+            m = off[j - 1] / diag[j - 1]
+            diag[j] -= m * off[j - 1]
+            rhs[j] -= m * rhs[j - 1]
+        rhs[nseg - 1] /= diag[nseg - 1]
+        for j in range(nseg - 2, -1, -1):
+            rhs[j] = (rhs[j] - off[j] * rhs[j + 1]) / diag[j]
+        for j in range(nseg):
+            dl = rhs[j]
+            if lam[j] + dl < 0.0:  # never push
+                dl = -lam[j]
+            lam[j] += dl
+            a = start + j
+            wa = inv_mass[a]
+            wb = inv_mass[a + 1]
+            pos[a, 0] += wa * gx[j] * dl
+            pos[a, 1] += wa * gy[j] * dl
+            pos[a, 2] += wa * gz[j] * dl
+            pos[a + 1, 0] -= wb * gx[j] * dl
+            pos[a + 1, 1] -= wb * gy[j] * dl
+            pos[a + 1, 2] -= wb * gz[j] * dl
+        it += 1
+    return it
+
+
+@nb.njit(cache=True)
+def segment_tension(lam: float, rest: float, length: float, dt: float) -> float:
+    """Tension (N) of a segment from its multiplier ``lam`` (kg m): λ |∇C| / dt², |∇C| = 2|e|/l."""
+    return max(lam, 0.0) * 2.0 * length / rest / (dt * dt)
+
+
+def catenary(span: float, sag: float, weight_per_length: float) -> tuple[float, float, float]:
+    """Horizontal tension H (N), end tension (N) and arc length (m) of a level catenary.
+
+    span: m between the two supports. sag: m at mid-span. weight_per_length: N/m (μ·g).
+    Solves sag = a (cosh(span / 2a) − 1) for a = H / w.
+    """
+    from scipy.optimize import brentq
+
+    half = span / 2.0
+    root: Any = brentq(lambda a: a * (math.cosh(half / a) - 1.0) - sag, 1e-3 * span, 1e6 * span)
+    a = float(root)
+    h = a * weight_per_length
+    return h, h * math.cosh(half / a), 2.0 * a * math.sinh(half / a)
+
+
+@nb.njit(cache=True)
+def integrate_free(pos, vel, force, mass, start_pos, inv_mass, dt):
+    """Move every mass by one semi-implicit Euler step under ``force`` (M, 3) N, in place.
+
+    Keeps the start positions in ``start_pos`` (M, 3) m (the velocity update after the
+    projection needs them) and writes each node's inverse mass (1/kg) into ``inv_mass`` (M,).
+    """
+    for n in range(pos.shape[0]):
+        for a in range(3):
+            start_pos[n, a] = pos[n, a]
+        if mass[n] > 0.0:
+            im = 1.0 / mass[n]
+            for a in range(3):
+                vel[n, a] += force[n, a] * im * dt
+                pos[n, a] += vel[n, a] * dt
+            inv_mass[n] = im
+
+
+@nb.njit(cache=True)
+def velocities_from_positions(pos, vel, start_pos, dt):
+    """v = (x_projected − x_start) / dt for every mass (Goldenthal et al. 2007)."""
+    for n in range(pos.shape[0]):
+        for a in range(3):
+            vel[n, a] = (pos[n, a] - start_pos[n, a]) / dt
+
+
+@nb.njit(cache=True)
+def end_pull(pos, lam, start, rest, dt, out):
+    """The pull (3,) N of a chain's first segment on its first node, from its multiplier: the
+    tension along the segment, toward the second node."""
+    e = math.sqrt(
+        (pos[start + 1, 0] - pos[start, 0]) ** 2
+        + (pos[start + 1, 1] - pos[start, 1]) ** 2
+        + (pos[start + 1, 2] - pos[start, 2]) ** 2
+    )
+    t = segment_tension(float(lam[0]), rest, e, dt)
+    for a in range(3):
+        out[a] = t * (pos[start + 1, a] - pos[start, a]) / max(e, 1e-12)
