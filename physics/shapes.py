@@ -5,10 +5,42 @@ centreline, metres). For pitch it is cut into strips of constant height (columns
 strips of constant width (rows); see docs/conventions.md for frames. Presets are TOML files in
 ``physics/presets``; :func:`load` validates one into a frozen :class:`KiteParams` whose geometry is
 in the body frame (origin at the CG).
+
+Kite file schema (TOML, UTF-8, at most 1 MB). Numbers are TOML integers or floats (never
+booleans), finite; ranges are inclusive; the reasons for each bound sit with the constants below.
+Unknown keys are refused. Coordinates are in the sail frame (m).
+
+- ``name``: string, 1..100 characters (default: the file name). ``description``, ``notes``: strings.
+- ``[sail]`` (required table):
+  - ``rectangles``: array of 1..64 rectangles, each ``[x0, y0, x1, y1]`` (m, x1 > x0, y1 > y0) or
+    the 4 corners ``[[x, y], ...]`` of an axis-aligned rectangle; every side >= 5 mm; the union's
+    bounding box 0.05..25 m in x and in y; one piece (each rectangle shares an edge with or
+    overlaps another; overlaps count once).
+  - ``areal_density``: kg/m², 0.005..2.
+  - ``outline``: optional array of 3..1000 ``[x, y]`` points (m), the rendered outline; each within
+    the *reach box* (the rectangles' bounding box grown by max(2 cm, 10 % of the sail's largest
+    dimension)). Default: the union's boundary.
+- ``[[spar]]`` (optional array of 0..64 tables):
+  - ``p0``, ``p1``: ``[x, y]`` m, end points within the reach box, >= 5 mm apart.
+  - ``width``, ``thickness``: m, section a (in the sail plane), h (along the normal): 0.0005..0.1.
+  - ``density``: kg/m³, 50..3000. ``youngs_modulus``: Pa, 1e8..5e11.
+  - ``strength``: Pa, bending strength (modulus of rupture), 1e6..5e9; optional, default 200e6
+    (bamboo, published 150–250 MPa).
+  - ``bows``: boolean, optional (default false); at most one spar bows (the cross spar of eq. 6).
+- ``[bridle]`` (required table): ``point``: ``[x, y, z]`` m, the tow point; z < 0 (in front of the
+  sail); its distance from the rectangles' bounding box at most 1.5 × the sail's largest dimension.
+- ``[[tail]]`` (optional array of 0..8 tables):
+  - ``attach``: ``[x, y]`` m within the reach box. ``length``: m, 0.05..50. ``width``: m,
+    0.001..1. ``mass_per_length``: kg/m, 1e-5..0.1. ``cd``: 0.01..3 on the planform area.
+  - ``segments``: integer 2..200, optional (default 10).
+- ``[aero]`` (optional table): ``yaw_damping``: N m s/rad, optional (default 0), 0..I_zz / 5 ms
+  (artificial, paper §3.3; the bound keeps the explicit damping from overshooting).
+- The whole kite (sail + spars + tails) weighs at most 2000 kg.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 import tomllib
@@ -19,6 +51,10 @@ from typing import Any
 import numpy as np
 
 PRESETS = Path(__file__).parent / "presets"
+
+# Pa, bending strength (modulus of rupture) of split bamboo: published values for air-dried culm
+# strips lie in 150–250 MPa; the middle is the default for a spar that does not give its own.
+BAMBOO_STRENGTH_PA = 200e6
 
 
 # ----------------------------------------------------------------------------- strips
@@ -84,6 +120,8 @@ class Spar:
     width: m, section width a (in the sail plane). thickness: m, section height h (bending
     direction, along the normal). density: kg/m³. youngs_modulus: Pa.
     bows: this is the cross spar whose bending the paper's eq. (6) describes.
+    strength: Pa, bending strength (modulus of rupture): the spar breaks where the bending stress
+    σ = M·(h/2)/I reaches it. Default: bamboo, 200 MPa (published 150–250 MPa).
     """
 
     p0: tuple[float, float]
@@ -93,6 +131,7 @@ class Spar:
     density: float
     youngs_modulus: float
     bows: bool = False
+    strength: float = BAMBOO_STRENGTH_PA
 
     @property
     def length(self) -> float:
@@ -139,7 +178,10 @@ class KiteParams:
     bridle: (3,) m, tow point (z < 0: in front of the sail).
     tails: tail descriptions. spars: rods. yaw_damping: N m s/rad (artificial, paper §3.3).
     cg_offset: (2,) m, CG position in the sail frame (to draw the kite from sail coordinates).
-    bow_span: m, length l of the bowing cross spar. bow_ei: N m², its flexural rigidity E·I.
+    bow_span: m, length l of the bowing cross spar. bow_ei: N m², its flexural rigidity E·I
+        (inf when no spar bows).
+    bow_thickness: m, section height h of the bowing spar, for its bending stress σ = M·(h/2)/I
+        (0.0 when no spar bows). bow_strength: Pa, its bending strength (inf when no spar bows).
     notes: provenance of the numbers, from the preset file.
     """
 
@@ -160,6 +202,8 @@ class KiteParams:
     cg_offset: np.ndarray
     bow_span: float
     bow_ei: float
+    bow_thickness: float = 0.0
+    bow_strength: float = math.inf
     notes: str = field(default="", compare=False)
 
 
@@ -218,49 +262,185 @@ class KiteFileError(ValueError):
     """A kite description has a bad or missing value; the message names the field."""
 
 
-def _num(d: dict[str, Any], key: str, where: str, positive: bool = True) -> float:
+# Plausibility bounds for kite files. Each is wider than any real kite, so a typo (a unit slip, a
+# stray exponent) is refused with a message instead of flying a 2e9 m sail. Sources and reasons:
+#
+# - Sail size: the largest kite flown at Yokaichi was 19 × 20.5 m (1500 kg); the regular
+#   100-tatami ōdako is 12 × 13 m and 700 kg (alientimes.org, "Yokaichi Giant Kite Festival";
+#   photoguide.jp). 25 m per axis admits it; 5 cm is below any flying toy.
+SAIL_EXTENT_M = (0.05, 25.0)
+# A rectangle narrower than 5 mm is a drawing slip, not sail cloth.
+MIN_RECT_SIDE_M = 0.005
+# Decomposition cost grows with R²; the paper's kites need ≤ 5 rectangles.
+MAX_RECTANGLES = 64
+# Sail cloth: tissue ~10 g/m², washi 20–40 g/m², heavy painted canvas ~0.5 kg/m²; 5 g/m²..2 kg/m².
+AREAL_DENSITY_KG_M2 = (0.005, 2.0)
+# Spars, tail attachments and the render outline may reach past the rectangles' bounding box: a
+# stepped planform cuts the true tips (the diamond's spine ends 55 mm beyond its 0.72 m tall
+# rectangles, 7.6 %). Margin: 10 % of the sail's largest dimension, at least 2 cm.
+REACH_MARGIN_FRACTION = 0.10
+REACH_MARGIN_MIN_M = 0.02
+# Spar sections from a 0.5 mm carbon rod to a 10 cm ōdako bamboo pole.
+SPAR_SECTION_M = (0.0005, 0.1)
+# Balsa ~100–200, bamboo 600–800, carbon 1600, aluminium 2700 kg/m³.
+SPAR_DENSITY_KG_M3 = (50.0, 3000.0)
+# Young's modulus: wood across the grain ~1 GPa and below, bamboo 15–20 GPa, carbon up to ~300 GPa.
+SPAR_YOUNGS_MODULUS_PA = (1e8, 5e11)
+# Bending strength (modulus of rupture; bamboo default BAMBOO_STRENGTH_PA above): from soft foam
+# ~1 MPa to carbon fibre ~5 GPa.
+SPAR_STRENGTH_PA = (1e6, 5e9)
+MAX_SPARS = 64  # a kaku-dako frame has 5, a large ōdako lattice a few dozen
+# The tow point (bridle knot) sits within a bridle's reach of the sail: its distance from the sail's
+# bounding box is at most 1.5 × the sail's largest dimension (real bridles: 0.2–0.5 of the chord).
+BRIDLE_REACH_FACTOR = 1.5
+# Tails: a rig of more than 8 streamers is a tail-train, not a kite; paper streamers to 50 m
+# long, 1 mm..1 m wide, 10 mg/m (tissue ribbon) to 100 g/m (heavy rope tail); drag coefficient
+# 0.01..3 (a flat plate broadside is ~2).
+MAX_TAILS = 8
+TAIL_LENGTH_M = (0.05, 50.0)
+TAIL_WIDTH_M = (0.001, 1.0)
+TAIL_MASS_PER_LENGTH_KG_M = (1e-5, 0.1)
+TAIL_CD = (0.01, 3.0)
+TAIL_SEGMENTS = (2, 200)  # springs per tail: ≥ 2 to bend; 200 keeps the step cheap
+# aero.yaw_damping is a non-physical knob (paper §3.3) applied explicitly in the step; it must
+# not overshoot: with the largest time step the app allows (5 ms), c·dt/I_zz ≤ 1 (explicit
+# decay is unstable beyond 2), so c ≤ I_zz / 5 ms. The presets sit at 0.02–0.07 of that.
+YAW_DAMPING_TIME_S = 5e-3
+# Total mass (sail + spars + tails): the record Yokaichi ōdako above, 1500 kg; 2000 kg allows it.
+MAX_KITE_MASS_KG = 2000.0
+# Text fields and the file itself: a name shows in the GUI; the presets are ~3 kB.
+MAX_NAME_CHARS = 100
+MAX_FILE_BYTES = 1_000_000
+MAX_OUTLINE_POINTS = 1000
+
+
+def _toml_type(v: Any) -> str:
+    """The TOML name of a value's type, for messages."""
+    if isinstance(v, bool):
+        return "boolean"
+    if isinstance(v, int):
+        return "integer"
+    if isinstance(v, float):
+        return "float"
+    if isinstance(v, str):
+        return "string"
+    if isinstance(v, list):
+        return "array"
+    if isinstance(v, dict):
+        return "table"
+    return type(v).__name__
+
+
+def _show(v: Any) -> str:
+    """repr of a value, cut short so a huge array does not flood the message."""
+    r = repr(v)
+    return r if len(r) <= 80 else r[:77] + "..."
+
+
+def _finite(v: Any) -> float | None:
+    """v as a finite float, or None if it is not a finite number (booleans are not numbers)."""
+    if isinstance(v, bool) or not isinstance(v, int | float):
+        return None
+    try:
+        f = float(v)  # a TOML integer is 64-bit, but a dict built in Python may hold 10**400
+    except OverflowError:
+        return None
+    return f if math.isfinite(f) else None
+
+
+def _in(v: float, bounds: tuple[float, float], name: str, unit: str) -> float:
+    lo, hi = bounds
+    if not lo <= v <= hi:
+        raise KiteFileError(f"{name} must be within {lo:g}..{hi:g} {unit}, got {v:g}")
+    return v
+
+
+def _num(
+    d: dict[str, Any],
+    key: str,
+    where: str,
+    bounds: tuple[float, float],
+    unit: str,
+    default: float | None = None,
+) -> float:
+    """d[key] as a finite number within bounds (inclusive); ``default`` if given and absent."""
+    name = f"{where}.{key}"
     if key not in d:
-        raise KiteFileError(f"{where}.{key} is missing")
-    v = d[key]
-    if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
-        raise KiteFileError(f"{where}.{key} must be a finite number, got {v!r}")
-    if positive and v <= 0:
-        raise KiteFileError(f"{where}.{key} must be > 0, got {v!r}")
-    return float(v)
+        if default is None:
+            raise KiteFileError(f"{name} is missing ({unit})")
+        return default
+    f = _finite(d[key])
+    if f is None:
+        raise KiteFileError(
+            f"{name} must be a finite number ({unit}), got {_toml_type(d[key])} {_show(d[key])}"
+        )
+    return _in(f, bounds, name, unit)
+
+
+def _str(d: dict[str, Any], key: str, default: str, max_chars: int | None = None) -> str:
+    v = d.get(key, default)
+    if not isinstance(v, str):
+        raise KiteFileError(f"{key} must be a string, got {_toml_type(v)} {_show(v)}")
+    if max_chars is not None and not 1 <= len(v) <= max_chars:
+        raise KiteFileError(f"{key} must be 1..{max_chars} characters, got {len(v)}")
+    return v
+
+
+def _table(v: Any, where: str) -> dict[str, Any]:
+    if not isinstance(v, dict):
+        raise KiteFileError(f"{where} must be a table, got {_toml_type(v)} {_show(v)}")
+    return v
+
+
+def _tables(v: Any, where: str, max_n: int) -> list[dict[str, Any]]:
+    """An array of tables ([[where]]), each checked to be a table."""
+    if not isinstance(v, list):
+        raise KiteFileError(
+            f"{where} must be an array of tables ([[{where}]]), got {_toml_type(v)} {_show(v)}"
+        )
+    if len(v) > max_n:
+        raise KiteFileError(f"{where}: at most {max_n} entries, got {len(v)}")
+    return [_table(t, f"{where}[{i}]") for i, t in enumerate(v)]
 
 
 def _point(v: Any, where: str, n: int) -> tuple[float, ...]:
-    if (
-        not isinstance(v, list)
-        or len(v) != n
-        or not all(isinstance(a, int | float) and not isinstance(a, bool) for a in v)
-        or not all(math.isfinite(a) for a in v)
-    ):
-        raise KiteFileError(f"{where} must be a list of {n} finite numbers, got {v!r}")
-    return tuple(float(a) for a in v)
+    vals = [_finite(a) for a in v] if isinstance(v, list) and len(v) == n else None
+    if vals is None or any(a is None for a in vals):
+        raise KiteFileError(
+            f"{where} must be an array of {n} finite numbers (m), got {_toml_type(v)} {_show(v)}"
+        )
+    return tuple(float(a) for a in vals if a is not None)
 
 
 def _rectangle(v: Any, where: str) -> tuple[float, float, float, float]:
     """[x0, y0, x1, y1] bounds, or a polygon [[x, y], ...] that is an axis-aligned rectangle."""
     if isinstance(v, list) and v and all(isinstance(p, list) for p in v):
+        if len(v) != 4:
+            raise KiteFileError(f"{where} as a polygon must have 4 corners, got {len(v)}")
         pts = np.array([_point(p, f"{where}[{i}]", 2) for i, p in enumerate(v)])
         xs, ys = np.unique(pts[:, 0]), np.unique(pts[:, 1])
         corners = {(float(x), float(y)) for x in xs for y in ys}
-        if len(pts) != 4 or len(xs) != 2 or len(ys) != 2 or {tuple(p) for p in pts} != corners:
+        if len(xs) != 2 or len(ys) != 2 or {tuple(p) for p in pts} != corners:
             raise KiteFileError(
                 f"{where} is not an axis-aligned rectangle (a kite sail is a union of "
-                f"rectangles parallel to its axes, paper §3.7): {v!r}"
+                f"rectangles parallel to its axes, paper §3.7): {_show(v)}"
             )
         x0, y0, x1, y1 = xs[0], ys[0], xs[1], ys[1]
     else:
         x0, y0, x1, y1 = _point(v, where, 4)
     if not (x1 > x0 and y1 > y0):
-        raise KiteFileError(f"{where} must have x1 > x0 and y1 > y0 (a positive size), got {v!r}")
+        raise KiteFileError(
+            f"{where} must have x1 > x0 and y1 > y0 (a positive size), got {_show(v)}"
+        )
+    if min(x1 - x0, y1 - y0) < MIN_RECT_SIDE_M:
+        raise KiteFileError(
+            f"{where} is {x1 - x0:g} × {y1 - y0:g} m; each side must be >= {MIN_RECT_SIDE_M:g} m"
+        )
     return float(x0), float(y0), float(x1), float(y1)
 
 
 def _check_keys(d: dict[str, Any], allowed: set[str], where: str) -> None:
-    unknown = sorted(set(d) - allowed)
+    unknown = sorted(str(k) for k in set(d) - allowed)
     if unknown:
         raise KiteFileError(
             f"unknown key {where + '.' if where else ''}{unknown[0]} "
@@ -268,120 +448,215 @@ def _check_keys(d: dict[str, Any], allowed: set[str], where: str) -> None:
         )
 
 
+def _check_connected(rects: np.ndarray) -> None:
+    """Refuse rectangles that form separate islands: a sail is one piece of cloth."""
+    tol = 1e-9  # m: edges given with the same decimal coordinates touch
+    n = len(rects)
+    ox = np.minimum(rects[:, None, 2], rects[None, :, 2]) - np.maximum(
+        rects[:, None, 0], rects[None, :, 0]
+    )
+    oy = np.minimum(rects[:, None, 3], rects[None, :, 3]) - np.maximum(
+        rects[:, None, 1], rects[None, :, 1]
+    )
+    # Touching means sharing an edge segment or overlapping; a corner-to-corner contact is a point.
+    touch = (ox >= -tol) & (oy >= -tol) & (np.maximum(ox, oy) > tol)
+    seen = {0}
+    todo = [0]
+    while todo:
+        i = todo.pop()
+        for j in np.flatnonzero(touch[i]):
+            if int(j) not in seen:
+                seen.add(int(j))
+                todo.append(int(j))
+    if len(seen) < n:
+        i = min(set(range(n)) - seen)
+        members = sorted(seen)
+        gaps = np.hypot(np.maximum(-ox[i, members], 0.0), np.maximum(-oy[i, members], 0.0))
+        k = members[int(np.argmin(gaps))]
+        raise KiteFileError(
+            f"sail.rectangles[{i}] does not touch or overlap the piece holding "
+            f"sail.rectangles[0] (gap {float(gaps.min()):.3g} m to sail.rectangles[{k}]); "
+            "a sail is one piece: each rectangle must share an edge with or overlap another"
+        )
+
+
 def from_dict(doc: dict[str, Any], name: str = "custom") -> KiteParams:
-    """Validate a kite description (the TOML schema of ``physics/presets``) into KiteParams."""
+    """Validate a kite description (the TOML schema in this module's docstring) into KiteParams.
+
+    Raises KiteFileError naming the offending field for a missing key, an unknown key, a value of
+    the wrong TOML type or one outside the plausibility bounds (module constants).
+    """
+    doc = _table(doc, "the kite document")
     _check_keys(doc, {"name", "description", "notes", "sail", "spar", "bridle", "tail", "aero"}, "")
-    sail = doc.get("sail")
-    if not isinstance(sail, dict):
+    kite_name = _str(doc, "name", name[:MAX_NAME_CHARS] or "custom", MAX_NAME_CHARS)
+    _str(doc, "description", "")
+    notes = _str(doc, "notes", "")
+
+    if "sail" not in doc:
         raise KiteFileError("[sail] table is missing")
+    sail = _table(doc["sail"], "sail")
     _check_keys(sail, {"rectangles", "areal_density", "outline"}, "sail")
     rects_in = sail.get("rectangles")
     if not isinstance(rects_in, list) or not rects_in:
-        raise KiteFileError("sail.rectangles must be a non-empty list of rectangles")
+        raise KiteFileError(
+            "sail.rectangles must be a non-empty array of rectangles [x0, y0, x1, y1] (m), got "
+            f"{_toml_type(rects_in)} {_show(rects_in)}"
+        )
+    if len(rects_in) > MAX_RECTANGLES:
+        raise KiteFileError(f"sail.rectangles: at most {MAX_RECTANGLES}, got {len(rects_in)}")
     rects = np.array([_rectangle(r, f"sail.rectangles[{i}]") for i, r in enumerate(rects_in)])
-    rho_s = _num(sail, "areal_density", "sail")
-    strips = decompose(rects, 0)
-    if len(strips) == 0:
-        raise KiteFileError("sail.rectangles cover no area")
+    lo = rects[:, :2].min(axis=0)
+    hi = rects[:, 2:].max(axis=0)
+    for axis, ext in zip("xy", hi - lo, strict=True):
+        _in(float(ext), SAIL_EXTENT_M, f"sail.rectangles extent in {axis}", "m")
+    _check_connected(rects)
+    size = float(max(hi - lo))  # m, the sail's largest dimension
+    margin = max(REACH_MARGIN_MIN_M, REACH_MARGIN_FRACTION * size)
+
+    def within_sail(p: tuple[float, ...], where: str) -> tuple[float, float]:
+        if not (
+            lo[0] - margin <= p[0] <= hi[0] + margin and lo[1] - margin <= p[1] <= hi[1] + margin
+        ):
+            raise KiteFileError(
+                f"{where} = [{p[0]:g}, {p[1]:g}] m is off the sail: it must lie within the "
+                f"rectangles' box x {lo[0]:g}..{hi[0]:g}, y {lo[1]:g}..{hi[1]:g} m plus "
+                f"{margin:.3g} m"
+            )
+        return (p[0], p[1])
+
+    rho_s = _num(sail, "areal_density", "sail", AREAL_DENSITY_KG_M2, "kg/m²")
     sail_m, sail_c, sail_i = plate_inertia(rects, rho_s)
 
-    spars_in = doc.get("spar", [])
-    if not isinstance(spars_in, list):
-        raise KiteFileError("[[spar]] must be an array of tables")
     spars: list[Spar] = []
-    for i, s in enumerate(spars_in):
+    for i, s in enumerate(_tables(doc.get("spar", []), "spar", MAX_SPARS)):
         w = f"spar[{i}]"
-        if not isinstance(s, dict):
-            raise KiteFileError(f"{w} must be a table")
-        _check_keys(s, {"p0", "p1", "width", "thickness", "density", "youngs_modulus", "bows"}, w)
-        p0 = _point(s.get("p0"), f"{w}.p0", 2)
-        p1 = _point(s.get("p1"), f"{w}.p1", 2)
-        if math.dist(p0, p1) <= 0:
-            raise KiteFileError(f"{w} has zero length")
+        _check_keys(
+            s,
+            {"p0", "p1", "width", "thickness", "density", "youngs_modulus", "strength", "bows"},
+            w,
+        )
+        p0 = within_sail(_point(s.get("p0"), f"{w}.p0", 2), f"{w}.p0")
+        p1 = within_sail(_point(s.get("p1"), f"{w}.p1", 2), f"{w}.p1")
+        if math.dist(p0, p1) < MIN_RECT_SIDE_M:
+            raise KiteFileError(
+                f"{w} is {math.dist(p0, p1):g} m long; a spar must be >= {MIN_RECT_SIDE_M:g} m"
+            )
+        bows = s.get("bows", False)
+        if not isinstance(bows, bool):
+            raise KiteFileError(
+                f"{w}.bows must be a boolean (true or false), got {_toml_type(bows)} {_show(bows)}"
+            )
         spars.append(
             Spar(
-                (p0[0], p0[1]),
-                (p1[0], p1[1]),
-                _num(s, "width", w),
-                _num(s, "thickness", w),
-                _num(s, "density", w),
-                _num(s, "youngs_modulus", w),
-                bool(s.get("bows", False)),
+                p0,
+                p1,
+                _num(s, "width", w, SPAR_SECTION_M, "m"),
+                _num(s, "thickness", w, SPAR_SECTION_M, "m"),
+                _num(s, "density", w, SPAR_DENSITY_KG_M3, "kg/m³"),
+                _num(s, "youngs_modulus", w, SPAR_YOUNGS_MODULUS_PA, "Pa"),
+                bows,
+                _num(s, "strength", w, SPAR_STRENGTH_PA, "Pa", default=BAMBOO_STRENGTH_PA),
             )
         )
-    bowing = [s for s in spars if s.bows]
+    bowing = [i for i, s in enumerate(spars) if s.bows]
     if len(bowing) > 1:
-        raise KiteFileError("only one spar may have bows = true (the cross spar of eq. 6)")
+        raise KiteFileError(
+            f"spar[{bowing[1]}].bows: only one spar may have bows = true (the cross spar of "
+            f"eq. 6), spar[{bowing[0]}] already does"
+        )
 
     mass, cg, inertia = combine([(sail_m, sail_c, sail_i), *(rod_inertia(s) for s in spars)])
-    if not mass > 0:
-        raise KiteFileError(f"kite mass must be > 0 kg, got {mass}")
     shift = np.array([cg[0], cg[1]])
 
     def body(p: tuple[float, ...]) -> tuple[float, float]:
-        return (p[0] - shift[0], p[1] - shift[1])
+        return (float(p[0] - shift[0]), float(p[1] - shift[1]))
 
     rects_b = rects - np.array([shift[0], shift[1], shift[0], shift[1]])
 
-    bridle = doc.get("bridle")
-    if not isinstance(bridle, dict):
+    if "bridle" not in doc:
         raise KiteFileError("[bridle] table is missing")
+    bridle = _table(doc["bridle"], "bridle")
     _check_keys(bridle, {"point"}, "bridle")
     bp = _point(bridle.get("point"), "bridle.point", 3)
     if bp[2] >= 0:
         raise KiteFileError(
             f"bridle.point z must be < 0 (in front of the sail, docs/conventions.md), got {bp[2]}"
         )
+    gap = np.maximum(np.maximum(lo - np.array(bp[:2]), np.array(bp[:2]) - hi), 0.0)
+    reach = math.hypot(float(gap[0]), float(gap[1]), bp[2])
+    if reach > BRIDLE_REACH_FACTOR * size:
+        raise KiteFileError(
+            f"bridle.point is {reach:.3g} m from the sail; the tow point must lie within "
+            f"{BRIDLE_REACH_FACTOR:g} × the sail's largest dimension ({size:.3g} m) of it"
+        )
     bridle_b = np.array([bp[0] - shift[0], bp[1] - shift[1], bp[2]])
 
-    tails_in = doc.get("tail", [])
-    if not isinstance(tails_in, list):
-        raise KiteFileError("[[tail]] must be an array of tables")
     tails: list[Tail] = []
-    for i, t in enumerate(tails_in):
+    for i, t in enumerate(_tables(doc.get("tail", []), "tail", MAX_TAILS)):
         w = f"tail[{i}]"
-        if not isinstance(t, dict):
-            raise KiteFileError(f"{w} must be a table")
         _check_keys(t, {"attach", "length", "width", "mass_per_length", "segments", "cd"}, w)
         seg = t.get("segments", 10)
-        if not isinstance(seg, int) or isinstance(seg, bool) or not 2 <= seg <= 200:
-            raise KiteFileError(f"{w}.segments must be an integer 2..200, got {seg!r}")
+        if (
+            not isinstance(seg, int)
+            or isinstance(seg, bool)
+            or not TAIL_SEGMENTS[0] <= seg <= TAIL_SEGMENTS[1]
+        ):
+            raise KiteFileError(
+                f"{w}.segments must be an integer {TAIL_SEGMENTS[0]}..{TAIL_SEGMENTS[1]}, "
+                f"got {_toml_type(seg)} {_show(seg)}"
+            )
+        attach = within_sail(_point(t.get("attach"), f"{w}.attach", 2), f"{w}.attach")
         tails.append(
             Tail(
-                body(_point(t.get("attach"), f"{w}.attach", 2)),
-                _num(t, "length", w),
-                _num(t, "width", w),
-                _num(t, "mass_per_length", w),
+                body(attach),
+                _num(t, "length", w, TAIL_LENGTH_M, "m"),
+                _num(t, "width", w, TAIL_WIDTH_M, "m"),
+                _num(t, "mass_per_length", w, TAIL_MASS_PER_LENGTH_KG_M, "kg/m"),
                 seg,
-                _num(t, "cd", w),
+                _num(t, "cd", w, TAIL_CD, "(drag coefficient)"),
             )
         )
 
-    aero = doc.get("aero", {})
-    if not isinstance(aero, dict):
-        raise KiteFileError("[aero] must be a table")
+    aero = _table(doc.get("aero", {}), "aero")
     _check_keys(aero, {"yaw_damping"}, "aero")
-    yaw_damping = (
-        _num(aero, "yaw_damping", "aero", positive=False) if "yaw_damping" in aero else 0.0
-    )
-    if yaw_damping < 0:
-        raise KiteFileError(f"aero.yaw_damping must be >= 0, got {yaw_damping}")
+    yaw_damping = _num(aero, "yaw_damping", "aero", (0.0, math.inf), "N m s/rad", default=0.0)
+    c_max = float(inertia[2, 2]) / YAW_DAMPING_TIME_S
+    if yaw_damping > c_max:
+        raise KiteFileError(
+            f"aero.yaw_damping must be <= {c_max:.3g} N m s/rad for this kite (I_zz / "
+            f"{YAW_DAMPING_TIME_S * 1e3:g} ms, so the explicit damping cannot overshoot at the "
+            f"largest time step), got {yaw_damping:g}"
+        )
 
     outline_in = sail.get("outline")
     if outline_in is None:
         outline = _union_outline(rects_b)
     else:
-        if not isinstance(outline_in, list) or len(outline_in) < 3:
-            raise KiteFileError("sail.outline must be a list of at least 3 [x, y] points")
+        if not isinstance(outline_in, list) or not 3 <= len(outline_in) <= MAX_OUTLINE_POINTS:
+            raise KiteFileError(
+                f"sail.outline must be an array of 3..{MAX_OUTLINE_POINTS} [x, y] points (m), "
+                f"got {_toml_type(outline_in)} {_show(outline_in)}"
+            )
         outline = np.array(
-            [body(_point(p, f"sail.outline[{i}]", 2)) for i, p in enumerate(outline_in)]
+            [
+                body(within_sail(_point(p, f"sail.outline[{i}]", 2), f"sail.outline[{i}]"))
+                for i, p in enumerate(outline_in)
+            ]
         )
 
-    span = float(rects[:, 2].max() - rects[:, 0].min())
-    height = float(rects[:, 3].max() - rects[:, 1].min())
-    bow = bowing[0] if bowing else None
+    total = mass + sum(t.mass_per_length * t.length for t in tails)
+    if total > MAX_KITE_MASS_KG:
+        raise KiteFileError(
+            f"kite mass (sail {sail_m:.3g} kg + spar + tail) is {total:.4g} kg; the bound is "
+            f"{MAX_KITE_MASS_KG:g} kg (the heaviest ōdako flown, 1500 kg): check "
+            "sail.areal_density, spar sections and densities, tail mass_per_length"
+        )
+
+    span = float(hi[0] - lo[0])
+    height = float(hi[1] - lo[1])
+    bow = spars[bowing[0]] if bowing else None
     return KiteParams(
-        name=str(doc.get("name", name)),
+        name=kite_name,
         mass=float(mass),
         inertia=inertia,
         rectangles=rects_b,
@@ -393,15 +668,14 @@ def from_dict(doc: dict[str, Any], name: str = "custom") -> KiteParams:
         height=height,
         bridle=bridle_b,
         tails=tuple(tails),
-        spars=tuple(
-            Spar(body(s.p0), body(s.p1), s.width, s.thickness, s.density, s.youngs_modulus, s.bows)
-            for s in spars
-        ),
+        spars=tuple(dataclasses.replace(s, p0=body(s.p0), p1=body(s.p1)) for s in spars),
         yaw_damping=yaw_damping,
         cg_offset=shift,
         bow_span=bow.length if bow else span,
         bow_ei=(bow.youngs_modulus * bow.second_moment) if bow else math.inf,
-        notes=str(doc.get("notes", "")),
+        bow_thickness=bow.thickness if bow else 0.0,
+        bow_strength=bow.strength if bow else math.inf,
+        notes=notes,
     )
 
 
@@ -418,24 +692,49 @@ def _union_outline(rects: np.ndarray) -> np.ndarray:
 
 
 def load(name_or_path: str | Path) -> KiteParams:
-    """Load a preset by name (``rectangular``, ``diamond``, ``yakko``) or a TOML file path."""
+    """Load a preset by name (``rectangular``, ``diamond``, ``yakko``) or a TOML file path.
+
+    Raises KiteFileError (a ValueError) naming the file, and the field when the contents are at
+    fault, for a missing, unreadable, empty, oversized, non-UTF-8, non-TOML or invalid file.
+    """
     p = Path(name_or_path)
     if p.suffix != ".toml":
         p = PRESETS / f"{name_or_path}.toml"
         if not p.exists():
             raise KiteFileError(
-                f"unknown kite {name_or_path!r}; presets: {', '.join(preset_names())} "
+                f"unknown kite {str(name_or_path)!r}; presets: {', '.join(preset_names())} "
                 "(or give a .toml file)"
             )
     try:
-        text = p.read_text(encoding="utf-8")
+        if p.is_dir():
+            raise KiteFileError(f"cannot read kite file {p}: it is a directory")
+        with p.open("rb") as f:
+            data = f.read(MAX_FILE_BYTES + 1)  # never slurp a huge file to refuse it
     except OSError as e:
-        raise KiteFileError(f"cannot read kite file {p}: {e.strerror}") from e
+        raise KiteFileError(f"cannot read kite file {p}: {e.strerror or e}") from e
+    if len(data) > MAX_FILE_BYTES:
+        raise KiteFileError(
+            f"kite file {p} is larger than {MAX_FILE_BYTES} bytes; a kite description is a few kB"
+        )
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise KiteFileError(
+            f"kite file {p} is not UTF-8 text (byte 0x{data[e.start]:02x} at offset {e.start}); "
+            "a kite file is TOML, which is UTF-8"
+        ) from e
+    if not text.strip():
+        raise KiteFileError(f"kite file {p} is empty; it needs at least [sail] and [bridle]")
     try:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise KiteFileError(f"kite file {p} is not valid TOML: {e}") from e
-    return from_dict(doc, p.stem)
+    except RecursionError as e:  # tomllib recurses on nested arrays and inline tables
+        raise KiteFileError(f"kite file {p} is not valid TOML: nested too deeply") from e
+    try:
+        return from_dict(doc, p.stem)
+    except KiteFileError as e:
+        raise KiteFileError(f"kite file {p}: {e}") from e
 
 
 def preset_names() -> list[str]:

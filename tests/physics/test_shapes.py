@@ -2,6 +2,7 @@
 
 import itertools
 import math
+import re
 
 import numpy as np
 import pytest
@@ -178,3 +179,194 @@ def test_zero_mass_kite_is_refused():
     with pytest.raises(shapes.KiteFileError, match="areal_density"):
         shapes.from_dict(doc)
     assert math.isfinite(shapes.load("diamond").mass)
+
+
+# ----------------------------------------------------------------------------- regression: files
+
+
+def _re(s: str) -> str:
+    return re.escape(s)
+
+
+def test_preset_mass_and_inertia_unchanged():
+    # Golden numbers from before validation was tightened: the presets load exactly as before.
+    expect = {
+        "diamond": (
+            0.02844,
+            [0.0009203981437974688, 0.00041394240000000007, 0.0013343405437974685],
+        ),
+        "rectangular": (
+            0.045754604299087745,
+            [0.001857724171454187, 0.0007694709228976615, 0.002627195094351848],
+        ),
+        "yakko": (0.05661, [0.002420629798092211, 0.002627073, 0.005047702798092211]),
+    }
+    for name, (mass, diag) in expect.items():
+        k = shapes.load(name)
+        assert k.mass == pytest.approx(mass, rel=1e-12)
+        np.testing.assert_allclose(np.diag(k.inertia), diag, rtol=1e-12)
+
+
+def test_binary_file_names_the_file(tmp_path):
+    p = tmp_path / "kite.toml"
+    p.write_bytes(b"\x89PNG\r\n\x1a\n\xff\xfe\x00\x00binary")
+    with pytest.raises(shapes.KiteFileError, match=_re(f"kite file {p} is not UTF-8 text")):
+        shapes.load(p)
+
+
+def test_directory_empty_and_missing_files_name_the_file(tmp_path):
+    d = tmp_path / "dir.toml"
+    d.mkdir()
+    with pytest.raises(shapes.KiteFileError, match=_re(f"{d}: it is a directory")):
+        shapes.load(d)
+    e = tmp_path / "empty.toml"
+    e.write_text("  \n")
+    with pytest.raises(shapes.KiteFileError, match=_re(f"kite file {e} is empty")):
+        shapes.load(e)
+    m = tmp_path / "missing.toml"
+    with pytest.raises(shapes.KiteFileError, match=_re(f"cannot read kite file {m}")):
+        shapes.load(m)
+
+
+def test_deeply_nested_toml_is_a_kite_file_error(tmp_path):
+    p = tmp_path / "deep.toml"
+    p.write_text("sail = " + "[" * 50_000)
+    with pytest.raises(shapes.KiteFileError, match="not valid TOML"):
+        shapes.load(p)
+
+
+def test_field_errors_from_a_file_name_the_file(tmp_path):
+    p = tmp_path / "k.toml"
+    p.write_text('[sail]\nrectangles = [[0, 0, 1, 1]]\nareal_density = "heavy"\n')
+    with pytest.raises(shapes.KiteFileError, match=_re(f"kite file {p}: sail.areal_density")):
+        shapes.load(p)
+
+
+def _spar(**over):
+    s = {
+        "p0": [-0.25, 0.2],
+        "p1": [0.25, 0.2],
+        "width": 0.006,
+        "thickness": 0.003,
+        "density": 700.0,
+        "youngs_modulus": 18e9,
+    }
+    s.update(over)
+    return s
+
+
+def _tail(**over):
+    t = {
+        "attach": [0, -0.35],
+        "length": 1.0,
+        "width": 0.04,
+        "mass_per_length": 0.002,
+        "segments": 8,
+        "cd": 0.3,
+    }
+    t.update(over)
+    return t
+
+
+def _sail(rects, rho=0.045):
+    return {"rectangles": rects, "areal_density": rho}
+
+
+@pytest.mark.parametrize(
+    ("doc", "message"),
+    [
+        (_doc(spar=[_spar(bows="false")]), "spar[0].bows must be a boolean"),
+        (_doc(spar=[_spar(bows=0)]), "spar[0].bows must be a boolean"),
+        (_doc(name={"a": 1}), "name must be a string, got table"),
+        (_doc(description=3), "description must be a string, got integer"),
+        (_doc(notes=["x"]), "notes must be a string, got array"),
+        (_doc(sail=[1, 2]), "sail must be a table, got array"),
+        (_doc(bridle=[0.0, 0.1, -0.2]), "bridle must be a table, got array"),
+        (_doc(aero=0.02), "aero must be a table, got float"),
+        (_doc(spar=[1]), "spar[0] must be a table, got integer"),
+        (_doc(spar=_spar()), "spar must be an array of tables"),
+        (_doc(tail=[_tail(), "long"]), "tail[1] must be a table, got string"),
+        (_doc(tail=[_tail(segments=8.0)]), "tail[0].segments must be an integer"),
+        (_doc(tail=[_tail(width=True)]), "tail[0].width must be a finite number"),
+        (_doc(tail=[_tail(length=10**400)]), "tail[0].length must be a finite number"),
+        (_doc(bridle={"point": [0.0, True, -0.2]}), "bridle.point must be an array of 3"),
+        (_doc(aero={"yaw_damping": "0.02"}), "aero.yaw_damping must be a finite number"),
+    ],
+)
+def test_every_field_is_type_checked(doc, message):
+    with pytest.raises(shapes.KiteFileError, match=_re(message)):
+        shapes.from_dict(doc)
+
+
+SAIL = [[-0.25, -0.35, 0.25, 0.35]]
+
+
+@pytest.mark.parametrize(
+    ("doc", "message"),
+    [
+        (_doc(sail=_sail([[0, 0, 2e9, 0.7]])), "extent in x must be within 0.05..25 m"),
+        (_doc(sail=_sail([[0, 0, 0.001, 0.001]])), "each side must be >= 0.005 m"),
+        (_doc(sail=_sail([[0, 0, 0.5, 0.03]])), "extent in y must be within 0.05..25 m"),
+        (
+            _doc(sail=_sail([[-0.25, -0.35, 0.25, 0.35], [7.0, -0.35, 7.5, 0.35]])),
+            "sail.rectangles[1] does not touch",
+        ),
+        (_doc(sail=_sail(SAIL, 10.0)), "sail.areal_density must be within 0.005..2 kg/m²"),
+        (_doc(tail=[_tail(length=1e9)]), "tail[0].length must be within 0.05..50 m"),
+        (_doc(tail=[_tail(width=1e6)]), "tail[0].width must be within 0.001..1 m"),
+        (
+            _doc(tail=[_tail(mass_per_length=1000.0)]),
+            "tail[0].mass_per_length must be within 1e-05..0.1 kg/m",
+        ),
+        (_doc(tail=[_tail(cd=100.0)]), "tail[0].cd must be within 0.01..3"),
+        (_doc(tail=[_tail(attach=[3.0, 0.0])]), "tail[0].attach = [3, 0] m is off the sail"),
+        (_doc(tail=[_tail()] * 100), "tail: at most 8 entries, got 100"),
+        (_doc(bridle={"point": [0.0, 0.1, -94.0]}), "bridle.point is 94 m from the sail"),
+        (_doc(spar=[_spar(p1=[5.0, 0.2])]), "spar[0].p1 = [5, 0.2] m is off the sail"),
+        (_doc(spar=[_spar(thickness=1.0)]), "spar[0].thickness must be within 0.0005..0.1 m"),
+        (_doc(spar=[_spar(density=1e5)]), "spar[0].density must be within 50..3000 kg/m³"),
+        (_doc(spar=[_spar(youngs_modulus=1e15)]), "spar[0].youngs_modulus must be within"),
+        (_doc(spar=[_spar(strength=1e12)]), "spar[0].strength must be within 1e+06..5e+09 Pa"),
+        (
+            _doc(spar=[_spar(bows=True), _spar(bows=True)]),
+            "spar[1].bows: only one spar may have bows = true",
+        ),
+        (_doc(aero={"yaw_damping": 1e9}), "aero.yaw_damping must be <="),
+        (
+            _doc(
+                sail=_sail([[-10.0, -10.0, 10.0, 10.0]], 2.0),
+                spar=[_spar(p0=[-10, 0], p1=[10, 0], width=0.1, thickness=0.1, density=3000)] * 30,
+                bridle={"point": [0.0, 0.0, -5.0]},
+                tail=[],
+            ),
+            "the bound is 2000 kg",
+        ),
+    ],
+)
+def test_implausible_kites_are_refused_with_the_bound(doc, message):
+    with pytest.raises(shapes.KiteFileError, match=_re(message)):
+        shapes.from_dict(doc)
+
+
+def test_touching_and_overlapping_rectangles_are_one_piece():
+    # Shared edge (a T like the yakko) and an overlap both make one sail.
+    k = shapes.from_dict(_doc(sail=_sail([[-0.25, -0.35, 0.25, 0.35], [0.25, 0.0, 0.6, 0.2]])))
+    assert k.area == pytest.approx(0.35 + 0.07)
+    k = shapes.from_dict(_doc(sail=_sail([[-0.25, -0.35, 0.25, 0.35], [0.0, 0.0, 0.6, 0.2]])))
+    assert k.area == pytest.approx(0.35 + 0.35 * 0.2)
+    # Corner to corner is a point, not a seam.
+    with pytest.raises(shapes.KiteFileError, match=_re("sail.rectangles[1] does not touch")):
+        shapes.from_dict(_doc(sail=_sail([[-0.25, -0.35, 0.25, 0.35], [0.25, 0.35, 0.6, 0.6]])))
+
+
+def test_spar_strength_and_bow_fields():
+    assert shapes.Spar((0.0, 0.0), (1.0, 0.0), 0.01, 0.01, 700.0, 18e9).strength == 200e6
+    for name, h in (("rectangular", 0.003), ("diamond", 0.003), ("yakko", 0.005)):
+        k = shapes.load(name)
+        assert k.bow_thickness == h
+        assert k.bow_strength == shapes.BAMBOO_STRENGTH_PA
+        assert all(s.strength == 200e6 for s in k.spars)
+    k = shapes.from_dict(_doc(spar=[_spar(strength=150e6, bows=True)]))
+    assert (k.bow_thickness, k.bow_strength) == (0.003, 150e6)
+    k = shapes.from_dict(_doc(spar=[_spar()]))
+    assert (k.bow_thickness, k.bow_strength, k.bow_ei) == (0.0, math.inf, math.inf)
