@@ -31,6 +31,13 @@ import numpy as np
 
 # Heights at the launch point above this (m) count as burying the hand; see Heightfield.validate.
 DEFAULT_HAND_HEIGHT = 1.0
+# Samples per side: 4096² float64 is 128 MB, already more than the fluid grid (≤ 64 cells) can use.
+MAX_SAMPLES = 4096
+# m: no ground rises 10 km above its surroundings (Everest stands 8.8 km above sea level); a larger
+# height is a scale slip (a PNG's height_scale in mm) and would dwarf any fluid domain.
+MAX_HEIGHT_M = 10_000.0
+# m: extents beyond 1000 km lose the metre in float64 spacing arithmetic; a flying field is < 10 km.
+MAX_EXTENT_M = 1e6
 
 
 @dataclass(frozen=True)
@@ -52,14 +59,18 @@ class Heightfield:
     hand_height: float = DEFAULT_HAND_HEIGHT
 
     def __post_init__(self) -> None:
-        h = np.asarray(self.heights, dtype=np.float64)
+        try:
+            h = np.asarray(self.heights, dtype=np.float64)
+        except (TypeError, ValueError) as e:
+            raise ValueError(f"heights must be a 2-D (nx, ny) array of numbers (m): {e}") from e
         if h.ndim != 2:
             raise ValueError(f"heights must be a 2-D (nx, ny) array, got shape {h.shape}")
         if h.shape[0] < 2 or h.shape[1] < 2:
             raise ValueError(f"heights need at least 2 x 2 samples, got {h.shape}")
-        if h.shape[0] > 4096 or h.shape[1] > 4096:
+        if h.shape[0] > MAX_SAMPLES or h.shape[1] > MAX_SAMPLES:
             raise ValueError(
-                f"heights larger than 4096 x 4096 samples are not supported: {h.shape}"
+                f"heights larger than {MAX_SAMPLES} x {MAX_SAMPLES} samples are not supported: "
+                f"{h.shape}"
             )
         bad = ~np.isfinite(h)
         if bad.any():
@@ -72,13 +83,32 @@ class Heightfield:
             raise ValueError(
                 f"heights must be >= 0 m (the fluid floor is z = 0), got min {h.min():.6g} m"
             )
-        x0, x1, y0, y1 = (float(v) for v in self.extent)
+        if h.max() > MAX_HEIGHT_M:
+            i, j = np.unravel_index(int(np.argmax(h)), h.shape)
+            raise ValueError(
+                f"heights must be <= {MAX_HEIGHT_M:g} m, got {h.max():.6g} m at sample [{i}, {j}]"
+            )
+        try:
+            x0, x1, y0, y1 = (float(v) for v in self.extent)
+        except (TypeError, ValueError) as e:
+            raise ValueError(
+                f"extent must be 4 numbers (x_min, x_max, y_min, y_max) m, got {self.extent!r}"
+            ) from e
         if not all(math.isfinite(v) for v in (x0, x1, y0, y1)) or not (x1 > x0 and y1 > y0):
             raise ValueError(
                 f"extent must be finite (x_min < x_max, y_min < y_max), got {self.extent}"
             )
+        if max(abs(x0), abs(x1), abs(y0), abs(y1)) > MAX_EXTENT_M:
+            raise ValueError(f"extent must lie within ±{MAX_EXTENT_M:g} m, got {self.extent}")
         if not (x0 <= 0.0 <= x1 and y0 <= 0.0 <= y1):
             raise ValueError(f"extent {self.extent} must contain the launch point (0, 0)")
+        try:
+            hand = float(self.hand_height)
+        except (TypeError, ValueError) as e:
+            raise ValueError(f"hand_height must be a number (m), got {self.hand_height!r}") from e
+        if not math.isfinite(hand):
+            raise ValueError(f"hand_height must be finite (m), got {hand}")
+        object.__setattr__(self, "hand_height", hand)
         h = h.copy()
         h.setflags(write=False)  # frozen means frozen: the fluid caches its voxelisation
         object.__setattr__(self, "heights", h)
@@ -251,6 +281,9 @@ SHAPES: dict[str, Callable[..., np.ndarray]] = {
 }
 
 
+_PNG_MODES = ("L", "I;16", "I;16B", "I;16L", "I")  # grayscale 8-bit, 16-bit, 32-bit integer
+
+
 def load_png(
     path: str | Path,
     extent: tuple[float, float, float, float],
@@ -263,23 +296,45 @@ def load_png(
     height_scale: m, the height of the brightest possible value (255 for 8-bit, 65535 for 16-bit).
     Raises ValueError for an unreadable file, a colour / palette / alpha image, or a bad size.
     """
-    from PIL import Image, UnidentifiedImageError
+    import struct
+    import warnings
+    import zlib
+
+    from PIL import Image
 
     if not (math.isfinite(height_scale) and height_scale >= 0):
         raise ValueError(f"height_scale must be finite and >= 0 m, got {height_scale}")
     p = Path(path)
+    arr: np.ndarray | None = None
     try:
-        with Image.open(p) as im:
-            im.load()
-            mode = im.mode
-            if mode not in ("L", "I;16", "I;16B", "I;16L", "I"):
-                raise ValueError(
-                    f"heightmap {p.name!r} must be a grayscale PNG (mode L or 16-bit I), "
-                    f"got mode {mode!r}"
-                )
-            arr = np.asarray(im, dtype=np.float64)
-    except (OSError, UnidentifiedImageError) as e:
+        with warnings.catch_warnings():
+            # PIL warns (and only warns) between MAX_IMAGE_PIXELS and twice that: refuse instead.
+            warnings.simplefilter("error", Image.DecompressionBombWarning)
+            with Image.open(p) as im:
+                # Image.open has read only the header: refuse a huge picture before decoding it
+                # (a 10 000² PNG of zeros is a few kB on disk and 100 MB to 800 MB decoded).
+                (w, h), mode = im.size, im.mode
+                if w <= MAX_SAMPLES and h <= MAX_SAMPLES and mode in _PNG_MODES:
+                    im.load()
+                    arr = np.asarray(im, dtype=np.float64)
+    except (Image.DecompressionBombError, Image.DecompressionBombWarning) as e:
+        raise ValueError(
+            f"heightmap {str(p)!r} is too large to decode (the limit is {MAX_SAMPLES} x "
+            f"{MAX_SAMPLES} pixels): {e}"
+        ) from e
+    # PIL signals a broken file with any of these (UnidentifiedImageError is an OSError; a bad
+    # chunk is a SyntaxError, a short one an EOFError or struct.error, bad data a zlib.error or a
+    # ValueError).
+    except (OSError, SyntaxError, EOFError, ValueError, struct.error, zlib.error) as e:
         raise ValueError(f"cannot read heightmap PNG {str(p)!r}: {e}") from e
+    if w > MAX_SAMPLES or h > MAX_SAMPLES:
+        raise ValueError(
+            f"heightmap {str(p)!r} is {w} x {h} pixels; the limit is {MAX_SAMPLES} x {MAX_SAMPLES}"
+        )
+    if arr is None:
+        raise ValueError(
+            f"heightmap {p.name!r} must be a grayscale PNG (mode L or 16-bit I), got mode {mode!r}"
+        )
     if arr.ndim != 2:
         raise ValueError(f"heightmap {p.name!r} must be single-channel, got shape {arr.shape}")
     vmax = 255.0 if mode == "L" else 65535.0

@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import struct
+import time
+import zlib
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -138,3 +142,64 @@ def test_heights_are_read_only():
     hf = terrain.make("flat", EXTENT)
     with pytest.raises(ValueError):
         hf.heights[0, 0] = 1.0
+
+
+def _png_claiming(path, width, height, bit_depth=8, colour_type=0):
+    """A PNG whose header claims width × height pixels but holds one row: decoding would fail,
+    reading the header must not."""
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        body = kind + data
+        return struct.pack(">I", len(data)) + body + struct.pack(">I", zlib.crc32(body))
+
+    ihdr = struct.pack(">IIBBBBB", width, height, bit_depth, colour_type, 0, 0, 0)
+    idat = zlib.compress(b"\x00" * (width * max(bit_depth // 8, 1) + 1))
+    path.write_bytes(
+        b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", idat) + chunk(b"IEND", b"")
+    )
+    return path
+
+
+@pytest.mark.parametrize(
+    ("w", "h"), [(10_000, 10_000), (15_000, 15_000), (5000, 10), (10, 4097), (100_000, 100_000)]
+)
+def test_huge_png_is_refused_from_its_header(tmp_path, w, h):
+    path = _png_claiming(tmp_path / "huge.png", w, h)
+    t0 = time.perf_counter()
+    with pytest.raises(ValueError, match=r"huge\.png.*limit is 4096 x 4096"):
+        terrain.load_png(path, EXTENT, height_scale=10.0)
+    assert time.perf_counter() - t0 < 0.5  # refused before any pixel is decoded
+
+
+def test_png_just_over_the_limit_is_refused(tmp_path):
+    path = tmp_path / "wide.png"
+    Image.fromarray(np.zeros((2, 4097), np.uint8), mode="L").save(path)
+    with pytest.raises(ValueError, match="4097 x 2 pixels; the limit is 4096 x 4096"):
+        terrain.load_png(path, EXTENT, height_scale=10.0)
+
+
+def test_png_one_row_and_truncated(tmp_path):
+    row = tmp_path / "row.png"
+    Image.fromarray(np.zeros((1, 5), np.uint8), mode="L").save(row)
+    with pytest.raises(ValueError, match="2 x 2"):
+        terrain.load_png(row, EXTENT, height_scale=10.0)
+    cut = tmp_path / "cut.png"
+    Image.fromarray(np.arange(64 * 64, dtype=np.uint16).reshape(64, 64)).save(cut)
+    cut.write_bytes(cut.read_bytes()[:100])
+    with pytest.raises(ValueError, match=r"cannot read heightmap PNG .*cut\.png"):
+        terrain.load_png(cut, EXTENT, height_scale=10.0)
+
+
+def test_heightfield_bounds():
+    with pytest.raises(ValueError, match="heights must be <= 10000 m"):
+        terrain.Heightfield(EXTENT, np.full((3, 3), 1e9), hand_height=2e9)
+    with pytest.raises(ValueError, match="extent must be 4 numbers"):
+        terrain.Heightfield(("a", 1, 2, 3), np.zeros((3, 3)))  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="extent must lie within"):
+        terrain.Heightfield((-1e300, 1e300, -1.0, 1.0), np.zeros((3, 3)))
+    with pytest.raises(ValueError, match="hand_height must be finite"):
+        terrain.Heightfield(EXTENT, np.zeros((3, 3)), hand_height=float("nan"))
+    with pytest.raises(ValueError, match="2-D"):
+        terrain.Heightfield(EXTENT, np.zeros((3, 3, 3)))
+    with pytest.raises(ValueError, match="array of numbers"):
+        terrain.Heightfield(EXTENT, np.array([["a", "b"], ["c", "d"]]))
