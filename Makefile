@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: run test lint typecheck pytest bench fly clean textures screenshot
+.PHONY: run test lint typecheck pytest bench fly clean textures screenshot fuzz
 
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -29,6 +29,11 @@ typecheck: $(STAMP)
 
 pytest: $(STAMP)
 	$(BIN)/python -m pytest -q
+
+# Kite-file and heightfield fuzzing at 20x the examples of a normal run, with fresh randomness.
+fuzz: $(STAMP)
+	TAKOAGE_FUZZ_EXAMPLES=40000 TAKOAGE_FUZZ_RANDOM=1 $(BIN)/python -m pytest -q -p no:warnings \
+		--hypothesis-show-statistics tests/physics/test_kite_files.py
 
 bench: $(STAMP)
 	$(BIN)/takoage bench

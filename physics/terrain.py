@@ -310,7 +310,7 @@ def load_png(
         with warnings.catch_warnings():
             # PIL warns (and only warns) between MAX_IMAGE_PIXELS and twice that: refuse instead.
             warnings.simplefilter("error", Image.DecompressionBombWarning)
-            with Image.open(p) as im:
+            with Image.open(p, formats=["PNG"]) as im:  # a PNG, not whatever PIL reads
                 # Image.open has read only the header: refuse a huge picture before decoding it
                 # (a 10 000² PNG of zeros is a few kB on disk and 100 MB to 800 MB decoded).
                 (w, h), mode = im.size, im.mode
