@@ -7,6 +7,9 @@ semi-Lagrangian step diffuses them away and leaves a steady field in which the k
 60 s, the steadiness figures over the last third.
 """
 
+import math
+
+import numpy as np
 import pytest
 
 from physics import flight, fluid, shapes, sim, wind
@@ -15,9 +18,16 @@ FIGURES = ("elevation_deg_std", "roll_deg_rms", "pitch_deg_rms")
 
 
 def _fly(terrain: str) -> dict:
+    """The flight's summary, plus ``upflow_deg``: the angle of the wind above the horizontal at
+    the kite's mean position over the last third (where the summary's figures come from)."""
     fw = wind.make("fluid", speed=5.0, terrain=terrain, grid=16, line_length=30.0)
     p = sim.SimParams(kites=(shapes.load("rectangular"),), terrain=wind.terrain_of(fw))
-    return flight.fly(p, fw, flight.FlightPlan(seconds=60.0)).summary
+    f = flight.fly(p, fw, flight.FlightPlan(seconds=60.0))
+    t = f.column("t")
+    last = t >= 40.0
+    pos = np.array([[f.column(c)[last].mean() for c in ("x", "y", "z")]])
+    u = fw.sample(pos, float(t[-1]))[0]
+    return {**f.summary, "upflow_deg": math.degrees(math.atan2(u[2], math.hypot(u[0], u[1])))}
 
 
 @pytest.fixture(scope="module")
@@ -31,20 +41,28 @@ def test_level_flow_over_flat_ground_is_steady(flat):
     assert sum(flat[k] for k in FIGURES) < 1e-3
 
 
-@pytest.mark.parametrize(("terrain", "margin_deg"), [("slope", 0.02), ("hill", 1.0)])
+@pytest.mark.parametrize(("terrain", "margin_deg"), [("slope", 0.005), ("hill", 1.0)])
 def test_terrain_makes_the_kite_fly_less_steadily(flat, terrain, margin_deg):
     rough = _fly(terrain)
     assert not rough["crashed"]
     # Measured (this grid, deterministic run): slope ≈ 0.015° elevation std, 0.03° roll and 0.01°
     # pitch RMS (0.056° together: small, the ramp sheds only weak eddies), hill (the kite sits in
-    # its wake) ≈ 7.4° and 0.3°/7.2°; flat < 1e-3°. The margins sit below those and far above
-    # flat's round-off, so only a steady field would fail them.
+    # its wake) ≈ 7.4° and 0.3°/7.2°; flat 1.7e-4° (round-off in a steady field). The paper's claim
+    # is qualitative — less steady than over flat ground — and the eddies' strength on a 16³ grid
+    # is no number the physics predicts, so the slope's bar is "unmistakably unsteady": 0.005°, 30x
+    # flat's round-off (and 11x below the measurement, so a change of advection or kernel that
+    # keeps the eddies does not trip it). The hill's wake is a gross effect: 1° against 15°.
     total = sum(rough[k] for k in FIGURES)
     assert total > margin_deg
     assert total > 50 * sum(flat[k] for k in FIGURES)
-    # The slope's upward flow also lifts the kite: a higher mean elevation than over flat ground.
     if terrain == "slope":
-        assert rough["elevation_deg_mean"] > flat["elevation_deg_mean"] + 1.0
+        # The ramp's upward flow lifts the kite. A weightless kite on a weightless line rotates
+        # with the flow: a flow tilted up by φ raises the elevation by φ; the ramp's flow is also
+        # faster at the kite (6.6 against 5.9 m/s), which lifts a heavy kite further. Half of φ
+        # allows for the flow being tilted less along the lower line. Measured φ = 2.0° at the
+        # kite and a 2.8° rise.
+        assert rough["upflow_deg"] > 1.0
+        assert rough["elevation_deg_mean"] > flat["elevation_deg_mean"] + 0.5 * rough["upflow_deg"]
 
 
 def test_the_field_is_laid_out_along_the_wind():
