@@ -867,7 +867,7 @@ def initial_state(
     for i, kp in enumerate(params.kites):
         length = params.line_of(i).length
         # Nearly taut: a slack start lets the kite run downwind and snatch the line tight.
-        reach = 0.999 * length
+        reach = 1.0 * length
         bridle = st.hand[i] + reach * (math.cos(el) * d + math.sin(el) * np.array([0, 0, 1.0]))
         st.kite_pos[i] = bridle - rot @ kp.bridle
     for c in range(c_n):
