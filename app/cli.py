@@ -334,7 +334,7 @@ def cmd_aero(args: argparse.Namespace) -> int:
 
 def cmd_wind(args: argparse.Namespace) -> int:
     try:
-        from physics import fluid
+        from physics.wind import fluid
     except ImportError as e:
         return _fail(f"the fluid wind is unavailable: {e}")
     summary = fluid.steady_summary(args.terrain, args.grid, args.wind, args.line_length)

@@ -181,7 +181,7 @@ class ControlPanel:
                 0.01,
                 s.gust_intensity,
                 disabled=not gusts_available(),
-                hint=None if gusts_available() else "gusts arrive with physics.gusts",
+                hint=None if gusts_available() else "gusts arrive with physics.wind.gusts",
             )
             h["wind_model"] = gui.add_dropdown(
                 "Wind model", wind_models(), initial_value=s.wind_model

@@ -48,19 +48,19 @@ RUNAWAY_DISTANCE = 1.0e4  # m: a kite further than this from its flyer counts as
 
 
 def wind_models() -> list[str]:
-    """Wind models this installation can run (``fluid`` only when ``physics.fluid`` imports)."""
+    """Wind models this installation can run (``fluid`` when ``physics.wind.fluid`` imports)."""
     out = ["uniform", "log"]
     try:
-        from physics import fluid  # noqa: F401
+        from physics.wind import fluid  # noqa: F401
     except Exception:
         return out
     return [*out, "fluid"]
 
 
 def gusts_available() -> bool:
-    """Whether ``physics.gusts`` (seeded turbulence) is installed."""
+    """Whether ``physics.wind.gusts`` (seeded turbulence) is installed."""
     try:
-        from physics import gusts  # noqa: F401
+        from physics.wind import gusts  # noqa: F401
     except Exception:
         return False
     return True
@@ -254,7 +254,8 @@ class World:
         """
         if s.terrain == "flat":
             return None
-        from physics import fluid, terrain
+        from physics import terrain
+        from physics.wind import fluid
 
         dom = fluid.domain_for_line(max(s.line_length, 30.0), s.grid)
         return terrain.make(s.terrain, dom.extent_xy)
@@ -490,9 +491,9 @@ class World:
     def _ground(self, s: Settings) -> tuple[Any, float]:
         """The heightfield under the current wind (the fluid's own, or built for ``s``) and its
         heading (deg): the field is laid out along the wind direction."""
-        hf = wind.terrain_of(self.wind)
+        hf = self.wind.terrain()
         if hf is not None:
-            return hf, wind.terrain_heading_of(self.wind)
+            return hf, self.wind.heading_deg
         try:
             return self.heightfield_for(s), s.wind_dir_deg
         except Exception as e:  # a terrain that cannot be built falls back to flat ground
@@ -514,13 +515,7 @@ class World:
 
     def _set_analytic(self, s: Settings) -> bool:
         """Change speed and direction of the running wind in place if it allows it."""
-        w: Any = self.wind
-        target = getattr(w, "base", w)  # a gust wrapper around an analytic wind
-        if isinstance(target, wind.AnalyticWind):
-            target.speed = s.wind_speed
-            target.direction_deg = s.wind_dir_deg
-            return True
-        return False
+        return self.wind.retune(s.wind_speed, s.wind_dir_deg)
 
     def _build_wind_async(self, s: Settings) -> None:
         """Build a wind model (a fluid spin-up may take seconds) off the physics thread and hand it

@@ -29,7 +29,7 @@ def coupled_rate(quick: bool = False) -> float:
     """Steps/s: kite, 100-segment line and tails with a 16³ fluid (slope) stepped every step."""
     from dataclasses import replace
 
-    from physics import fluid
+    from physics.wind import fluid
 
     fw = fluid.make_wind("slope", grid=16, speed=5.0, line_length=30.0, spin_up_s=5.0)
     fw.params = replace(fw.params, fluid_dt=1e-3)  # the fluid at the kite's rate, as the issue asks

@@ -11,7 +11,8 @@ from __future__ import annotations
 import time
 
 from bench.stam_numpy import StamNumpy
-from physics import fluid, terrain
+from physics import terrain
+from physics.wind import fluid
 
 LINE_M = 30.0
 SPEED = 5.0

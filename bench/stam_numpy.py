@@ -3,9 +3,10 @@
 Straightforward, vectorised numpy, as one would first write it: velocities collocated at cell
 centres (3, nx, ny, nz), semi-Lagrangian advection with trilinear interpolation, a pressure
 Poisson solve by a fixed number of Jacobi sweeps (Stam uses 20 Gauss-Seidel sweeps; Jacobi is the
-vectorisable equivalent), gradient subtraction, and the same boundaries as :mod:`physics.fluid`:
-inflow profile on the x_min plane, zero-pressure outflow, free-slip walls and lid, solid terrain
-cells zeroed. It is a timing reference, not a physics reference: it is not exactly projected.
+vectorisable equivalent), gradient subtraction, and the same boundaries as
+:mod:`physics.wind.fluid`: inflow profile on the x_min plane, zero-pressure outflow, free-slip
+walls and lid, solid terrain cells zeroed. It is a timing reference, not a physics reference: it
+is not exactly projected.
 """
 
 from __future__ import annotations

@@ -184,8 +184,9 @@ def _slope(
     """Ramp from 0 at ``x_start`` to ``height`` at ``x_end`` (m), level beyond.
 
     Defaults (fractions of the downwind extent x_max): start 0.3·x_max, end 0.75·x_max, height
-    0.2·x_max; with :func:`physics.fluid.domain_for_line` that puts the rise under the kite's usual
-    position (about 0.5–0.7 line lengths downwind) and keeps a 45° line well clear of the ground.
+    0.2·x_max; with :func:`physics.wind.fluid.domain_for_line` that puts the rise under the kite's
+    usual position (about 0.5–0.7 line lengths downwind) and keeps a 45° line well clear of the
+    ground.
     """
     x_max = extent[1]
     height = 0.2 * x_max if height is None else height

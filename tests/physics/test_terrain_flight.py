@@ -9,7 +9,8 @@ semi-Lagrangian step diffuses them away and leaves a steady field in which the k
 
 import pytest
 
-from physics import flight, fluid, shapes, sim, wind
+from physics import flight, shapes, sim, wind
+from physics.wind import fluid
 
 FIGURES = ("elevation_deg_std", "roll_deg_rms", "pitch_deg_rms")
 

@@ -41,7 +41,7 @@ import numba as nb
 import numpy as np
 
 from physics import terrain as terrain_mod
-from physics import wind
+from physics.wind import field as wind  # the package's core (protocol, WindField, samplers)
 
 MIN_CELLS = 8
 MAX_CELLS = 128
@@ -864,7 +864,7 @@ class FluidWind:
         line_length_m: float | None = None,
         direction_deg: float = 0.0,
     ) -> None:
-        self.heading_deg = float(direction_deg)
+        self._heading_deg = float(direction_deg)
         if line_length_m is not None:
             check_line_fits(domain, line_length_m, (0.0, 0.0, heightfield.hand_height))
         self.params = params
@@ -933,6 +933,30 @@ class FluidWind:
     def sample(self, points: np.ndarray, t: float) -> np.ndarray:
         """Wind (N, 3) m/s at ``points`` (N, 3) m, time ``t`` s (trilinear, time-blended)."""
         return wind.sample_field(self.field(), points, t)
+
+    def terrain(self) -> terrain_mod.Heightfield:
+        """The heightfield the grid was voxelised from (laid out along :attr:`heading_deg`)."""
+        return self.grid.terrain
+
+    @property
+    def heading_deg(self) -> float:
+        """The wind direction, deg: the grid's and the terrain's +x axis in the world."""
+        return self._heading_deg
+
+    @property
+    def mean_speed(self) -> float:
+        """The inflow speed at ``params.z_ref``, m/s."""
+        return self.params.speed
+
+    @property
+    def direction_deg(self) -> float:
+        """The wind direction, deg from +X toward +Y (the same as :attr:`heading_deg`)."""
+        return self._heading_deg
+
+    def retune(self, speed: float, direction_deg: float) -> bool:
+        """False, changing nothing: the grid is laid out along the wind and spun up at its
+        speed, so a new speed or direction needs a new FluidWind (see :func:`make_wind`)."""
+        return False
 
 
 def play_params(grid: int | tuple[int, int, int] = 16) -> FluidParams:

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from physics import fluid, gusts, terrain, wind
+from physics import terrain, wind
+from physics.wind import fluid, gusts
 
 U = 8.0  # m/s
 

@@ -15,7 +15,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import trapezoid
 
-from physics import fluid, terrain, wind
+from physics import terrain, wind
+from physics.wind import fluid
 
 LINE = 30.0  # m
 U = 5.0  # m/s

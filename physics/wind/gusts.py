@@ -2,7 +2,7 @@
 
 A gust series is three velocity fluctuations (longitudinal u', lateral v', vertical w') laid out
 along the mean wind direction with spacing ``ds`` and convected at the mean speed U: a point at x
-sees the fluctuation at ``s = x·d − U·t`` (see :mod:`physics.wind`). The series is periodic
+sees the fluctuation at ``s = x·d − U·t`` (see :mod:`physics.wind.field`). The series is periodic
 (period M·ds) and made by spectral synthesis (Shinozuka & Deodatis 1991): each Fourier mode of the
 periodic series gets the amplitude the model's one-sided spectrum assigns to its band and a
 seeded random phase, so the same seed gives the same series on every machine.
@@ -28,10 +28,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from physics import wind
+from physics.wind import field as wind  # the package's core (protocol, WindField, samplers)
+
+if TYPE_CHECKING:
+    from physics import terrain as terrain_mod
 
 MODELS = ("von_karman", "dryden")
 IEC_IREF = {"IEC-A": 0.16, "IEC-B": 0.14, "IEC-C": 0.12}
@@ -155,38 +159,43 @@ def series(params: GustParams, mean_speed: float) -> np.ndarray:
 class GustyWind:
     """Any :class:`physics.wind.Wind` plus a seeded frozen-turbulence series.
 
-    base_wind: the mean flow (its ``field().base`` gives the mean speed m/s and direction used for
-        the convection speed and the u'/v' axes).
+    base: the mean flow (its ``mean_speed`` m/s and ``direction_deg`` give the convection speed
+        and the u'/v' axes). Terrain and heading are the base's.
     intensity: σ_u/U (float) or ``"IEC-A|B|C"``. seed: int. model: ``"von_karman"``/``"dryden"``.
     params: full :class:`GustParams` instead (then intensity/seed/model are ignored).
     """
 
     def __init__(
         self,
-        base_wind: wind.Wind,
+        base: wind.Wind,
         intensity: float | str = 0.1,
         seed: int = 0,
         model: str = "von_karman",
         params: GustParams | None = None,
     ) -> None:
-        self.base_wind = base_wind
+        self.base = base
         self.params = params or GustParams(intensity=intensity, seed=seed, model=model)
-        f = base_wind.field()
-        self.mean_speed = float(f.base[wind.B_SPEED])
-        d = f.base[wind.B_DX : wind.B_DZ + 1]
+        self._lay_out()
+
+    def _lay_out(self) -> None:
+        """Build the world-frame series for the base's current mean speed and direction."""
+        speed = float(self.base.mean_speed)
+        d = wind.direction_vector(self.base.direction_deg)
         lateral = np.array([-d[1], d[0], 0.0])
-        local = series(self.params, self.mean_speed)
+        # The same seed gives the same phases, so a new speed only rescales the series (σ follows
+        # the speed through GustParams.sigma_u) and a new direction only turns its axes.
+        local = series(self.params, speed)
         # World components: u' along d, v' along the horizontal normal, w' up.
         self.gust = np.ascontiguousarray(
             local[:, :1] * d[None, :]
             + local[:, 1:2] * lateral[None, :]
             + local[:, 2:3] * np.array([0.0, 0.0, 1.0])
         )
-        self.gust_meta = np.array([self.params.spacing(), self.mean_speed, 1.0, 0.0])
+        self.gust_meta = np.array([self.params.spacing(), speed, 1.0, 0.0])
 
     def field(self) -> wind.WindField:
         """The base field with ``gust``/``gust_meta`` set; valid until the next ``advance``."""
-        return self.base_wind.field()._replace(gust=self.gust, gust_meta=self.gust_meta)
+        return self.base.field()._replace(gust=self.gust, gust_meta=self.gust_meta)
 
     def sample(self, points: np.ndarray, t: float) -> np.ndarray:
         """Wind (N, 3) m/s at ``points`` (N, 3) m, time ``t`` s."""
@@ -194,4 +203,31 @@ class GustyWind:
 
     def advance(self, t: float, dt: float) -> None:
         """Advance the base wind; the frozen series needs nothing (it is convected by t)."""
-        self.base_wind.advance(t, dt)
+        self.base.advance(t, dt)
+
+    def terrain(self) -> terrain_mod.Heightfield | None:
+        """The base's ground."""
+        return self.base.terrain()
+
+    @property
+    def heading_deg(self) -> float:
+        """The base's terrain heading, deg."""
+        return self.base.heading_deg
+
+    @property
+    def mean_speed(self) -> float:
+        """The base's mean speed, m/s (also the series' convection speed)."""
+        return self.base.mean_speed
+
+    @property
+    def direction_deg(self) -> float:
+        """The base's direction, deg (the series' u' axis)."""
+        return self.base.direction_deg
+
+    def retune(self, speed: float, direction_deg: float) -> bool:
+        """Retune the base; if it accepts, lay the series out again for the new speed (σ and the
+        convection speed follow it) and direction (u', v' axes follow it). True if accepted."""
+        if not self.base.retune(speed, direction_deg):
+            return False
+        self._lay_out()
+        return True

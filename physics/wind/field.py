@@ -1,4 +1,5 @@
-"""Wind models behind one interface.
+"""The core of the wind package: the :class:`Wind` protocol, the :class:`WindField` arrays and
+the compiled samplers. It imports no wind model (``analytic``, ``fluid`` and ``gusts`` import it).
 
 A wind model answers two questions: what is the wind velocity (m/s, world frame) at N points at
 time t, and how does it move on by dt. The simulation's hot loop runs in numba, so each model also
@@ -27,8 +28,7 @@ See docs/conventions.md for the frame: +Z up, ``direction_deg`` 0 blows toward +
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import TYPE_CHECKING, NamedTuple, Protocol
+from typing import TYPE_CHECKING, NamedTuple, Protocol, runtime_checkable
 
 import numba as nb
 import numpy as np
@@ -76,8 +76,14 @@ class WindField(NamedTuple):
     pulse: np.ndarray
 
 
+@runtime_checkable
 class Wind(Protocol):
-    """What every wind model offers the simulation."""
+    """What every wind model offers the simulation and the app.
+
+    Implemented explicitly by :class:`physics.wind.analytic.AnalyticWind`,
+    :class:`physics.wind.fluid.FluidWind` and :class:`physics.wind.gusts.GustyWind`; callers use
+    these members only, never probe a model's attributes.
+    """
 
     def sample(self, points: np.ndarray, t: float) -> np.ndarray:
         """Wind velocity at ``points`` (N, 3) m, world frame, time ``t`` s → (N, 3) m/s."""
@@ -88,7 +94,39 @@ class Wind(Protocol):
         ...
 
     def field(self) -> WindField:
-        """The arrays :func:`sample_into` needs; valid until the next ``advance``."""
+        """The arrays :func:`sample_into` needs; valid until the next ``advance``/``retune``."""
+        ...
+
+    def terrain(self) -> Heightfield | None:
+        """The ground the wind flows over (a fluid's heightfield), None for open flat ground.
+
+        The simulation's ground contact should use the same ground: ``SimParams(terrain=...)``.
+        """
+        ...
+
+    @property
+    def heading_deg(self) -> float:
+        """Deg from +X toward +Y of the world direction of the terrain's (and grid's) own +x axis.
+
+        A fluid lays its grid and terrain out along its wind, so this is its wind direction; a
+        wind with no terrain of its own (analytic) says 0.0 (``SimParams.terrain_heading_deg``).
+        """
+        ...
+
+    @property
+    def mean_speed(self) -> float:
+        """The mean wind speed, m/s (at the reference height for a log-law or fluid inflow)."""
+        ...
+
+    @property
+    def direction_deg(self) -> float:
+        """The mean wind direction, deg from +X toward +Y (the direction it blows toward)."""
+        ...
+
+    def retune(self, speed: float, direction_deg: float) -> bool:
+        """Set the mean ``speed`` (m/s) and ``direction_deg`` (deg) in place if the model allows
+        it; True if it did. False (and nothing changed) when the model must be rebuilt instead
+        (a fluid: its grid is laid out along the wind and spun up at its speed)."""
         ...
 
 
@@ -102,7 +140,7 @@ _NO_GRID = np.zeros((1, 1, 1, 3))
 _NO_GRID_META = np.array([0.0, 0.0, 0.0, 1.0, 1.0, 1.0, 0.0, 1.0])
 _NO_GUST = np.zeros((2, 3))
 _NO_GUST_META = np.array([1.0, 0.0, 0.0, 0.0])
-_NO_PULSE = np.array([0.0, 0.0, 0.0, 0.0, 0.0])
+NO_PULSE = np.array([0.0, 0.0, 0.0, 0.0, 0.0])  # WindField.pulse of no pulse (copy it)
 
 
 def make_field(
@@ -130,7 +168,7 @@ def make_field(
         _NO_GRID_META if grid_meta is None else grid_meta,
         _NO_GUST if gust is None else gust,
         _NO_GUST_META if gust_meta is None else gust_meta,
-        _NO_PULSE.copy() if pulse is None else pulse,
+        NO_PULSE.copy() if pulse is None else pulse,
     )
 
 
@@ -284,53 +322,6 @@ def sample_field(field: WindField, points: np.ndarray, t: float) -> np.ndarray:
     return out
 
 
-@dataclass
-class AnalyticWind:
-    """Uniform or log-law wind, optionally with a timed uniform pulse (a side gust, say).
-
-    speed: m/s at ``z_ref`` (for the log law) or everywhere (uniform).
-    direction_deg: degrees from +X toward +Y, the direction the wind blows toward.
-    profile: ``"uniform"`` or ``"log"``.
-    z_ref: m, reference height of ``speed`` for the log law.
-    z0: m, aerodynamic roughness length (short grass ≈ 0.03 m).
-    """
-
-    speed: float = 5.0
-    direction_deg: float = 0.0
-    profile: str = "uniform"
-    z_ref: float = 10.0
-    z0: float = 0.03
-
-    def __post_init__(self) -> None:
-        if not math.isfinite(self.speed) or self.speed < 0:
-            raise ValueError(f"wind speed must be finite and >= 0 m/s, got {self.speed}")
-        if not math.isfinite(self.direction_deg):
-            raise ValueError(f"wind direction must be finite, got {self.direction_deg}")
-        if self.profile not in ("uniform", "log"):
-            raise ValueError(f"wind profile must be 'uniform' or 'log', got {self.profile!r}")
-        if not (self.z0 > 0 and self.z_ref > self.z0):
-            raise ValueError(
-                f"log law needs 0 < z0 < z_ref, got z0={self.z0} m, z_ref={self.z_ref} m"
-            )
-        self._pulse = _NO_PULSE.copy()
-
-    def set_pulse(self, velocity: np.ndarray, t_start: float, t_end: float) -> None:
-        """Add a uniform ``velocity`` (3,) m/s for ``t_start <= t < t_end`` (s)."""
-        self._pulse = np.array([*np.asarray(velocity, float), t_start, t_end])
-
-    def field(self) -> WindField:
-        prof = PROFILE_UNIFORM if self.profile == "uniform" else PROFILE_LOG
-        return make_field(
-            prof, self.speed, self.direction_deg, self.z_ref, self.z0, pulse=self._pulse
-        )
-
-    def sample(self, points: np.ndarray, t: float) -> np.ndarray:
-        return sample_field(self.field(), points, t)
-
-    def advance(self, t: float, dt: float) -> None:
-        return None
-
-
 def log_law(z: np.ndarray, speed_ref: float, z_ref: float, z0: float) -> np.ndarray:
     """Log-law speed (m/s) at heights ``z`` (m above ground): U_ref·ln(z/z0)/ln(z_ref/z0), zero
     at and below z0."""
@@ -338,60 +329,6 @@ def log_law(z: np.ndarray, speed_ref: float, z_ref: float, z0: float) -> np.ndar
     with np.errstate(divide="ignore", invalid="ignore"):
         u = speed_ref * np.log(np.maximum(z, z0) / z0) / math.log(z_ref / z0)
     return np.where(z > z0, u, 0.0)
-
-
-def make(
-    model: str,
-    speed: float = 5.0,
-    direction_deg: float = 0.0,
-    z0: float = 0.03,
-    z_ref: float = 10.0,
-    terrain: str = "flat",
-    grid: int = 16,
-    line_length: float = 30.0,
-    gust_intensity: float = 0.0,
-    seed: int = 0,
-) -> Wind:
-    """A wind model by name: ``uniform``, ``log`` or ``fluid`` (stable fluids over ``terrain``),
-    with seeded gusts of ``gust_intensity`` (σ/U) on top when > 0. Speeds m/s, lengths m."""
-    if model in ("uniform", "log"):
-        base: Wind = AnalyticWind(speed, direction_deg, model, z_ref, z0)
-    elif model == "fluid":
-        from physics import fluid
-
-        base = fluid.make_wind(
-            terrain,
-            grid=grid,
-            params=fluid.play_params(grid),
-            speed=speed,
-            direction_deg=direction_deg,
-            z0=z0,
-            line_length=line_length,
-        )
-    else:
-        raise ValueError(f"unknown wind model {model!r}; choose uniform, log or fluid")
-    if gust_intensity > 0:
-        from physics import gusts
-
-        return gusts.GustyWind(base, intensity=gust_intensity, seed=seed)
-    return base
-
-
-def terrain_of(model: Wind) -> Heightfield | None:
-    """The heightfield a wind model flows over (a fluid's terrain), or None for open flat ground.
-
-    The simulation's ground contact should use the same ground: ``SimParams(terrain=...)``.
-    """
-    inner = getattr(model, "base_wind", model)
-    grid = getattr(inner, "grid", None)
-    return getattr(grid, "terrain", None)
-
-
-def terrain_heading_of(model: Wind) -> float:
-    """Direction (deg from +X toward +Y) of the terrain's +x axis for a fluid wind (its wind
-    direction; the fluid lays its grid out along the wind), 0 for any other wind."""
-    inner = getattr(model, "base_wind", model)
-    return float(getattr(inner, "heading_deg", 0.0))
 
 
 @nb.njit(cache=True)
