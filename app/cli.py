@@ -347,10 +347,7 @@ def cmd_wind(args: argparse.Namespace) -> int:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
-    root = Path(__file__).resolve().parent.parent
-    if str(root) not in sys.path:
-        sys.path.insert(0, str(root))
-    from bench import run_all
+    from bench import run_all  # a package of the distribution (pyproject's packages include)
 
     results = run_all(quick=args.quick)
     results["cores"] = os.cpu_count()
