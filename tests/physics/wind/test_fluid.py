@@ -6,8 +6,10 @@ the file runs in seconds once numba's cache is warm.
 
 from __future__ import annotations
 
+import copy
 import math
 import warnings
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -108,6 +110,38 @@ def test_play_mode_meets_its_stated_tolerance():
         assert fw.state.residual * min(d.spacing) / U <= fw.params.tol
         assert fw.state.iterations < fw.params.max_iter
     assert _rel_div(fw.grid, fw.state) <= fw.params.tol
+
+
+@pytest.mark.parametrize("name", ["slope", "hill"])
+def test_sor_converged_hard_matches_the_exact_projection(name):
+    """One play-mode SOR projection, converged to tol = 1e-10, against the sparse-LU one.
+
+    The bound: with r = b − A p_sor the SOR's residual (``state.residual`` = max|r|, the
+    divergence it leaves), the pressure error is e = p_exact − p_sor = A⁻¹ r. A (−∇² over the
+    fluid cells, outflow ghost p = 0) is an irreducibly diagonally dominant M-matrix, so A⁻¹ ≥ 0
+    and ‖A⁻¹‖∞ = max(A⁻¹·1): ‖e‖∞ ≤ max(A⁻¹·1)·‖r‖∞. The velocities differ only by the
+    gradient of e on free faces, so ‖Δu‖∞ ≤ 2‖e‖∞/h_min. Measured on 16³: ‖e‖ is ~1/8 of its
+    bound and ‖Δu‖ ~1/170 of its; the bound itself is ~4e-8·U here.
+    """
+    _, g, s = _setup(name, 16)
+    p = replace(fluid.play_params(16), speed=U)  # play settings: warm-started SOR
+    _stir(g, s)
+    s_exact, s_sor = copy.deepcopy(s), copy.deepcopy(s)
+    fluid.project(p, g, s_exact, solver="exact")
+    hard = replace(p, tol=1e-10, max_iter=5000)
+    fluid.project(hard, g, s_sor)
+    h = min(g.domain.spacing)
+    assert s_sor.iterations < hard.max_iter  # converged, not cut off
+    assert s_sor.residual <= hard.tol * U / h
+    lu, fluid_cells = fluid._exact_factor(g)
+    a_inv_1 = lu.solve(np.ones(int(fluid_cells.sum())))
+    assert a_inv_1.min() > 0  # the M-matrix premise of the bound
+    p_bound = a_inv_1.max() * s_sor.residual
+    assert np.abs(s_sor.p - s_exact.p).max() <= p_bound
+    u_bound = 2.0 * p_bound / h
+    for a, b in ((s_sor.u, s_exact.u), (s_sor.v, s_exact.v), (s_sor.w, s_exact.w)):
+        assert np.abs(a - b).max() <= u_bound
+    assert u_bound < 1e-6 * U  # so "matches" means to a millionth of the wind speed
 
 
 @pytest.mark.parametrize("advection", ["semi_lagrangian", "maccormack"])
