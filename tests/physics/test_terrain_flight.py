@@ -12,7 +12,8 @@ import math
 import numpy as np
 import pytest
 
-from physics import flight, fluid, shapes, sim, wind
+from physics import flight, shapes, sim, wind
+from physics.wind import fluid
 
 FIGURES = ("elevation_deg_std", "roll_deg_rms", "pitch_deg_rms")
 
