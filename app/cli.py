@@ -1,7 +1,11 @@
 """The ``takoage`` command: ``fly``, ``aero``, ``wind``, ``bench`` and ``serve``.
 
-Every sub-command has ``--help``; ``--json`` prints machine-readable output; the exit code is 0
-only on success (2 for a bad command line, 1 for an input the physics refuses).
+Every sub-command has ``--help``; ``--json`` prints machine-readable output. Exit codes: 0 on
+success (for ``fly``: the flight ran to its end, whatever became of the kite: flying, crashed or
+with a broken spar — the summary's ``status`` says which); 1 for an input the physics refuses (a
+bad kite file, a dt beyond the stability bound) or a kite that cannot fly (it tumbled: the message
+says when); 2 for a bad command line; 3 when a flight broke one of the physics' invariants (a kite
+beyond its line's reach: the result is not trustworthy, and the message says so).
 """
 
 from __future__ import annotations
@@ -34,6 +38,16 @@ def _number(kind: str, lo: float | None = None, hi: float | None = None) -> Call
         return v
 
     return parse
+
+
+def _seed(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--seed must be an integer, got {text!r}") from None
+    if not 0 <= v < 2**32:
+        raise argparse.ArgumentTypeError(f"--seed must be within 0..2**32-1, got {v}")
+    return v
 
 
 def _add_wind_args(p: argparse.ArgumentParser) -> None:
@@ -79,7 +93,12 @@ def _add_wind_args(p: argparse.ArgumentParser) -> None:
         default=0.0,
         help="turbulence intensity σ/U of seeded gusts (0 = steady)",
     )
-    p.add_argument("--seed", type=int, default=0, help="random seed for gusts")
+    p.add_argument(
+        "--seed",
+        type=_seed,
+        default=0,
+        help="random seed for gusts (an integer 0..2**32-1)",
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -109,8 +128,9 @@ def build_parser() -> argparse.ArgumentParser:
     fly.add_argument(
         "--dt",
         type=_number("dt (s)", 1e-5, 1.0),
-        default=1e-3,
-        help="physics step, s (default 0.001)",
+        default=None,
+        help="physics step, s (default 0.001, or less where the kite needs it; the stability "
+        "bound is checked and named)",
     )
     fly.add_argument(
         "--line-length",
@@ -251,22 +271,48 @@ def make_wind(args: argparse.Namespace, line_length: float = 30.0) -> Any:
     )
 
 
+def _ground_for(args: argparse.Namespace, wind_model: Any) -> tuple[Any, float, str | None]:
+    """The ground a flight uses, its heading and a note for the player: a fluid wind brings its
+    own terrain; an analytic wind over a named terrain flies over that ground (ground contact) but
+    does not flow around it."""
+    from physics import wind
+
+    hf = wind.terrain_of(wind_model)
+    if hf is not None or args.terrain == "flat":
+        return hf, wind.terrain_heading_of(wind_model), None
+    from physics import terrain
+    from physics.wind import fluid
+
+    dom = fluid.domain_for_line(max(args.line_length, 30.0), args.grid)
+    hf = terrain.make(args.terrain, dom.extent_xy)
+    note = (
+        f"the {args.wind_model} wind blows the same over any ground: the kite and its line meet "
+        f"the {args.terrain} terrain (ground contact), but the wind does not flow over it; use "
+        "--wind-model fluid for that"
+    )
+    return hf, args.wind_dir, note
+
+
 def cmd_fly(args: argparse.Namespace) -> int:
-    from physics import flight, shapes, sim, wind
+    from physics import flight, shapes, sim
 
     kite = shapes.load(args.kite)
     wind_model = make_wind(args, args.line_length)
+    ground, heading, note = _ground_for(args, wind_model)
+    if note:
+        print(f"takoage fly: note: {note}", file=sys.stderr)
     params = sim.SimParams(
         kites=(kite,),
         line=sim.LineParams(length=args.line_length),
         aero_model=args.aero_model,
-        terrain=wind.terrain_of(wind_model),
-        terrain_heading_deg=wind.terrain_heading_of(wind_model),
+        terrain=ground,
+        terrain_heading_deg=heading,
     )
-    sim.check_dt(params, args.dt)
+    dt = args.dt if args.dt is not None else sim.default_dt(params)
+    sim.check_dt(params, dt)
     plan = flight.FlightPlan(
         seconds=args.seconds,
-        dt=args.dt,
+        dt=dt if args.dt is not None else None,
         pull_speed=args.pull_speed,
         pull_start=args.pull_start,
         pull_duration=args.pull_duration,
@@ -276,7 +322,7 @@ def cmd_fly(args: argparse.Namespace) -> int:
     )
     # Compile (or load the numba cache) before timing.
     warm = sim.initial_state(params, args.wind_dir)
-    sim.advance(params, warm, sim.Inputs.hold(warm), args.dt, wind_model, 1)
+    sim.advance(params, warm, sim.Inputs.hold(warm), flight.step_for(params, plan), wind_model, 1)
     t0 = time.perf_counter()
     result = flight.fly(params, wind_model, plan)
     wall = time.perf_counter() - t0
@@ -284,7 +330,7 @@ def cmd_fly(args: argparse.Namespace) -> int:
     summary["kite"] = kite.name
     summary["wind_m_s"] = args.wind
     summary["wind_model"] = args.wind_model
-    summary["steps_per_second"] = plan.seconds / plan.dt / wall if wall > 0 else math.inf
+    summary["steps_per_second"] = summary["seconds"] / summary["dt_s"] / wall if wall > 0 else 0.0
     if args.out:
         try:
             np.savetxt(
@@ -302,7 +348,7 @@ def cmd_fly(args: argparse.Namespace) -> int:
     else:
         print(
             f"takoage fly: {kite.name} kite, {args.wind:g} m/s {args.wind_model} wind, "
-            f"{plan.seconds:g} s"
+            f"{plan.seconds:g} s: {summary['outcome']}"
         )
         for k, v in summary.items():
             if isinstance(v, float):
@@ -311,6 +357,13 @@ def cmd_fly(args: argparse.Namespace) -> int:
                 print(f"  {k:22s} {v!s:>10}")
         if args.out:
             print(f"  log written to {args.out}")
+    status = summary["status"]
+    if status == "tumbled":
+        print(f"takoage fly: {summary['outcome']}", file=sys.stderr)
+        return 1
+    if status == "invariant broken":
+        print(f"takoage fly: error: {summary['outcome']}", file=sys.stderr)
+        return 3
     return 0
 
 
@@ -365,10 +418,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = ap.parse_args(argv)
     try:
         return int(args.func(args) or 0)
-    except (ValueError, FileNotFoundError) as e:
+    except (ValueError, OSError) as e:
         return _fail(str(e))
+    except FloatingPointError as e:  # physics.sim.SimulationDiverged: a non-finite input state
+        return _fail(f"the simulation cannot go on: {e}")
     except KeyboardInterrupt:
         return 130
+    except Exception as e:  # never a traceback for a user: say what failed, keep it reportable
+        if os.environ.get("TAKOAGE_DEBUG"):
+            raise
+        return _fail(
+            f"internal error ({type(e).__name__}: {e}); rerun with TAKOAGE_DEBUG=1 for the "
+            "traceback and report it"
+        )
 
 
 if __name__ == "__main__":

@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from physics import flight, shapes, sim, wind
+from physics import flight, shapes, sim, tether, wind
 
 PRESETS = ["rectangular", "diamond", "yakko"]
 
@@ -84,9 +84,10 @@ def test_the_line_stretches_as_its_axial_stiffness_says():
     p = _params()
     st = sim.initial_state(p)
     sim.advance(p, st, sim.Inputs.hold(st), 1e-3, wind.AnalyticWind(5.0), 20000)
-    c = p.packed.c_string[0]
-    s0, n = p.packed.c_start[c], p.packed.c_count[c]
-    strain = np.linalg.norm(np.diff(st.node_pos[s0 : s0 + n], axis=0), axis=1) / st.seg_rest[c] - 1
+    string = next(c for c in sim.chains(p, st) if c.kind == tether.KIND_STRING)
+    s0, n = string.start, string.count
+    rest = st.seg_rest[s0 : s0 + n - 1]
+    strain = np.linalg.norm(np.diff(st.node_pos[s0 : s0 + n], axis=0), axis=1) / rest - 1
     # Steady flight: the top segment's strain is T / EA (eq. 5's ks = EA / l, solved implicitly).
     assert strain[-1] == pytest.approx(st.tension[0] / p.line.axial_stiffness, rel=0.05)
     assert strain.min() > 0  # a flying line is taut end to end

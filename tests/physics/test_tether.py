@@ -95,12 +95,12 @@ def test_line_drag_only_from_the_cross_flow():
     out = np.zeros_like(pos)
     ones = np.ones(n)
     tether.node_forces(
-        pos, vel, wind, ones * 0, ones * 1e-3, ones, 0, n, tether.KIND_STRING, 1.225, 9.81, out
+        pos, vel, wind, ones * 0, ones * 1e-3, 1.0, 0, n, tether.DRAG_CROSS, 1.225, 9.81, out
     )
     np.testing.assert_allclose(out, 0, atol=1e-15)
     wind[:] = [0.0, 3.0, 0.0]  # across the line
     tether.node_forces(
-        pos, vel, wind, ones * 0, ones * 1e-3, ones, 0, n, tether.KIND_STRING, 1.225, 9.81, out
+        pos, vel, wind, ones * 0, ones * 1e-3, 1.0, 0, n, tether.DRAG_CROSS, 1.225, 9.81, out
     )
     np.testing.assert_allclose(out[:, 1], 0.5 * 1.225 * 1e-3 * 9.0, rtol=1e-12)
 
@@ -117,10 +117,10 @@ def test_tail_drag_sees_the_whole_flow_and_gravity():
         wind,
         m,
         np.full(3, 0.04),
-        np.full(3, 0.25),
+        0.25,
         0,
         3,
-        tether.KIND_TAIL,
+        tether.DRAG_FULL,
         1.2,
         9.81,
         out,
