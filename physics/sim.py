@@ -1193,13 +1193,12 @@ def _kite_loads(md, st, ki, dt, strip_wind, force, moment):
     ei = md.k_bow_ei[ki]
     span = md.k_bow_span[ki]
     p_line = st.tension[ki]
-    if st.spar_broken[ki]:
-        # A broken spar no longer holds the sail: it sags to the bow limit.
+    # Eq. 6's centre deflection P l³/(48 E I), clamped at BOW_LIMIT·l where small-deflection
+    # theory stops holding; a broken spar no longer holds the sail and sags to that limit.
+    if st.spar_broken[ki] or p_line * span**3 > BOW_LIMIT * span * 48.0 * ei:
         d0, ratio = kite.bow(1.0, span, span**3 / (48.0 * BOW_LIMIT * span))
     else:
         d0, ratio = kite.bow(p_line, span, ei)
-        if d0 > BOW_LIMIT * span:
-            d0, ratio = kite.bow(1.0, span, span**3 / (48.0 * BOW_LIMIT * span))
     st.area_ratio[ki] = ratio
     st.bow[ki] = d0
     vb0, vb1, vb2 = kite.rotate_inv3(q, st.kite_vel[ki, 0], st.kite_vel[ki, 1], st.kite_vel[ki, 2])

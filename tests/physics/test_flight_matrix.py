@@ -1,0 +1,29 @@
+"""The flight matrix of issue 7: every preset × wind {2, 5, 10, 15} m/s × line {5, 10, 30, 100,
+200} m at the default dt either flies within its invariants or ends as a reported result (crashed,
+spar broken, tumbled); none leaves its line's reach, none raises."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from physics import flight, shapes, sim, wind
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.mark.parametrize("length", [5.0, 10.0, 30.0, 100.0, 200.0])
+@pytest.mark.parametrize("speed", [2.0, 5.0, 10.0, 15.0])
+@pytest.mark.parametrize("name", ["rectangular", "diamond", "yakko"])
+def test_flight_matrix(name, speed, length):
+    p = sim.SimParams(kites=(shapes.load(name),), line=sim.LineParams(length=length))
+    f = flight.fly(p, wind.AnalyticWind(speed), flight.FlightPlan(seconds=5.0))
+    s, st = f.summary, f.state
+    assert s["status"] in ("ok", "crashed", "spar broken", "tumbled"), s["outcome"]
+    assert st.reach_clamps[0] == 0 and s["reach_max"] <= 1.0 + sim.STRETCH_BOUND
+    for a in (st.kite_pos, st.kite_quat, st.node_pos, st.node_vel):
+        assert np.all(np.isfinite(a))
+    if s["status"] == "ok":
+        assert s["altitude_m_final"] > 1.0 and not s["crashed"]
+    if s["status"] == "spar broken":
+        assert s["spar_stress_MPa"] > 0 and "spar broke" in s["outcome"]
