@@ -57,6 +57,8 @@ STRETCH_BOUND = 0.10
 SPEED_LIMIT_BASE = 30.0
 SPEED_LIMIT_PER_WIND = 4.0
 SPIN_LIMIT = 100.0
+#: Fastest a line may be reeled in or let out, m/s (a running flyer or a fast winch: 8–10 m/s).
+REEL_RATE_LIMIT = 10.0
 #: Fewest segments of a string, whatever its length and segment length.
 MIN_SEGMENTS = 4
 #: Eq. 6 is small-deflection beam theory; beyond a centre deflection of BOW_LIMIT × span it
@@ -984,6 +986,11 @@ def advance(
     reel = np.ascontiguousarray(inputs.reel_rate, dtype=float).reshape(k_n)
     if not (np.all(np.isfinite(hand_end)) and np.all(np.isfinite(reel))):
         raise ValueError("inputs.hand and inputs.reel_rate must be finite (m, m/s)")
+    if np.any(np.abs(reel) > REEL_RATE_LIMIT):
+        raise ValueError(
+            f"inputs.reel_rate must be within ±{REEL_RATE_LIMIT:g} m/s (a running flyer or a fast "
+            f"winch), got {reel.tolist()}"
+        )
     _advance(
         n,
         float(dt),
@@ -1032,6 +1039,7 @@ def _advance(n_steps, dt, md, wf, hand_end, reel_rate, st, record, tr_t, tr_forc
     force = np.zeros(3)
     moment = np.zeros(3)
     hand_vel = np.zeros((k_n, 3))
+    reeled = np.zeros(k_n)
     flying = np.ones(k_n, dtype=np.bool_)
     # Speed beyond which a kite has tumbled, from the wind's mean speed.
     v_limit = SPEED_LIMIT_BASE + SPEED_LIMIT_PER_WIND * abs(wf.base[wind.B_SPEED])
@@ -1048,7 +1056,7 @@ def _advance(n_steps, dt, md, wf, hand_end, reel_rate, st, record, tr_t, tr_forc
         t = st.t[0]
         # 1. Move the end of the string by the input; reel (segments come and go at the hand).
         _move_hands(md, st, (it + 1.0) / n_steps, dt, hand_start, hand_end, hand_vel, reel_rate,
-                    flying)
+                    flying, reeled)
         # The wind at every mass and at every strip's centre (each mass sees its own wind).
         _sample_wind(md, st, wf, t, node_wind, strip_pts, strip_wind, flying)
         # 2. String and tail masses: gravity and drag.
@@ -1069,6 +1077,7 @@ def _advance(n_steps, dt, md, wf, hand_end, reel_rate, st, record, tr_t, tr_forc
         _integrate_chains(md, st, node_f, x_start, inv_m, dt, flying)
         # 6. Move the joints of the string and tails with the kite.
         _move_joints(md, st, inv_m, flying)
+        _reel_reference(md, st, x_start, reeled)
         # 7. Shorten: T_string is the shortening's constraint force, applied to the kite.
         for c in range(c_n):
             if flying[md.c_kite[c]]:
@@ -1090,11 +1099,13 @@ def _advance(n_steps, dt, md, wf, hand_end, reel_rate, st, record, tr_t, tr_forc
 
 
 @nb.njit(cache=True)
-def _move_hands(md, st, frac, dt, hand_start, hand_end, hand_vel, reel_rate, flying):
+def _move_hands(md, st, frac, dt, hand_start, hand_end, hand_vel, reel_rate, flying, reeled):
     """Phase 1: the hand moves linearly over the block (``frac`` of the way this step) and holds
     the string's first node; a reel rate changes the segment at the hand, which splits in two when
-    it grows past 1.5 segment lengths and merges with its neighbour below half of one."""
+    it grows past 1.5 segment lengths and merges with its neighbour below half of one.
+    reeled: (K,) m out, the line let out (> 0) or taken in this step."""
     for ki in range(st.hand.shape[0]):
+        reeled[ki] = 0.0
         for a in range(3):
             st.hand[ki, a] = hand_start[ki, a] + (hand_end[ki, a] - hand_start[ki, a]) * frac
         c = md.k_string[ki]
@@ -1103,9 +1114,19 @@ def _move_hands(md, st, frac, dt, hand_start, hand_end, hand_vel, reel_rate, fly
             new_len = min(
                 max(st.line_length[ki] + reel_rate[ki] * dt, md.c_len_min[c]), md.c_len_max[c]
             )
-            st.seg_rest[n0] += new_len - st.line_length[ki]
-            st.line_length[ki] = new_len
-            _resegment(md, st, c)
+            # The hand's segment takes the change, a segment length at most per call of
+            # _resegment, so a fast reel splits or merges as often as it needs.
+            left = new_len - st.line_length[ki]
+            reeled[ki] = left
+            while left != 0.0:
+                piece = max(min(left, 0.4 * md.c_seg[c]), -0.4 * md.c_seg[c])
+                if st.seg_rest[n0] + piece <= 0.05 * md.c_seg[c]:
+                    break  # fewest segments reached: the reel stops
+                st.seg_rest[n0] += piece
+                st.line_length[ki] += piece
+                left -= piece
+                _resegment(md, st, c)
+            reeled[ki] -= left
         for a in range(3):
             st.node_pos[n0, a] = st.hand[ki, a]
             st.node_vel[n0, a] = hand_vel[ki, a]
@@ -1318,6 +1339,26 @@ def _move_joints(md, st, inv_m, flying):
                 kite.rotate(st.kite_quat[ki], a3[0], a3[1], a3[2], tmp)
                 for a in range(3):
                     st.node_pos[n, a] = st.kite_pos[ki, a] + tmp[a]
+
+
+@nb.njit(cache=True)
+def _reel_reference(md, st, x_start, reeled):
+    """Line that goes through the hand onto the reel (or off it) is not stretched: the damper of
+    the hand's segment acts on the material's strain rate, so its reference motion moves the
+    hand's start point by the reeled length along the segment (only the damping term reads it;
+    the hand's node takes the hand's velocity)."""
+    for ki in range(st.hand.shape[0]):
+        if reeled[ki] == 0.0:
+            continue
+        n0 = md.c_start[md.k_string[ki]]
+        ex = st.node_pos[n0 + 1, 0] - st.node_pos[n0, 0]
+        ey = st.node_pos[n0 + 1, 1] - st.node_pos[n0, 1]
+        ez = st.node_pos[n0 + 1, 2] - st.node_pos[n0, 2]
+        e = math.sqrt(ex * ex + ey * ey + ez * ez)
+        if e > 1e-12:
+            x_start[n0, 0] = st.node_pos[n0, 0] - reeled[ki] * ex / e
+            x_start[n0, 1] = st.node_pos[n0, 1] - reeled[ki] * ey / e
+            x_start[n0, 2] = st.node_pos[n0, 2] - reeled[ki] * ez / e
 
 
 @nb.njit(cache=True)

@@ -93,20 +93,8 @@ def test_the_line_stretches_as_its_axial_stiffness_says():
     assert strain.min() > 0  # a flying line is taut end to end
 
 
-def test_line_elasticity_bounds_the_snatch_of_a_line_going_taut():
-    peaks = {}
-    for ea in (1500.0, math.inf):
-        p = _params(line=sim.LineParams(axial_stiffness=ea))
-        st = sim.initial_state(p)
-        peak = 0.0
-        for _ in range(200):  # the launch: the kite at rest is yanked taut by the wind
-            sim.advance(p, st, sim.Inputs.hold(st), 1e-3, wind.AnalyticWind(5.0), 10)
-            peak = max(peak, float(st.tension_peak[0]))
-        peaks[ea] = peak
-    # An inextensible chain answers a jerk with a one-step impulse (> 100 N here); the elastic
-    # line spreads it over its stretch (< 4x the steady 5 N).
-    assert peaks[math.inf] > 5 * peaks[1500.0]
-    assert peaks[1500.0] < 20.0
+# The launch snatch and a line snapping taut: tests/physics/test_robustness.py (the launch is
+# now on an exactly taut line, so the old slack-launch comparison no longer applies).
 
 
 def test_feedback_is_exactly_beta_f_times_the_string_force_at_the_hand():
@@ -163,13 +151,16 @@ def test_reeling_changes_the_line_length():
     assert st.line_length[0] == pytest.approx(35.0, abs=1e-6)
     dist = np.linalg.norm(st.kite_pos[0] - st.hand[0])
     assert dist < 35.5
-    sim.advance(p, st, sim.Inputs(st.hand.copy(), np.array([-50.0]), np.ones(1)), 1e-3, w, 2000)
+    sim.advance(p, st, sim.Inputs(st.hand.copy(), np.array([-10.0]), np.ones(1)), 1e-3, w, 3500)
     assert st.line_length[0] == pytest.approx(p.line.min_length)
+    assert st.kite_status[0] == sim.KITE_FLYING and st.reach_clamps[0] == 0
+    with pytest.raises(ValueError, match="reel_rate must be within"):
+        sim.advance(p, st, sim.Inputs(st.hand.copy(), np.array([-50.0]), np.ones(1)), 1e-3, w, 1)
 
 
 def test_too_large_dt_is_refused_with_the_bound():
     p = _params()
-    with pytest.raises(ValueError, match=r"stability bound of 0\.002 s"):
+    with pytest.raises(ValueError, match=r"stability bound of 0\.002 s .*tail segment length"):
         sim.check_dt(p, 0.02)
     with pytest.raises(ValueError, match="positive"):
         sim.check_dt(p, -1e-3)
@@ -181,11 +172,13 @@ def test_non_finite_state_is_reported_by_name():
     st.kite_omega[0, 0] = math.nan
     with pytest.raises(sim.SimulationDiverged, match="kite_omega"):
         sim.advance(p, st, sim.Inputs.hold(st), 1e-3, wind.AnalyticWind(5.0), 10)
-    # A blow-up inside the step is caught too and names the quantity: an absurd hand jump.
+    # A blow-up inside the step is a result, not an exception: an absurd hand jump throws the
+    # kite beyond any flight; it is flagged as tumbled, frozen, and the state stays finite.
     st = sim.initial_state(p)
     far = sim.Inputs(st.hand + 1e300, np.zeros(1), np.ones(1))
-    with pytest.raises(sim.SimulationDiverged, match="non-finite"):
-        sim.advance(p, st, far, 1e-3, wind.AnalyticWind(5.0), 1)
+    sim.advance(p, st, far, 1e-3, wind.AnalyticWind(5.0), 1)
+    assert st.kite_status[0] == sim.KITE_TUMBLED and "tumbled" in st.outcome(0)
+    assert np.all(np.isfinite(st.kite_pos)) and np.all(np.isfinite(st.node_pos))
 
 
 def test_several_kites_fly_side_by_side():
