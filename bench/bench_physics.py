@@ -1,27 +1,42 @@
-"""Physics-core speed: steps per second of one kite, its 100-segment line and two 10-segment tails.
+"""Physics-core speed, old step against new in the same run.
 
-Run with ``takoage bench`` or ``make bench``. Warm-up (numba compile or cache load) is excluded.
-One core: the compiled loop is single-threaded.
+- one kite, its 30 m line (100 segments of 0.3 m) and two 10-segment tails: the step before the
+  many-kites refactor (``bench.baseline``, frozen at commit 190ef56, 100 fixed segments) and now;
+- one ``step()`` call per step (the Python-side cost of a call);
+- 8 kites with 50-segment lines in one sky (kite-steps per second);
+- a 5 m line (17 segments) and a 200 m line (667 segments).
+
+Run with ``takoage bench`` or ``make bench``. Warm-up (numba compile or cache load) is excluded;
+each figure is the best of several batches, old and new interleaved so a busy machine slows both
+alike. One core: the compiled loop is single-threaded.
 """
 
 from __future__ import annotations
 
 import time
+from typing import Any
 
+from bench.baseline import sim as old_sim
+from bench.baseline import wind as old_wind
 from physics import shapes, sim, wind
 
 
-def _rate(params: sim.SimParams, n_call: int, repeats: int, per_call: int) -> float:
-    w = wind.AnalyticWind(speed=5.0)
-    st = sim.initial_state(params)
-    inp = sim.Inputs.hold(st)
-    sim.advance(params, st, inp, 1e-3, w, 10)  # warm-up
-    best = 0.0
+def _rate(mod: Any, params: Any, w: Any, n_call: int, per_call: int) -> float:
+    """Steps per second of one batch (the state is warmed up first)."""
+    st = mod.initial_state(params)
+    inp = mod.Inputs.hold(st)
+    mod.advance(params, st, inp, 1e-3, w, 2000)  # compile or load the cache; settle the launch
+    t0 = time.perf_counter()
+    for _ in range(n_call):
+        mod.advance(params, st, inp, 1e-3, w, per_call)
+    return n_call * per_call / (time.perf_counter() - t0)
+
+
+def _best(jobs: dict[str, tuple[Any, Any, Any, int, int]], repeats: int) -> dict[str, float]:
+    best = {k: 0.0 for k in jobs}
     for _ in range(repeats):
-        t0 = time.perf_counter()
-        for _ in range(n_call):
-            sim.advance(params, st, inp, 1e-3, w, per_call)
-        best = max(best, n_call * per_call / (time.perf_counter() - t0))
+        for k, job in jobs.items():
+            best[k] = max(best[k], _rate(*job))
     return best
 
 
@@ -33,7 +48,7 @@ def coupled_rate(quick: bool = False) -> float:
 
     fw = fluid.make_wind("slope", grid=16, speed=5.0, line_length=30.0, spin_up_s=5.0)
     fw.params = replace(fw.params, fluid_dt=1e-3)  # the fluid at the kite's rate, as the issue asks
-    params = sim.SimParams(kites=(shapes.load("rectangular"),), terrain=wind.terrain_of(fw))
+    params = sim.SimParams(kites=(shapes.load("rectangular"),), terrain=fw.terrain())
     st = sim.initial_state(params)
     inp = sim.Inputs.hold(st)
     dt = 1e-3
@@ -52,17 +67,40 @@ def coupled_rate(quick: bool = False) -> float:
 
 def run(quick: bool = False) -> dict:
     kite = shapes.load("rectangular")
-    params = sim.SimParams(kites=(kite,), line=sim.LineParams())
-    n = 2 if quick else 5
-    block = _rate(params, 1, n, 5000 if quick else 20000)
-    single = _rate(params, 500 if quick else 2000, n, 1)
-    many = sim.SimParams(kites=(kite,) * 8, line=sim.LineParams())
-    eight = _rate(many, 1, n, 1000 if quick else 4000)
+    steps = 2000 if quick else 8000
+    reps = 2 if quick else 5
+    new_w, old_w = wind.AnalyticWind(5.0), old_wind.AnalyticWind(5.0)
+    one = sim.SimParams(kites=(kite,))
+    one_old = old_sim.SimParams(kites=(kite,), line=old_sim.LineParams(segments=100))
+    eight = sim.SimParams(kites=(kite,) * 8, line=sim.LineParams(segment_length=0.6))
+    short = sim.SimParams(kites=(kite,), line=sim.LineParams(length=5.0))
+    long = sim.SimParams(kites=(kite,), line=sim.LineParams(length=200.0))
+    best = _best(
+        {
+            "old": (old_sim, one_old, old_w, 1, steps),
+            "new": (sim, one, new_w, 1, steps),
+            "old_call": (old_sim, one_old, old_w, steps // 4, 1),
+            "new_call": (sim, one, new_w, steps // 4, 1),
+            "eight": (sim, eight, new_w, 1, steps // 4),
+            "short": (sim, short, new_w, 1, steps),
+            "long": (sim, long, new_w, 1, steps // 2),
+        },
+        reps,
+    )
     return {
-        "physics_steps_per_s_block (1 kite, 100-seg line, 2x10-seg tails)": round(block),
-        "physics_steps_per_s_python_step (one step() call per step)": round(single),
-        "physics_real_time_factor_dt_1ms": round(block / 1000.0, 1),
-        "physics_kite_steps_per_s_8_kites": round(eight * 8),
+        "physics_steps_per_s_block_before (1 kite, 100-seg line, 2x10-seg tails; step of 190ef56)": (
+            round(best["old"])
+        ),
+        "physics_steps_per_s_block (1 kite, 100-seg line, 2x10-seg tails)": round(best["new"]),
+        "physics_speedup_vs_before": round(best["new"] / best["old"], 2),
+        "physics_steps_per_s_python_step_before (one step() call per step)": round(
+            best["old_call"]
+        ),
+        "physics_steps_per_s_python_step (one step() call per step)": round(best["new_call"]),
+        "physics_real_time_factor_dt_1ms": round(best["new"] / 1000.0, 1),
+        "physics_kite_steps_per_s_8_kites (50-seg lines)": round(best["eight"] * 8),
+        "physics_steps_per_s_5m_line (17 segments)": round(best["short"]),
+        "physics_steps_per_s_200m_line (667 segments)": round(best["long"]),
         "coupled_steps_per_s (kite + line + tails + 16^3 fluid every step)": round(
             coupled_rate(quick)
         ),

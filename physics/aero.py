@@ -64,14 +64,14 @@ def model_code(name: str) -> int:
     return MODELS.index(name)
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def _lerp_table(table: np.ndarray, col: int, alpha_deg: float) -> float:
     i = min(int(alpha_deg), table.shape[0] - 2)
     t = alpha_deg - i
     return table[i, col] * (1.0 - t) + table[i + 1, col] * t
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def measured(alpha_deg: float, aspect_ratio: float, table: np.ndarray) -> tuple[float, float]:
     """CL, CD at 0 <= α <= 45° (degrees) for a plate of ``aspect_ratio``, from the tables.
 
@@ -85,7 +85,7 @@ def measured(alpha_deg: float, aspect_ratio: float, table: np.ndarray) -> tuple[
     return cl, cd
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def coefficients(
     alpha: float, aspect_ratio: float, model: int, table: np.ndarray, r_table: np.ndarray
 ) -> tuple[float, float, float]:
@@ -110,7 +110,7 @@ def coefficients(
     return cn * ca - cc * sa, cn * sa + cc * ca, r
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def strip_force(
     u: np.ndarray,
     plane: int,

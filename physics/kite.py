@@ -23,7 +23,7 @@ import numpy as np
 BOW_SAMPLES = 16
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def rotate(q: np.ndarray, v0: float, v1: float, v2: float, out: np.ndarray):
     """out (3,) = R(q) v, q = (w, x, y, z)."""
     w, x, y, z = q[0], q[1], q[2], q[3]
@@ -36,7 +36,7 @@ def rotate(q: np.ndarray, v0: float, v1: float, v2: float, out: np.ndarray):
     out[2] = v2 + w * tz + (x * ty - y * tx)
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def rotate_inv(q: np.ndarray, v0: float, v1: float, v2: float, out: np.ndarray):
     """out (3,) = R(q)ᵀ v (no allocation: this runs for every strip of every step)."""
     w, x, y, z = q[0], -q[1], -q[2], -q[3]
@@ -48,7 +48,7 @@ def rotate_inv(q: np.ndarray, v0: float, v1: float, v2: float, out: np.ndarray):
     out[2] = v2 + w * tz + (x * ty - y * tx)
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def rotate3(q: np.ndarray, v0: float, v1: float, v2: float) -> tuple[float, float, float]:
     """R(q) v as three floats (no output array)."""
     w, x, y, z = q[0], q[1], q[2], q[3]
@@ -62,7 +62,7 @@ def rotate3(q: np.ndarray, v0: float, v1: float, v2: float) -> tuple[float, floa
     )
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def rotate_inv3(q: np.ndarray, v0: float, v1: float, v2: float) -> tuple[float, float, float]:
     """R(q)ᵀ v as three floats (no output array)."""
     w, x, y, z = q[0], -q[1], -q[2], -q[3]
@@ -76,7 +76,7 @@ def rotate_inv3(q: np.ndarray, v0: float, v1: float, v2: float) -> tuple[float, 
     )
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def integrate_rotation(q: np.ndarray, w0: float, w1: float, w2: float, dt: float):
     """q ← q ⊗ exp(½ ω dt), ω body frame rad/s; renormalised."""
     wn = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
@@ -96,7 +96,7 @@ def integrate_rotation(q: np.ndarray, w0: float, w1: float, w2: float, dt: float
         q[i] /= n
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def bow(tension: float, span: float, ei: float) -> tuple[float, float]:
     """Centre deflection d(0) (m) and area ratio S/S₀ = l′/l of the bowed cross spar (eq. 6).
 
@@ -185,7 +185,7 @@ def euler_angles(q: np.ndarray, wind_dir_deg: float = 0.0) -> tuple[float, float
     return float(-pitch), float(roll), float(yaw)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def integrate(ki, force, moment, mass, inertia, inv_inertia, pos, vel, quat, omega, dt):
     """Translate and rotate kite ``ki`` by one step (semi-implicit Euler), in place.
 
@@ -211,7 +211,7 @@ def integrate(ki, force, moment, mass, inertia, inv_inertia, pos, vel, quat, ome
     integrate_rotation(quat[ki], w[0], w[1], w[2], dt)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def inverse_mass_at(q, r, d0, d1, d2, mass, inv_inertia):
     """Effective inverse mass (1/kg) of the body point ``r`` (3,) m body for a push along the
     world unit vector d: 1/m + (r × d_b)ᵀ I⁻¹ (r × d_b), d_b the direction in the body frame."""
@@ -228,7 +228,7 @@ def inverse_mass_at(q, r, d0, d1, d2, mass, inv_inertia):
     return w
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def apply_impulse(ki, jx, jy, jz, r, mass, inv_inertia, pos, vel, quat, omega, dt):
     """An impulse J (N s, world) at the body point ``r`` (3,) m of kite ``ki``, as a velocity
     change and the position and attitude change it makes over dt (the shortening's reaction)."""

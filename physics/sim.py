@@ -252,7 +252,7 @@ class Model(NamedTuple):
     c_drag (C,) DRAG_CROSS / DRAG_FULL; c_compliance (C,) 1/N = 4/EA (0 inextensible);
     c_damping (C,) s = D/EA; c_len_min, c_len_max (C,) m reeling limits.
     Ground: ground_h (gx, gy) m heights; ground_meta (6,) x0, y0, dx, dy m, cos and sin of the
-    terrain's heading. Air: rho kg/m³, g m/s², model (aero model code). Projection: iterations,
+    terrain's heading; ground_top m the highest ground. Air: rho kg/m³, g m/s², model (aero model code). Projection: iterations,
     tol. friction: ground friction per step. stretch_bound: the reach invariant's strain.
     """
 
@@ -289,6 +289,7 @@ class Model(NamedTuple):
     c_len_max: np.ndarray
     ground_h: np.ndarray
     ground_meta: np.ndarray
+    ground_top: float
     table: np.ndarray
     r_table: np.ndarray
     rho: float
@@ -337,6 +338,7 @@ class KernelState(NamedTuple):
     reach_max: np.ndarray
     reach_clamps: np.ndarray
     projection_iters: np.ndarray
+    seg_force: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -505,6 +507,7 @@ def _pack(p: SimParams) -> Packed:
         c_len_max=floats(ch["len_max"]),
         ground_h=ground_h,
         ground_meta=ground_meta,
+        ground_top=float(ground_h.max()),
         table=aero.TABLE,
         r_table=aero.R_TABLE,
         rho=float(p.rho),
@@ -657,6 +660,8 @@ class SimState:
     reach_max: (K,) its largest value so far; reach_clamps: (K,) int, steps in which the reach
     invariant had to be enforced (0 in a sound flight); projection_iters: (1,) int, the most
     Gauss–Newton iterations any projection took in the last advance() call.
+    seg_force: (M,) N, each segment's last projection multiplier over dt² (the next step's
+    starting guess; half the segment's tension).
     """
 
     t: np.ndarray
@@ -693,6 +698,7 @@ class SimState:
     reach_max: np.ndarray
     reach_clamps: np.ndarray
     projection_iters: np.ndarray
+    seg_force: np.ndarray
 
     def copy(self) -> SimState:
         return SimState(**{k: v.copy() for k, v in self.__dict__.items()})
@@ -865,6 +871,7 @@ def initial_state(
         reach_max=np.zeros(k_n),
         reach_clamps=np.zeros(k_n, dtype=np.int64),
         projection_iters=np.zeros(1, dtype=np.int64),
+        seg_force=np.zeros(m),
     )
     for i, kp in enumerate(params.kites):
         length = params.line_of(i).length
@@ -902,7 +909,7 @@ def ground_height(params: SimParams, x: float, y: float) -> float:
     return float(_ground(md.ground_h, md.ground_meta, x, y))
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def _ground(h, meta, x, y):
     """Bilinear ground height (m) at world (x, y) m; the ground continues level past the map's
     edge. The map lies in its own frame, turned by its heading about the world z axis."""
@@ -923,7 +930,7 @@ def _ground(h, meta, x, y):
     )
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def _chain_masses(md, c, seg_rest, chain_count, node_mass, node_area):
     """Each node of chain ``c`` carries half of each segment beside it (mass kg, drag area m²)."""
     s0 = md.c_start[c]
@@ -968,7 +975,8 @@ def advance(
     and time. A kite that tumbles is frozen and flagged (``state.kite_status``), the others fly on.
     Raises SimulationDiverged, naming the quantity, if the state given is non-finite.
     """
-    check_dt(params, dt)
+    if not (0.0 < dt <= params.packed.dt_max):  # the bound at WIND_SPEED_MAX, cached
+        check_dt(params, dt)
     _check_state(state)
     n = int(n_steps)
     if n < 1:
@@ -1017,7 +1025,9 @@ def _check_state(state: SimState) -> None:
             )
 
 
-@nb.njit(cache=True, nogil=True)  # the GUI and network threads run while it steps
+@nb.njit(
+    cache=True, error_model="numpy", nogil=True
+)  # the GUI and network threads run while it steps
 def _advance(n_steps, dt, md, wf, hand_end, reel_rate, st, record, tr_t, tr_force, tr_tension):
     k_n = st.kite_pos.shape[0]
     m_n = st.node_pos.shape[0]
@@ -1098,7 +1108,7 @@ def _advance(n_steps, dt, md, wf, hand_end, reel_rate, st, record, tr_t, tr_forc
     # fmt: on
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def _move_hands(md, st, frac, dt, hand_start, hand_end, hand_vel, reel_rate, flying, reeled):
     """Phase 1: the hand moves linearly over the block (``frac`` of the way this step) and holds
     the string's first node; a reel rate changes the segment at the hand, which splits in two when
@@ -1132,7 +1142,7 @@ def _move_hands(md, st, frac, dt, hand_start, hand_end, hand_vel, reel_rate, fly
             st.node_vel[n0, a] = hand_vel[ki, a]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def _resegment(md, st, c):
     """Split or merge the hand segment of string ``c`` so every segment stays within half and one
     and a half segment lengths; node masses follow the rest lengths."""
@@ -1147,6 +1157,7 @@ def _resegment(md, st, c):
                 st.node_pos[i, a] = st.node_pos[i - 1, a]
                 st.node_vel[i, a] = st.node_vel[i - 1, a]
             st.seg_rest[i] = st.seg_rest[i - 1]
+            st.seg_force[i] = st.seg_force[i - 1]
         f = (r0 - seg) / r0
         for a in range(3):
             st.node_pos[n0 + 1, a] = st.node_pos[n0, a] + f * (
@@ -1167,6 +1178,7 @@ def _resegment(md, st, c):
                 st.node_pos[i, a] = st.node_pos[i + 1, a]
                 st.node_vel[i, a] = st.node_vel[i + 1, a]
             st.seg_rest[i] = st.seg_rest[i + 1]
+            st.seg_force[i] = st.seg_force[i + 1]
         st.chain_count[c] = cnt - 1
         _chain_masses(md, c, st.seg_rest, st.chain_count, st.node_mass, st.node_area)
     else:
@@ -1180,7 +1192,7 @@ def _resegment(md, st, c):
         st.node_area[n0 + 1] = w * h1
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def _sample_wind(md, st, wf, t, node_wind, strip_pts, strip_wind, flying):
     """The wind (m/s) at every mass in use and at every strip's centre (world frame), sampled a
     chain (or a kite's strips) at a time."""
@@ -1204,7 +1216,7 @@ def _sample_wind(md, st, wf, t, node_wind, strip_pts, strip_wind, flying):
         wind.sample_field_into(wf, strip_pts[a0:a1], t, strip_wind[a0:a1])
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def _kite_loads(md, st, ki, dt, strip_wind, force, moment):
     """Phases 3–4 for kite ``ki``: lift and drag of its strips, gravity, tails, yaw damping.
 
@@ -1296,7 +1308,7 @@ def _kite_loads(md, st, ki, dt, strip_wind, force, moment):
     moment[2] = mb2
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def _integrate_chains(md, st, node_f, x_start, inv_m, dt, flying):
     """Phase 5 for the chains' masses: one semi-implicit Euler step each (tether.integrate_free),
     chain by chain over the rows in use."""
@@ -1315,7 +1327,7 @@ def _integrate_chains(md, st, node_f, x_start, inv_m, dt, flying):
             )
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def _move_joints(md, st, inv_m, flying):
     """Phase 6: a kite-held end sits on its point of the kite (the string's top node on the
     bridle, a tail's first node on its attachment), the hand holds the string's first node.
@@ -1341,7 +1353,7 @@ def _move_joints(md, st, inv_m, flying):
                     st.node_pos[n, a] = st.kite_pos[ki, a] + tmp[a]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def _reel_reference(md, st, x_start, reeled):
     """Line that goes through the hand onto the reel (or off it) is not stretched: the damper of
     the hand's segment acts on the material's strain rate, so its reference motion moves the
@@ -1361,7 +1373,7 @@ def _reel_reference(md, st, x_start, reeled):
             x_start[n0, 2] = st.node_pos[n0, 2] - reeled[ki] * ez / e
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def _shorten(md, st, c, dt, inv_m, x_start, lam, work, active):
     """Phase 7 for chain ``c``. A bridle end moves in the projection with the kite's effective
     mass along the top segment, and its displacement is applied to the kite as an impulse (action
@@ -1403,6 +1415,8 @@ def _shorten(md, st, c, dt, inv_m, x_start, lam, work, active):
         x_start,
         work,
         active,
+        st.seg_force,
+        dt * dt,
     )
     st.projection_iters[0] = max(st.projection_iters[0], iters)
     if bridle:
@@ -1435,7 +1449,7 @@ def _shorten(md, st, c, dt, inv_m, x_start, lam, work, active):
         tether.end_pull(st.node_pos, lam, s0, st.seg_rest[s0], dt, st.chain_pull[c])
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def _finish_chains(md, st, x_start, dt, hand_vel, flying):
     """Velocities from the projected positions (Goldenthal et al.); the hand's node moves with
     the hand."""
@@ -1452,7 +1466,7 @@ def _finish_chains(md, st, x_start, dt, hand_vel, flying):
                 st.node_vel[s0, a] = hand_vel[ki, a]
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def _seg_len(pos, a):
     return math.sqrt(
         (pos[a + 1, 0] - pos[a, 0]) ** 2
@@ -1461,7 +1475,7 @@ def _seg_len(pos, a):
     )
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def _ground_contact(md, st, flying):
     """Masses below the ground go back onto it; a kite whose CG comes within 0.3 m of the ground
     (its lowest point is within half its size) has touched down and is held there."""
@@ -1471,6 +1485,8 @@ def _ground_contact(md, st, flying):
             continue
         s0 = md.c_start[c]
         for n in range(s0 + (1 if md.c_end0[c] == END_HAND else 0), s0 + st.chain_count[c]):
+            if st.node_pos[n, 2] >= md.ground_top:
+                continue  # above the highest ground: no contact, no interpolation
             ground = _ground(md.ground_h, md.ground_meta, st.node_pos[n, 0], st.node_pos[n, 1])
             if st.node_pos[n, 2] < ground:
                 st.node_pos[n, 2] = ground
@@ -1492,7 +1508,7 @@ def _ground_contact(md, st, flying):
                 st.kite_omega[ki, a] *= 1.0 - f
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def _readouts(md, st, wf, t):
     """Airspeed, centreline angle of attack and lift (the aerodynamic force normal to the flow)
     at each kite's CG; the bowing spar's bending stress."""
@@ -1519,7 +1535,7 @@ def _readouts(md, st, wf, t):
             st.spar_broke_at[ki] = t + 0.0
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def _invariants(md, st, enforce):
     """Each kite's reach (bridle-to-hand distance over the line's rest length). With ``enforce``,
     a kite beyond (1 + stretch_bound) is moved back onto that sphere and its outward speed removed;
@@ -1552,7 +1568,7 @@ def _invariants(md, st, enforce):
         st.reach_max[ki] = max(st.reach_max[ki], r)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def _check_flying(md, st, flying, v_limit, t):
     """A kite whose state is non-finite, whose speed passes ``v_limit`` m/s or whose spin passes
     SPIN_LIMIT has tumbled: it is flagged with the time and frozen (its chains too), so the other
@@ -1576,16 +1592,18 @@ def _check_flying(md, st, flying, v_limit, t):
                 if not math.isfinite(st.kite_pos[ki, a]):
                     reason = _TUMBLE_NAN
         if reason == 0:
+            # A sum is non-finite exactly when one of its terms is: one test per chain.
+            acc = 0.0
             for c in range(md.c_start.shape[0]):
                 if md.c_kite[c] != ki:
                     continue
                 s0 = md.c_start[c]
                 for n in range(s0, s0 + st.chain_count[c]):
-                    for a in range(3):
-                        if not (
-                            math.isfinite(st.node_pos[n, a]) and math.isfinite(st.node_vel[n, a])
-                        ):
-                            reason = _TUMBLE_NAN
+                    acc += (st.node_pos[n, 0] + st.node_pos[n, 1] + st.node_pos[n, 2]) * 0.0
+                    acc += (st.node_vel[n, 0] + st.node_vel[n, 1] + st.node_vel[n, 2]) * 0.0
+            if not math.isfinite(acc):
+                reason = _TUMBLE_NAN
+
         if reason == 0 and v2 > v_limit * v_limit:
             reason = _TUMBLE_SPEED
         if reason == 0 and w2 > SPIN_LIMIT * SPIN_LIMIT:
@@ -1598,7 +1616,7 @@ def _check_flying(md, st, flying, v_limit, t):
             _freeze(md, st, ki)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def _freeze(md, st, ki):
     """Stop kite ``ki`` and its chains where they are (non-finite values become the last finite
     picture of the kite: its hand and a straight line)."""

@@ -29,7 +29,7 @@ DRAG_CROSS = 0  # a thin line: only the flow normal to it (cylinder)
 DRAG_FULL = 1  # a paper streamer: the whole relative flow on its planform area
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def node_forces(
     pos: np.ndarray,
     vel: np.ndarray,
@@ -77,7 +77,7 @@ def node_forces(
         out[n, 2] = k * uz - mass[n] * g
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def project_chain(
     pos: np.ndarray,
     inv_mass: np.ndarray,
@@ -92,6 +92,8 @@ def project_chain(
     prev: np.ndarray,
     work: np.ndarray,
     active: np.ndarray,
+    warm: np.ndarray,
+    warm_scale: float,
 ) -> int:
     """Fast projection of one chain onto its segment lengths (one-sided), in place.
 
@@ -110,6 +112,11 @@ def project_chain(
         ((1 + γ) A + α̃ I) δλ = C − α̃ λ + γ ∇C·(x − prev). prev: (M, 3) m, the positions at the
         start of the step (read only when damping > 0).
     work: (≥ 6, ≥ count − 1) scratch; active: (≥ count − 1,) bool scratch (no allocation here).
+    warm: (M,) the last step's multipliers over dt² (N, rows as ``rest``), read as the starting
+        guess and overwritten with this step's; warm_scale: dt² (s²) to turn them into
+        multipliers, 0 for a cold start. The iteration converges to the same solution from any
+        start; a warm one (the line's tension changes little from step to step) usually needs
+        none or one Gauss–Newton step instead of three to eight.
     Returns the number of iterations taken.
     """
     nseg = count - 1
@@ -117,6 +124,30 @@ def project_chain(
         lam[j] = 0.0
     if nseg <= 0:
         return 0
+    if warm_scale > 0.0:
+        # Apply the last step's multipliers first (along the current gradients).
+        for j in range(nseg):
+            lw = warm[start + j] * warm_scale
+            if lw <= 0.0:
+                continue
+            a = start + j
+            r = rest[a]
+            ex = pos[a + 1, 0] - pos[a, 0]
+            ey = pos[a + 1, 1] - pos[a, 1]
+            ez = pos[a + 1, 2] - pos[a, 2]
+            # Only where the segment is stretched or nearly so: a slack one starts cold.
+            if ex * ex + ey * ey + ez * ez < (0.99 * r) ** 2:
+                continue
+            lam[j] = lw
+            wa = inv_mass[a]
+            wb = inv_mass[a + 1]
+            k = 2.0 * lw / r
+            pos[a, 0] += wa * k * ex
+            pos[a, 1] += wa * k * ey
+            pos[a, 2] += wa * k * ez
+            pos[a + 1, 0] -= wb * k * ex
+            pos[a + 1, 1] -= wb * k * ey
+            pos[a + 1, 2] -= wb * k * ez
     diag = work[0]
     off = work[1]
     rhs = work[2]
@@ -198,10 +229,13 @@ def project_chain(
             pos[a + 1, 1] -= wb * gy[j] * dl
             pos[a + 1, 2] -= wb * gz[j] * dl
         it += 1
+    if warm_scale > 0.0:
+        for j in range(nseg):
+            warm[start + j] = lam[j] / warm_scale
     return it
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def project(
     pos: np.ndarray,
     inv_mass: np.ndarray,
@@ -240,7 +274,7 @@ def project(
     )
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def segment_tension(lam: float, rest: float, length: float, dt: float) -> float:
     """Tension (N) of a segment from its multiplier ``lam`` (kg m): λ |∇C| / dt², |∇C| = 2|e|/l."""
     return max(lam, 0.0) * 2.0 * length / rest / (dt * dt)
@@ -261,7 +295,7 @@ def catenary(span: float, sag: float, weight_per_length: float) -> tuple[float, 
     return h, h * math.cosh(half / a), 2.0 * a * math.sinh(half / a)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def integrate_free(pos, vel, force, mass, start_pos, inv_mass, dt, start=0, count=-1):
     """Move the masses of rows ``start`` .. ``start + count`` (all rows if count < 0) by one
     semi-implicit Euler step under ``force`` (M, 3) N, in place.
@@ -283,7 +317,7 @@ def integrate_free(pos, vel, force, mass, start_pos, inv_mass, dt, start=0, coun
             inv_mass[n] = 0.0
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def velocities_from_positions(pos, vel, start_pos, dt, start=0, count=-1):
     """v = (x_projected − x_start) / dt for rows ``start`` .. ``start + count`` (Goldenthal et
     al. 2007)."""
@@ -293,7 +327,7 @@ def velocities_from_positions(pos, vel, start_pos, dt, start=0, count=-1):
             vel[n, a] = (pos[n, a] - start_pos[n, a]) / dt
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def end_pull(pos, lam, start, rest, dt, out):
     """The pull (3,) N of a chain's first segment on its first node, from its multiplier: the
     tension along the segment, toward the second node."""

@@ -357,7 +357,7 @@ def make(
     if model in ("uniform", "log"):
         base: Wind = AnalyticWind(speed, direction_deg, model, z_ref, z0)
     elif model == "fluid":
-        from physics import fluid
+        from physics.wind import fluid
 
         base = fluid.make_wind(
             terrain,
@@ -371,7 +371,7 @@ def make(
     else:
         raise ValueError(f"unknown wind model {model!r}; choose uniform, log or fluid")
     if gust_intensity > 0:
-        from physics import gusts
+        from physics.wind import gusts
 
         return gusts.GustyWind(base, intensity=gust_intensity, seed=seed)
     return base

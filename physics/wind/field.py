@@ -292,6 +292,22 @@ def sample_into(
     out: np.ndarray,
 ):
     """Wind at ``points`` (N, 3) m, time ``t`` s, into ``out`` (N, 3) m/s (fields of WindField)."""
+    if (
+        profile != PROFILE_GRID
+        and not gust_meta[U_ON] > 0.0
+        and not (pulse[P_T0] <= t < pulse[P_T1])
+    ):
+        # A steady analytic wind (the common case, every kite step): the point loop without the
+        # per-point branches and calls, the same numbers.
+        s = base[B_SPEED]
+        dx, dy, dz = base[B_DX], base[B_DY], base[B_DZ]
+        log = profile == PROFILE_LOG
+        for n in range(points.shape[0]):
+            f = _log_factor(points[n, 2] - base[B_GROUND], base[B_ZREF], base[B_Z0]) if log else 1.0
+            out[n, 0] = s * f * dx
+            out[n, 1] = s * f * dy
+            out[n, 2] = s * f * dz
+        return
     tmp = np.zeros(3)
     for n in range(points.shape[0]):
         sample_point(
