@@ -334,7 +334,7 @@ def cmd_aero(args: argparse.Namespace) -> int:
 
 def cmd_wind(args: argparse.Namespace) -> int:
     try:
-        from physics import fluid
+        from physics.wind import fluid
     except ImportError as e:
         return _fail(f"the fluid wind is unavailable: {e}")
     summary = fluid.steady_summary(args.terrain, args.grid, args.wind, args.line_length)
@@ -347,10 +347,7 @@ def cmd_wind(args: argparse.Namespace) -> int:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
-    root = Path(__file__).resolve().parent.parent
-    if str(root) not in sys.path:
-        sys.path.insert(0, str(root))
-    from bench import run_all
+    from bench import run_all  # a package of the distribution (pyproject's packages include)
 
     results = run_all(quick=args.quick)
     results["cores"] = os.cpu_count()
