@@ -284,7 +284,8 @@ def cmd_fly(args: argparse.Namespace) -> int:
     summary["kite"] = kite.name
     summary["wind_m_s"] = args.wind
     summary["wind_model"] = args.wind_model
-    summary["steps_per_second"] = plan.seconds / plan.dt / wall if wall > 0 else math.inf
+    dt = flight.step_for(params, plan)
+    summary["steps_per_second"] = plan.seconds / dt / wall if wall > 0 else math.inf
     if args.out:
         try:
             np.savetxt(

@@ -154,7 +154,7 @@ class ControlPanel:
         self.handles: dict[str, Any] = {}
         h = self.handles
 
-        with gui.add_folder("Kite"):
+        with gui.add_folder("Kite 0"):
             h["kite"] = gui.add_dropdown(
                 "Kite type", shapes.preset_names(), initial_value=_preset_or_first(s.kite)
             )
@@ -210,7 +210,7 @@ class ControlPanel:
             h["show_forces"] = gui.add_checkbox("Force vectors", False)
             h["show_wind"] = gui.add_checkbox("Wind arrows", False)
             h["show_strips"] = gui.add_checkbox("Pitch / roll strips", False)
-        with gui.add_folder("Read-out"):
+        with gui.add_folder("Read-out (kite 0)"):
             self.readout = gui.add_markdown("")
         with gui.add_folder("Plots (last 30 s)"):
             x = np.zeros(2)
@@ -239,10 +239,12 @@ class ControlPanel:
         h["kite"].on_update(self._guarded(lambda e: world.configure(kite=h["kite"].value)))
         h["painting"].on_update(self._guarded(lambda e: self._pick_painting(e)))
         h["upload"].on_upload(self._guarded(lambda e: self._upload(e)))
-        h["tug"].on_click(self._guarded(lambda e: world.tug()))
+        h["tug"].on_click(self._steer(lambda i, by: world.tug(i, by=by)))
         reel.on_click(
-            self._guarded(
-                lambda e: world.reel(-REEL_STEP if reel.value.startswith("Reel in") else REEL_STEP)
+            self._steer(
+                lambda i, by: world.reel(
+                    -REEL_STEP if reel.value.startswith("Reel in") else REEL_STEP, i, by=by
+                )
             )
         )
         h["pause"].on_update(self._guarded(lambda e: world.pause(h["pause"].value)))
@@ -252,25 +254,19 @@ class ControlPanel:
             h[key].on_update(self._overlay(key))
 
         # Hotkeys (the command palette): the same actions as the buttons.
+        # Tug and reel act on the kite of the browser that asks (its own kite).
         for label, hot, fn in (
-            ("Quick tug", "T", world.tug),
-            ("Reel in 5 m", "I", lambda: world.reel(-REEL_STEP)),
-            ("Let out 5 m", "O", lambda: world.reel(REEL_STEP)),
-            ("Reset the kite", "R", world.reset),
+            ("Quick tug", "T", lambda i, by: world.tug(i, by=by)),
+            ("Reel in 5 m", "I", lambda i, by: world.reel(-REEL_STEP, i, by=by)),
+            ("Let out 5 m", "O", lambda i, by: world.reel(REEL_STEP, i, by=by)),
         ):
             cmd = gui.add_command(label, hotkey=hot)  # type: ignore[arg-type]
-            cmd.on_trigger(self._guarded(lambda e, fn=fn: fn()))
+            cmd.on_trigger(self._steer(fn))
+        cmd = gui.add_command("Reset the kites", hotkey="R")  # type: ignore[arg-type]
+        cmd.on_trigger(self._guarded(lambda e: world.reset()))
 
-        @scene.hand.on_drag
-        def _(event: Any) -> None:
-            if not classroom.may_control(event.client_id):
-                if event.phase == "start":
-                    notify(event.client, "Spectating", "Only the flyer can move the hand.")
-                return
-            try:
-                world.set_hand(np.asarray(event.end_position, dtype=float))
-            except ValueError as e:
-                notify(event.client, "Hand", str(e), error=True)
+        scene.on_hand_drag = self._hand_drag
+        self._last_controller: int | None = None
 
         self.initial_camera()
         classroom.listeners.append(self._refresh_roles)
@@ -300,6 +296,34 @@ class ControlPanel:
                 self.sync_from_world()
 
         return cb
+
+    def _steer(self, fn: Callable[[int, int | None], Any]) -> Callable[[Any], None]:
+        """Run ``fn(kite_index, by)`` on the asking browser's own kite (the server: kite 0)."""
+
+        def cb(event: Any) -> None:
+            cid = event.client_id
+            index = 0 if cid is None else self.world.own_kite(cid)
+            if index is None:
+                notify(event.client, "No kite", "You fly no kite: take or add one under Kites.")
+                return
+            try:
+                fn(index, cid)
+            except Exception as e:  # a refused or bad input must never crash a callback
+                notify(event.client, "Not applied", str(e), error=True)
+
+        return cb
+
+    def _hand_drag(self, index: int, event: Any) -> None:
+        """A drag of kite ``index``'s hand marker: only its owner moves it (checked here and again
+        by World.set_hand)."""
+        cid = event.client_id
+        try:
+            self.world.set_hand(np.asarray(event.end_position, dtype=float), index, by=cid)
+        except PermissionError as e:
+            if event.phase == "start":
+                notify(event.client, "Not your kite", str(e))
+        except ValueError as e:
+            notify(event.client, "Hand", str(e), error=True)
 
     def _setting(self, key: str) -> Callable[[Any], None]:
         return self._guarded(lambda e: self.world.configure(**{key: self.handles[key].value}))
@@ -383,15 +407,153 @@ class ControlPanel:
                     error=True,
                 )
 
+        self._kites_folder(client, view)
         self.classroom.join(cid)
+
+    def _kites_folder(self, client: Any, view: dict[str, Any]) -> None:
+        """This browser's "Kites" folder: the kites in the sky with their flyers, take / remove /
+        assign one, launch a new one, and the read-out of its own (or the selected) kite."""
+        cid = client.client_id
+        g = client.gui
+        with g.add_folder("Kites"):
+            view["own"] = g.add_markdown("")
+            view["kites"] = g.add_dropdown("Kite", self._kite_options())
+            take = g.add_button("Take this kite")
+            remove = g.add_button("Remove this kite", color="red")
+            view["assign_to"] = g.add_dropdown("Give it to", ("nobody",))
+            assign = g.add_button("Give (host)")
+            preset = g.add_dropdown("New kite", shapes.preset_names())
+            length = g.add_slider("New line (m)", *LINE_LENGTH_RANGE, 1.0, 30.0)
+            add = g.add_button("Launch a new kite")
+            view["kite_readout"] = g.add_markdown("")
+        view["kite_options"] = view["kites"].options
+
+        def selected() -> int | None:
+            v = view["kites"].value
+            try:
+                return int(str(v).split()[1])
+            except (IndexError, ValueError):
+                return None
+
+        def report(title: str, fn: Callable[[], Any]) -> None:
+            try:
+                notify(client, title, str(fn()))
+            except (PermissionError, ValueError, TimeoutError) as e:
+                notify(client, title, str(e), error=True)
+            self.refresh_kite_lists()
+
+        take.on_click(lambda _: report("Kites", lambda: self.take(cid, selected())))
+        remove.on_click(lambda _: report("Kites", lambda: self.remove(cid, selected())))
+        add.on_click(
+            lambda _: report(
+                "Kites",
+                lambda: f"kite {self.add(cid, preset.value, float(length.value))} is up",
+            )
+        )
+
+        def give() -> str:
+            to = str(view["assign_to"].value)
+            return self.assign(cid, selected(), None if to == "nobody" else int(to.split()[-1]))
+
+        assign.on_click(lambda _: report("Kites", give))
+
+    # -- kite actions (the policy, callable without a browser)
+
+    def take(self, cid: int, index: int | None) -> str:
+        """Browser ``cid`` takes kite ``index`` if nobody flies it (the host may take any)."""
+        if index is None:
+            raise ValueError("pick a kite first")
+        if self.classroom.may_control(cid):
+            self.world.set_owner(index, cid)
+        else:
+            self.world.take_kite(index, cid)
+        return f"You fly kite {index}. Drag its hand marker; T tugs, I / O reel."
+
+    def remove(self, cid: int | None, index: int | None) -> str:
+        """The host removes any kite, a browser its own (never the last one)."""
+        if index is None:
+            raise ValueError("pick a kite first")
+        if not self.classroom.may_control(cid) and self.world.owner(index) != cid:
+            raise PermissionError(f"kite {index} is not yours to remove")
+        self.world.remove_kite(index)
+        return f"kite {index} is down"
+
+    def add(self, cid: int | None, preset: str, line_length: float) -> int:
+        """Launch a kite: the host launches a free one; another browser one it then flies (if it
+        flies none yet)."""
+        host = self.classroom.may_control(cid)
+        if not host and cid is not None and self.world.own_kite(cid) is not None:
+            raise PermissionError("you already fly a kite: remove it or let it go first")
+        owner = None if host else cid
+        return self.world.add_kite(preset, line_length=line_length, owner=owner)
+
+    def assign(self, cid: int | None, index: int | None, to: int | None) -> str:
+        """The host gives kite ``index`` to browser ``to`` (None frees it)."""
+        if index is None:
+            raise ValueError("pick a kite first")
+        if not self.classroom.may_control(cid):
+            raise PermissionError("only the host gives kites to browsers")
+        if to is not None and to not in self.classroom.clients():
+            raise ValueError(f"browser {to} is not connected")
+        self.world.set_owner(index, to)
+        return f"kite {index} goes to {'nobody' if to is None else f'browser {to}'}"
+
+    def _kite_options(self) -> tuple[str, ...]:
+        out = []
+        for k in self.world.snapshot().kites:
+            who = "free" if k.owner is None else f"browser {k.owner}"
+            out.append(f"kite {k.index} · {k.kite.name} · {who}")
+        return tuple(out)
+
+    def refresh_kite_lists(self) -> None:
+        """Every browser's kite list, "give to" list and own-kite line (on change only)."""
+        opts = self._kite_options()
+        browsers = ("nobody", *(f"browser {c}" for c in self.classroom.clients()))
+        for cid, view in list(self._views.items()):
+            try:
+                if view.get("kite_options") != opts:
+                    keep = view["kites"].value
+                    view["kites"].options = opts
+                    index = self.world.own_kite(cid)
+                    mine = next((o for o in opts if o.startswith(f"kite {index} ")), None)
+                    pick = keep if keep in opts else (mine or opts[0])
+                    view["kites"].value = pick
+                    view["kite_options"] = opts
+                if tuple(view["assign_to"].options) != browsers:
+                    view["assign_to"].options = browsers
+                index = self.world.own_kite(cid)
+                own = (
+                    f"**You fly kite {index}.**"
+                    if index is not None
+                    else "You fly no kite: take a free one or launch one."
+                )
+                if view.get("own_text") != own:
+                    view["own"].content = own
+                    view["own_text"] = own
+            except Exception:  # the browser may have just gone
+                pass
 
     def _disconnect(self, client: Any) -> None:
         self._views.pop(client.client_id, None)
+        self.world.release(client.client_id)
         self.classroom.leave(client.client_id)
 
     def _refresh_roles(self) -> None:
         ctrl = self.classroom.controller
         others = self.classroom.clients()
+        # Kite 0 is the controller's, as in the single-kite classroom, unless someone else was
+        # given it or the controller flies another kite.
+        try:
+            if (
+                ctrl is not None
+                and self.world.own_kite(ctrl) is None
+                and self.world.owner(0) in (None, self._last_controller)
+            ):
+                self.world.set_owner(0, ctrl)
+        except Exception:
+            pass
+        self._last_controller = ctrl
+        self.refresh_kite_lists()
         for cid, view in list(self._views.items()):
             try:
                 if cid == ctrl:
@@ -473,6 +635,21 @@ class ControlPanel:
             f"| physics | {snap.steps_per_s:.0f} steps/s, {status} |\n"
             f"| frames | {self.frame_rate:.0f} fps |"
         )
+        self.refresh_kite_lists()
+        for cid, view in list(self._views.items()):
+            index = self.world.own_kite(cid)
+            if index is None:
+                v = str(view["kites"].value).split()
+                index = int(v[1]) if len(v) > 1 and v[1].isdigit() else 0
+            if index >= len(snap.kites):
+                continue
+            text = kite_readout(snap.kites[index])
+            if view.get("readout_text") != text:
+                try:
+                    view["kite_readout"].content = text
+                    view["readout_text"] = text
+                except Exception:
+                    pass
 
     frame_rate: float = 0.0
 
@@ -488,6 +665,23 @@ class ControlPanel:
     def follow_cameras(self) -> None:
         for cid in list(self._views):
             self.place_camera(cid)
+
+
+def kite_readout(k: Any) -> str:
+    """Markdown read-out of one kite (an app.world.KiteView)."""
+    fb = float(np.linalg.norm(k.feedback))
+    who = "nobody" if k.owner is None else f"browser {k.owner}"
+    return (
+        f"**kite {k.index}** ({k.kite.name}), flown by {who} ({k.source})\n\n"
+        f"| | |\n|---|---|\n"
+        f"| altitude | {k.pos[2]:.1f} m |\n"
+        f"| elevation | {k.elevation_deg:.0f}° |\n"
+        f"| line tension | {k.tension:.1f} N |\n"
+        f"| hand feels | {fb:.1f} N |\n"
+        f"| airspeed | {k.airspeed:.1f} m/s |\n"
+        f"| line out | {k.line_length:.1f} m |\n"
+        f"| state | {k.outcome} |"
+    )
 
 
 def _preset_or_first(name: str) -> str:

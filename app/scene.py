@@ -16,15 +16,16 @@ z = d(0)·z₁(x) = d(x·ratio) exactly. The GLB holds the unit shape once; ever
 kite frame's pose and the sail node's scale (a few hundred bytes), and the painting is re-sent
 only when the player picks another one. The bow is therefore continuous, not quantised.
 
-Scene tree (names):
+Scene tree (names; kite slot id 0 keeps the plain names, a further kite n adds ``_n``):
   /ground             terrain mesh (or a flat plane)      /grid   5 m grid on flat ground
-  /kite               frame: pose = CG position, body→world quaternion, streamed every frame
-  /kite/sail          textured GLB of the unit bow, scale (ratio, 1, max(d0, ε)) streamed
-                      (the spars are painted into its texture, so they bow with it)
-  /kite/strips_*      pitch and roll strips (overlay; given the sail's scale while shown)
-  /string, /tails     line segments from the chain nodes
-  /hand               the draggable hand marker
-  /overlay/forces     lift, drag, gravity and string-tension arrows at the CG (overlay)
+  /kite[_n]           frame: pose = CG position, body→world quaternion, streamed every frame
+  /kite[_n]/sail      textured GLB of the unit bow (each kite its own painting), scale
+                      (ratio, 1, max(d0, ε)) streamed (the spars are painted into its texture)
+  /kite[_n]/strips_*  pitch and roll strips (overlay; given the sail's scale while shown)
+  /string[_n], /tails[_n]   line segments from that kite's chain nodes (physics.sim.chains)
+  /hand[_n]           the kite's hand marker (draggable; the server refuses a non-owner's drag),
+                      /hand[_n]/label "kite i · browser c"
+  /overlay/forces[_n] lift, drag, gravity and string-tension arrows at the CG (overlay)
   /overlay/wind       wind arrows on the vertical slice through the launch point (overlay)
 """
 
@@ -38,9 +39,9 @@ import numpy as np
 import trimesh
 from PIL import Image, ImageDraw
 
-from app.world import Snapshot
+from app.world import KiteView, Snapshot
 from physics import kite as kite_mod
-from physics import shapes, tether
+from physics import shapes
 
 GRID = 12
 """Quads per side of the sail grid (13 × 13 vertices)."""
@@ -251,33 +252,75 @@ def strip_outlines(kite: shapes.KiteParams) -> tuple[np.ndarray, np.ndarray]:
 # ----------------------------------------------------------------------------- chains
 
 
-def chain_segments(snap: Snapshot, kind: int, max_segments: int | None = None) -> np.ndarray:
-    """Line segments (N, 2, 3) float32 m of every chain of ``kind``, each resampled to at most
+def segments(nodes: np.ndarray, max_segments: int | None = None) -> np.ndarray:
+    """Line segments (N, 2, 3) float32 m along the chain ``nodes`` (n, 3) m, resampled to at most
     ``max_segments`` segments (by picking nodes, so the ends stay exact)."""
-    out = []
-    for k, s0, cnt in snap.chains:
-        if k != kind:
-            continue
-        nodes = snap.node_pos[s0 : s0 + cnt]
-        if max_segments is not None and cnt - 1 > max_segments:
-            idx = np.unique(np.rint(np.linspace(0, cnt - 1, max_segments + 1)).astype(int))
-            nodes = nodes[idx]
-        out.append(np.stack([nodes[:-1], nodes[1:]], axis=1))
-    if not out:
-        return np.zeros((1, 2, 3), np.float32)
-    return np.concatenate(out).astype(np.float32)
+    cnt = len(nodes)
+    if cnt < 2:
+        return np.zeros((0, 2, 3), np.float32)
+    if max_segments is not None and cnt - 1 > max_segments:
+        idx = np.unique(np.rint(np.linspace(0, cnt - 1, max_segments + 1)).astype(int))
+        nodes = nodes[idx]
+    return np.stack([nodes[:-1], nodes[1:]], axis=1).astype(np.float32)
 
 
-def force_arrows(snap: Snapshot) -> np.ndarray:
-    """Arrows (4, 2, 3) m at the CG: lift, drag, gravity, string tension, FORCE_SCALE m/N."""
-    g = snap.params.gravity * snap.kite.mass
-    drag = snap.aero_force - snap.lift
-    vecs = [snap.lift, drag, np.array([0.0, 0.0, -g]), snap.string_pull]
-    p = snap.kite_pos
+def chain_segments(snap: Snapshot, kind: int, max_segments: int | None = None) -> np.ndarray:
+    """Line segments (N, 2, 3) float32 m of every chain of ``kind`` (physics.tether.KIND_*) of
+    every kite in ``snap``, each resampled as in :func:`segments`."""
+    out = [
+        segments(snap.node_pos[c.start : c.start + c.count], max_segments)
+        for c in snap.chains
+        if c.kind == kind
+    ]
+    out = [o for o in out if len(o)]
+    return np.concatenate(out) if out else np.zeros((1, 2, 3), np.float32)
+
+
+def tail_segments(view: KiteView) -> np.ndarray:
+    """Every tail node of one kite as line segments (N, 2, 3) float32 m (one dummy if none)."""
+    out = [segments(t) for t in view.tails]
+    out = [o for o in out if len(o)]
+    return np.concatenate(out) if out else np.zeros((1, 2, 3), np.float32)
+
+
+def force_arrows(view: KiteView | Snapshot, gravity: float = 9.81) -> np.ndarray:
+    """Arrows (4, 2, 3) m at the CG of one kite: lift, drag, gravity, string tension, FORCE_SCALE
+    m/N (a KiteView, or a Snapshot for its kite 0)."""
+    if isinstance(view, Snapshot):
+        gravity = view.params.gravity
+        view = view.kites[0]
+    g = gravity * view.kite.mass
+    drag = view.aero_force - view.lift
+    vecs = [view.lift, drag, np.array([0.0, 0.0, -g]), view.string_pull]
+    p = view.pos
     return np.array([[p, p + FORCE_SCALE * v] for v in vecs], dtype=np.float32)
 
 
 FORCE_COLOURS = np.array([[40, 120, 230], [230, 140, 30], [90, 90, 90], [200, 30, 160]], np.uint8)
+
+#: Hand-marker colours by kite slot id (kite 0 orange as before; the rest told apart by colour).
+HAND_COLOURS = (
+    (255, 150, 0),
+    (30, 120, 255),
+    (220, 40, 160),
+    (40, 170, 70),
+    (140, 70, 220),
+    (0, 170, 190),
+    (200, 60, 30),
+    (120, 120, 120),
+)
+
+
+def node_names(kite_id: int) -> dict[str, str]:
+    """Scene node names of the kite with slot id ``kite_id`` (id 0 keeps the single-kite names)."""
+    sfx = "" if kite_id == 0 else f"_{kite_id}"
+    return {
+        "frame": f"/kite{sfx}",
+        "string": f"/string{sfx}",
+        "tails": f"/tails{sfx}",
+        "hand": f"/hand{sfx}",
+        "forces": f"/overlay/forces{sfx}",
+    }
 
 
 def _sky(height: int = 256) -> np.ndarray:
@@ -290,13 +333,143 @@ def _sky(height: int = 256) -> np.ndarray:
 # ----------------------------------------------------------------------------- the adapter
 
 
-class KiteScene:
-    """Owns the scene nodes of one shared world on a viser server (broadcast to every client).
+class KiteNodes:
+    """The scene nodes of one kite (slot id ``kite_id``): its frame, sail GLB, strips, string,
+    tails, hand marker (with a label) and force arrows. Made and driven by :class:`KiteScene`."""
 
-    server: a viser.ViserServer. snap: the first snapshot (kite, chains). design: painting name.
+    def __init__(
+        self, owner: KiteScene, view: KiteView, rgb: np.ndarray, design: str, gravity: float
+    ) -> None:
+        sc = owner.server.scene
+        self.scene = owner
+        self.id = view.id
+        self.names = node_names(view.id)
+        self.kite = view.kite
+        self.design = design
+        self._rgb = rgb
+        self.gravity = gravity
+        self._last_scale: tuple[float, float, float] | None = None  # last bow scale sent
+        self._label_text = ""
+        self.glb_bytes = 0
+        self.frame = sc.add_frame(self.names["frame"], show_axes=False)
+        self.sail: Any = None
+        self.strips: list[Any] = []
+        self._build_sail()
+        self.string = sc.add_line_segments(
+            self.names["string"],
+            segments(view.string, STRING_RENDER_SEGMENTS),
+            (250, 250, 250),
+            thickness=2.0,
+            thickness_units="screen",
+        )
+        self.tails = sc.add_line_segments(
+            self.names["tails"],
+            tail_segments(view),
+            (40, 80, 170),
+            thickness=4.0,
+            thickness_units="screen",
+        )
+        colour = HAND_COLOURS[view.id % len(HAND_COLOURS)]
+        self.hand = sc.add_icosphere(
+            self.names["hand"], radius=0.25, color=colour, position=tuple(view.hand)
+        )
+        self.label = sc.add_label(
+            f"{self.names['hand']}/label", "", position=(0.0, 0.0, 0.6), anchor="bottom-center"
+        )
+        self.hand.on_drag(lambda event: owner._dragged(self.id, event))
+        self.forces = sc.add_arrows(
+            self.names["forces"],
+            force_arrows(view, gravity),
+            FORCE_COLOURS,
+            shaft_radius=0.02,
+            head_radius=0.06,
+            head_length=0.15,
+            visible=owner.show_forces,
+        )
+        self.update(view)
+
+    def _build_sail(self) -> None:
+        sc = self.scene.server.scene
+        rgba = paint_spars(compose(self._rgb, self.kite), self.kite)
+        glb = sail_glb(self.kite, rgba)
+        self.glb_bytes = len(glb)
+        self.sail = sc.add_glb(f"{self.names['frame']}/sail", glb, scale=(1.0, 1.0, MIN_BOW_SCALE))
+        self._last_scale = None  # a new sail starts unbowed: send the next bow
+        pitch, roll = strip_outlines(self.kite)
+        # Scene children do not inherit the sail node's scale: the strips get it themselves.
+        self.strips = [
+            sc.add_line_segments(
+                f"{self.names['frame']}/strips_{name}",
+                segs,
+                colour,
+                thickness=2.0,
+                thickness_units="screen",
+                visible=self.scene.show_strips,
+            )
+            for name, segs, colour in (
+                ("pitch", pitch, (0, 90, 255)),
+                ("roll", roll, (0, 180, 90)),
+            )
+        ]
+
+    def set_painting(self, rgb: np.ndarray, name: str) -> None:
+        self._rgb = rgb
+        self.design = name
+        self._build_sail()
+
+    def update(self, view: KiteView) -> None:
+        """Stream one frame of this kite: pose and bow, string, tails, hand (label on change)."""
+        if view.kite is not self.kite:
+            self.kite = view.kite
+            self._build_sail()
+        sx, sz = bow_scale(self.kite, view.tension)
+        self.frame.position = tuple(float(v) for v in view.pos)
+        self.frame.wxyz = tuple(float(v) for v in view.quat)
+        scale = (sx, 1.0, max(sz, MIN_BOW_SCALE))
+        # The bow moves slowly; re-send it only when it changed visibly (0.5 mm of bow or 0.1 % of
+        # span), which saves one message per frame per browser most of the time.
+        last = self._last_scale
+        if last is None or abs(scale[0] - last[0]) > 1e-3 or abs(scale[2] - last[2]) > 5e-4:
+            self.sail.scale = scale
+            self._last_scale = scale
+        if self.scene.show_strips:
+            for h in self.strips:
+                h.scale = scale
+        self.string.points = segments(view.string, STRING_RENDER_SEGMENTS)
+        if view.tails:
+            self.tails.points = tail_segments(view)
+        self.tails.visible = bool(view.tails)
+        self.hand.position = tuple(float(v) for v in view.hand)
+        who = "free" if view.owner is None else f"browser {view.owner}"
+        text = f"kite {view.index} · {who}"
+        if view.status != 0:
+            text += " · tumbled"
+        if text != self._label_text:
+            self.label.text = text
+            self._label_text = text
+        if self.scene.show_forces:
+            self.forces.points = force_arrows(view, self.gravity)
+
+    def remove(self) -> None:
+        for h in (self.frame, self.string, self.tails, self.hand, self.forces):
+            try:
+                h.remove()
+            except Exception:
+                pass
+
+
+class KiteScene:
+    """Owns the scene nodes of one shared world on a viser server (broadcast to every client):
+    the sky, the ground, and one :class:`KiteNodes` per kite in the snapshot.
+
+    server: a viser.ViserServer. snap: the first snapshot. design: kite 0's painting name (the
+    other kites take their KiteSettings.design, or the next shipped design by slot id).
     Call :meth:`update` from one publishing thread at the frame rate; :meth:`set_painting`,
-    :meth:`set_kite`, :meth:`set_terrain` and the overlay toggles from any thread (they take
-    the scene lock).
+    :meth:`set_terrain` and the overlay toggles from any thread (they take the scene lock).
+
+    on_hand_drag: set to ``fn(kite_index, event)`` to receive drags of any kite's hand marker
+    (every marker is draggable in every browser: viser 1.1.1 has no per-client drag on a shared
+    node, so the receiver must refuse drags of kites the browser does not own).
     """
 
     def __init__(self, server: Any, snap: Snapshot, design: str | None = None) -> None:
@@ -304,14 +477,14 @@ class KiteScene:
 
         self.server = server
         self._lock = threading.RLock()
-        self.kite = snap.kite
         self.design = design or design_names()[0]
-        self._last_scale: tuple[float, float, float] | None = None  # last bow scale sent
-        self._rgb = load_painting(self.design)
-        self.glb_bytes = 0
+        self._paintings: dict[str, np.ndarray] = {}
+        self._own_painting: dict[int, tuple[np.ndarray, str]] = {}  # slot id -> uploaded/picked
         self.show_forces = False
         self.show_wind = False
         self.show_strips = False
+        self.on_hand_drag: Any = None
+        self._index: dict[int, int] = {}  # slot id -> index in the last snapshot
         sc = server.scene
         sc.set_up_direction("+z")
         sc.set_background_image(_sky(), format="png")
@@ -327,79 +500,56 @@ class KiteScene:
         self.ground: Any = None
         self.grid: Any = None
         self.set_terrain("flat", None)
-        self.frame = sc.add_frame("/kite", show_axes=False)
-        self.sail: Any = None
-        self.strips: list[Any] = []
-        self._build_sail()
-        self.string = sc.add_line_segments(
-            "/string",
-            chain_segments(snap, tether.KIND_STRING, STRING_RENDER_SEGMENTS),
-            (250, 250, 250),
-            thickness=2.0,
-            thickness_units="screen",
-        )
-        self.tails = sc.add_line_segments(
-            "/tails",
-            chain_segments(snap, tether.KIND_TAIL),
-            (40, 80, 170),
-            thickness=4.0,
-            thickness_units="screen",
-        )
-        self.hand = sc.add_icosphere(
-            "/hand", radius=0.25, color=(255, 150, 0), position=tuple(snap.hand)
-        )
-        self.forces = sc.add_arrows(
-            "/overlay/forces",
-            force_arrows(snap),
-            FORCE_COLOURS,
-            shaft_radius=0.02,
-            head_radius=0.06,
-            head_length=0.15,
-            visible=False,
-        )
+        self.kites: dict[int, KiteNodes] = {}
         self.wind_arrows: Any = None
         self._wind_t = -1.0
         self.update(snap)
 
-    # -------------------------------------------------------------- static parts
+    # -------------------------------------------------------------- kites
 
-    def _build_sail(self) -> None:
-        sc = self.server.scene
-        rgba = paint_spars(compose(self._rgb, self.kite), self.kite)
-        glb = sail_glb(self.kite, rgba)
-        self.glb_bytes = len(glb)
-        self.sail = sc.add_glb("/kite/sail", glb, scale=(1.0, 1.0, MIN_BOW_SCALE))
-        self._last_scale = None  # a new sail starts unbowed: send the next bow
-        pitch, roll = strip_outlines(self.kite)
-        # Scene children do not inherit the sail node's scale: the strips get it themselves.
-        self.strips = [
-            sc.add_line_segments(
-                f"/kite/strips_{name}",
-                segments,
-                colour,
-                thickness=2.0,
-                thickness_units="screen",
-                visible=self.show_strips,
-            )
-            for name, segments, colour in (
-                ("pitch", pitch, (0, 90, 255)),
-                ("roll", roll, (0, 180, 90)),
-            )
-        ]
-
-    def set_painting(self, rgb: np.ndarray, name: str) -> None:
-        """A new painting (H, W, 3) uint8: re-sends the GLB once."""
+    @property
+    def kite(self) -> shapes.KiteParams:
+        """The first kite's params (the single-kite API)."""
         with self._lock:
-            self._rgb = np.ascontiguousarray(rgb, dtype=np.uint8)
-            self.design = name
-            self._build_sail()
+            return next(iter(self.kites.values())).kite
 
-    def set_kite(self, kite: shapes.KiteParams) -> None:
+    @property
+    def glb_bytes(self) -> int:
+        """Bytes of the first kite's sail GLB."""
         with self._lock:
-            if kite is self.kite:
-                return
-            self.kite = kite
-            self._build_sail()
+            return next(iter(self.kites.values())).glb_bytes
+
+    def _painting_for(self, view: KiteView) -> tuple[np.ndarray, str]:
+        if view.id in self._own_painting:
+            return self._own_painting[view.id]
+        names = design_names()
+        if view.settings.design in names:
+            name = view.settings.design
+        elif view.id == 0 or not names:
+            name = self.design
+        else:  # each further kite wears the next design, so kites are told apart
+            name = names[(names.index(self.design) + view.id) % len(names)]
+        if name not in self._paintings:
+            self._paintings[name] = load_painting(name)
+        return self._paintings[name], name
+
+    def set_painting(self, rgb: np.ndarray, name: str, kite_index: int = 0) -> None:
+        """A new painting (H, W, 3) uint8 for kite ``kite_index``: re-sends its GLB once."""
+        with self._lock:
+            rgb = np.ascontiguousarray(rgb, dtype=np.uint8)
+            kid = next((i for i, k in self._index.items() if k == kite_index), None)
+            if kid is None:
+                raise ValueError(f"there is no kite {kite_index} in the scene")
+            if kite_index == 0:
+                self.design = name
+            self._own_painting[kid] = (rgb, name)
+            self.kites[kid].set_painting(rgb, name)
+
+    def _dragged(self, kite_id: int, event: Any) -> None:
+        fn = self.on_hand_drag
+        index = self._index.get(kite_id)
+        if fn is not None and index is not None:
+            fn(index, event)
 
     def set_terrain(self, name: str, heightfield: Any, heading_deg: float = 0.0) -> None:
         """Draw ``heightfield`` (physics.terrain.Heightfield) or, if None, a flat field; the map's
@@ -443,11 +593,13 @@ class KiteScene:
         with self._lock:
             if forces is not None:
                 self.show_forces = forces
-                self.forces.visible = forces
+                for k in self.kites.values():
+                    k.forces.visible = forces
             if strips is not None:
                 self.show_strips = strips
-                for s in self.strips:
-                    s.visible = strips
+                for k in self.kites.values():
+                    for s in k.strips:
+                        s.visible = strips
             if wind is not None:
                 self.show_wind = wind
                 if self.wind_arrows is not None:
@@ -482,30 +634,22 @@ class KiteScene:
     # -------------------------------------------------------------- per frame
 
     def update(self, snap: Snapshot) -> None:
-        """Stream one frame: the kite's pose and bow, the string, the tails and the hand."""
+        """Stream one frame: every kite's pose and bow, string, tails and hand; nodes of a new
+        kite are made (its GLB sent once), those of a removed kite removed."""
         with self._lock:
-            if snap.kite is not self.kite:
-                self.set_kite(snap.kite)
-            sx, sz = bow_scale(self.kite, snap.tension)
-            self.frame.position = tuple(float(v) for v in snap.kite_pos)
-            self.frame.wxyz = tuple(float(v) for v in snap.kite_quat)
-            scale = (sx, 1.0, max(sz, MIN_BOW_SCALE))
-            # The bow moves slowly; re-send it only when it changed visibly (0.5 mm of bow or 0.1 %
-            # of span), which saves one message per frame per browser most of the time.
-            last = self._last_scale
-            if last is None or abs(scale[0] - last[0]) > 1e-3 or abs(scale[2] - last[2]) > 5e-4:
-                self.sail.scale = scale
-                self._last_scale = scale
-            if self.show_strips:
-                for h in self.strips:
-                    h.scale = scale
-            self.string.points = chain_segments(snap, tether.KIND_STRING, STRING_RENDER_SEGMENTS)
-            if self.kite.tails:
-                self.tails.points = chain_segments(snap, tether.KIND_TAIL)
-            self.tails.visible = bool(self.kite.tails)
-            self.hand.position = tuple(float(v) for v in snap.hand)
-            if self.show_forces:
-                self.forces.points = force_arrows(snap)
+            seen = set()
+            for view in snap.kites:
+                seen.add(view.id)
+                nodes = self.kites.get(view.id)
+                if nodes is None:
+                    rgb, name = self._painting_for(view)
+                    self.kites[view.id] = KiteNodes(self, view, rgb, name, snap.params.gravity)
+                else:
+                    nodes.update(view)
+            for kid in [k for k in self.kites if k not in seen]:
+                self.kites.pop(kid).remove()
+                self._own_painting.pop(kid, None)
+            self._index = {v.id: v.index for v in snap.kites}
 
 
 def _look_quat(direction: np.ndarray) -> tuple[float, float, float, float]:

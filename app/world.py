@@ -1,10 +1,12 @@
-"""The shared world: one simulated sky, stepped in its own thread at a fixed dt, paced to real time.
+"""The shared world: one simulated sky with any number of kites, stepped in its own thread at a
+fixed dt, paced to real time.
 
-Nothing here knows about viser. The GUI, the hand marker, a gamepad or a haptic device talk to the
+Nothing here knows about viser. The GUI, the hand markers, a script or a device daemon talk to the
 world only through :class:`World`'s methods, which *queue* a change; the physics thread applies
-queued changes at the next step boundary, so the physics never sees a half-made change and no
+queued changes at the next block boundary, so the physics never sees a half-made change and no
 callback ever runs inside a step. Readers take :meth:`World.snapshot`, an immutable copy of the
-state made after each block of steps.
+state made after each block of steps (``snapshot.kites`` has one :class:`KiteView` per kite; the
+snapshot's own kite fields are kite 0's, the single-kite API).
 
 Time: the physics advances in blocks of ``block_s`` simulated seconds (``block_s / dt`` steps per
 compiled call). The thread keeps ``simulated time = speed × wall time`` (speed 1 = real time, 0.1
@@ -12,7 +14,28 @@ compiled call). The thread keeps ``simulated time = speed × wall time`` (speed 
 rather than racing to catch up (a paused debugger or a swamped machine must not make the kite
 fast-forward).
 
-Inputs are abstract: a hand position (3,) m, world frame, and a reel rate m/s, from any source.
+Kites: each kite is a slot with its own :class:`KiteSettings` (preset, tails, line length, βF,
+painting), launch point (flyers stand ``LAUNCH_SPACING`` apart across the wind), owner (a browser's
+client id or None) and input source. Adding, removing or relaunching one kite rebuilds the
+physics parameters and carries every other kite's rows (rigid state, string and tail nodes, line
+length, outcomes) over unchanged, so the others fly on without a jump.
+
+Inputs: every kite is steered by one :class:`InputSource` (the browser's :class:`HandMarker` by
+default; :class:`ScriptedSource` for tests and examples; a device daemon later). A source gives a
+hand target (3,) m and optionally a reel rate m/s once per block, and receives its kite's
+per-step hand force at the physics rate (``physics.sim.Trace``). Only the kite's owner may move
+its marker, tug or reel it; a kite bound to another source ignores the marker.
+
+Outcomes: a kite that tumbles (``physics.sim.KITE_TUMBLED``: the physics freezes it, the others fly
+on) is announced once (``on_event("kite", "kite 2 tumbled: …")``) and relaunched
+``RELAUNCH_PAUSE`` simulated seconds later (or at once on Reset); a broken spar is announced once
+per launch.
+
+Failure: the physics thread never dies silently. Any exception in its loop is reported to every
+viewer (``on_event("reset", …)``) and the sky is rebuilt from the last settings that worked.
+Settings are validated in the caller's thread (a dt beyond ``physics.sim.dt_bound`` raises
+ValueError naming the bound) and applied to a copy first: a change the physics refuses is never
+committed.
 """
 
 from __future__ import annotations
@@ -24,27 +47,36 @@ import time
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-from physics import shapes, sim, wind
+from physics import shapes, sim, tether, wind
 
 # Limits every setter clamps to (SI units). A value outside is clamped, never refused, so a GUI
-# at its extremes always gives the physics something it accepts.
+# at its extremes always gives the physics something it accepts (dt is the exception: a dt the
+# physics cannot run is refused with the bound).
 WIND_SPEED_RANGE = (0.0, 15.0)  # m/s
 GUST_RANGE = (0.0, 1.0)  # σ/U
 BETA_F_RANGE = (0.0, 2.0)
 LINE_LENGTH_RANGE = (5.0, 200.0)  # m (physics.sim.LineParams limits)
 SPEED_RANGE = (0.05, 2.0)  # simulated seconds per wall second
+DT_MIN = 1e-4  # s; a smaller dt is clamped up (the physics could not keep real time)
 REEL_RATE_MAX = 5.0  # m/s, how fast the line follows a new target length
-HAND_REACH = 25.0  # m, the hand stays within this horizontal radius of the launch point
+HAND_REACH = 25.0  # m, the hand stays within this horizontal radius of its launch point
 HAND_Z_RANGE = (0.2, 4.0)  # m, a flyer's hand height above z = 0 (a stool to a raised arm)
 TUG_DISTANCE = 1.0  # m, how far a quick tug moves the hand upwind
 TUG_SECONDS = 0.4  # s, out and back
 HISTORY_SECONDS = 30.0  # s of plotted history
 HISTORY_EVERY = 0.1  # s between history samples
 RUNAWAY_DISTANCE = 1.0e4  # m: a kite further than this from its flyer counts as diverged
+MAX_KITES = 8  # kites in one sky (each costs physics time and a GLB per browser)
+LAUNCH_SPACING = 10.0  # m between flyers across the wind
+RELAUNCH_PAUSE = 3.0  # s simulated between a kite tumbling and its relaunch
+APPLY_TIMEOUT = 10.0  # s a caller waits for the physics thread to add or remove a kite
+
+#: Settings that belong to one kite (KiteSettings); the rest of Settings is sky-wide.
+KITE_FIELDS = ("kite", "tails", "line_length", "beta_f")
 
 
 def wind_models() -> list[str]:
@@ -80,12 +112,15 @@ def terrain_names() -> list[str]:
 class Settings:
     """Everything a player or teacher can change. Units SI except the ``*_deg`` angle.
 
-    kite: preset name or .toml path. tails: fly with the preset's tails. line_length: m (target;
-    the line reels toward it). wind_speed: m/s. wind_dir_deg: deg from +X toward +Y.
-    gust_intensity: σ/U (0 = steady). wind_model: ``uniform``, ``log`` or ``fluid``.
-    terrain: terrain name (shapes the fluid wind; drawn always). grid: fluid cells per axis.
-    beta_f: force-feedback gain βF. speed: simulated s per wall s. dt: physics step, s.
-    seed: gust seed.
+    Sky-wide: wind_speed: m/s. wind_dir_deg: deg from +X toward +Y. gust_intensity: σ/U (0 =
+    steady). wind_model: ``uniform``, ``log`` or ``fluid``. terrain: terrain name (shapes the
+    fluid wind; drawn always). grid: fluid cells per axis. speed: simulated s per wall s.
+    dt: physics step, s (within ``physics.sim.dt_bound`` of every kite). seed: gust seed.
+
+    Kite 0's (the single-kite API; every kite has its own :class:`KiteSettings`): kite: preset
+    name or .toml path. tails: fly with the preset's tails. line_length: m (target; the line reels
+    toward it). beta_f: force-feedback gain βF. ``World.settings`` reports kite 0's current values
+    here.
     """
 
     kite: str = "rectangular"
@@ -104,32 +139,51 @@ class Settings:
 
 
 @dataclass(frozen=True)
-class Snapshot:
-    """An immutable copy of what a renderer or read-out needs, taken after a block of steps.
+class KiteSettings:
+    """One kite's settings. kite: preset name or .toml path. tails: fly with the preset's tails.
+    line_length: m, the target the line reels toward. beta_f: force-feedback gain βF (0–2).
+    design: painting name for the scene ("" = the scene's default)."""
 
-    t: s simulated time. serial: increases by one per block. kite: the flown KiteParams.
-    params: the SimParams. kite_pos (3,) m; kite_quat (4,) (w, x, y, z) body→world; kite_vel
-    (3,) m/s; node_pos (M, 3) m all chain nodes; chains: list of (kind, start, count) rows of
-    node_pos (kind: physics.tether.KIND_STRING / KIND_TAIL). hand (3,) m; tension N; feedback
-    (3,) N = βF·F_spring; aero_force, lift (3,) N; string_pull (3,) N the string's pull on the kite;
-    alpha rad; airspeed m/s; bow m; area_ratio; line_length m (current rest length);
-    elevation_deg, azimuth_deg; wind_at_kite (3,) m/s. physics_rate: simulated s per wall s over
-    the last second; steps_per_s. paused; settings: the Settings in force; resets: count of
-    resets so far (divergence or requested).
+    kite: str = "rectangular"
+    tails: bool = True
+    line_length: float = 30.0
+    beta_f: float = 1.0
+    design: str = ""
+
+
+@dataclass(frozen=True)
+class KiteView:
+    """One kite in a :class:`Snapshot` (copies; units SI, world frame).
+
+    index: position in the sky's kite list now. id: stable slot id (scene node names). settings:
+    its KiteSettings. kite: the flown KiteParams. owner: client id of the browser that flies it,
+    or None. source: name of the input source steering it. launch (3,) m: the flyer's launch
+    point (hand home). pos (3,) m CG; quat (4,) (w, x, y, z) body→world; vel (3,) m/s. hand (3,)
+    m. string (n, 3) m its line's nodes, hand first; tails: (m, 3) m node arrays, one per tail.
+    tension N; feedback (3,) N = βF·F_spring; hand_force (3,) N the string's pull on the hand;
+    aero_force, lift, string_pull (3,) N; alpha rad; airspeed m/s; bow m; area_ratio S/S₀;
+    line_length m (current rest length); elevation_deg, azimuth_deg; wind_at_kite (3,) m/s.
+    status: physics.sim.KITE_FLYING / KITE_TUMBLED; outcome: physics.sim.SimState.outcome in words;
+    spar_broken; spar_stress Pa; crashed; reach_max (bridle distance / rest length, max so far);
+    reach_clamps (steps the reach invariant had to be enforced).
     """
 
-    t: float
-    serial: int
+    index: int
+    id: int
+    settings: KiteSettings
     kite: shapes.KiteParams
-    params: sim.SimParams
-    kite_pos: np.ndarray
-    kite_quat: np.ndarray
-    kite_vel: np.ndarray
-    node_pos: np.ndarray
-    chains: tuple[tuple[int, int, int], ...]
+    owner: int | None
+    source: str
+    launch: np.ndarray
+    pos: np.ndarray
+    quat: np.ndarray
+    vel: np.ndarray
     hand: np.ndarray
+    string: np.ndarray
+    tails: tuple[np.ndarray, ...]
     tension: float
     feedback: np.ndarray
+    hand_force: np.ndarray
     aero_force: np.ndarray
     lift: np.ndarray
     string_pull: np.ndarray
@@ -141,12 +195,64 @@ class Snapshot:
     elevation_deg: float
     azimuth_deg: float
     wind_at_kite: np.ndarray
+    status: int
+    outcome: str
+    spar_broken: bool
+    spar_stress: float
+    crashed: bool
+    reach_max: float
+    reach_clamps: int
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    """An immutable copy of what a renderer or read-out needs, taken after a block of steps.
+
+    t: s simulated time. serial: increases by one per snapshot. kites: one KiteView per kite.
+    params: the SimParams. node_pos (M, 3) m all chain nodes; chains: physics.sim.Chain rows of
+    node_pos (kind, kite, start, count). physics_rate: simulated s per wall s over the last
+    second; steps_per_s. paused; settings: the Settings in force (kite fields: kite 0's); resets:
+    count of sky resets so far (divergence, failure or requested).
+
+    Kite 0's fields (the single-kite API, see KiteView): kite, kite_pos, kite_quat, kite_vel,
+    hand, tension, feedback, aero_force, lift, string_pull, alpha, airspeed, bow, area_ratio,
+    line_length, elevation_deg, azimuth_deg, wind_at_kite, crashed.
+    """
+
+    t: float
+    serial: int
+    kites: tuple[KiteView, ...]
+    params: sim.SimParams
+    node_pos: np.ndarray
+    chains: tuple[sim.Chain, ...]
     physics_rate: float
     steps_per_s: float
     paused: bool
     settings: Settings
     resets: int
-    crashed: bool
+
+    def _k0(self) -> KiteView:
+        return self.kites[0]
+
+    kite = property(lambda self: self._k0().kite)
+    kite_pos = property(lambda self: self._k0().pos)
+    kite_quat = property(lambda self: self._k0().quat)
+    kite_vel = property(lambda self: self._k0().vel)
+    hand = property(lambda self: self._k0().hand)
+    tension = property(lambda self: self._k0().tension)
+    feedback = property(lambda self: self._k0().feedback)
+    aero_force = property(lambda self: self._k0().aero_force)
+    lift = property(lambda self: self._k0().lift)
+    string_pull = property(lambda self: self._k0().string_pull)
+    alpha = property(lambda self: self._k0().alpha)
+    airspeed = property(lambda self: self._k0().airspeed)
+    bow = property(lambda self: self._k0().bow)
+    area_ratio = property(lambda self: self._k0().area_ratio)
+    line_length = property(lambda self: self._k0().line_length)
+    elevation_deg = property(lambda self: self._k0().elevation_deg)
+    azimuth_deg = property(lambda self: self._k0().azimuth_deg)
+    wind_at_kite = property(lambda self: self._k0().wind_at_kite)
+    crashed = property(lambda self: self._k0().crashed)
 
 
 def elevation_azimuth(rel: np.ndarray, wind_dir_deg: float) -> tuple[float, float]:
@@ -167,6 +273,109 @@ def _clamp(v: float, lo_hi: tuple[float, float], what: str) -> float:
     return min(max(v, lo_hi[0]), lo_hi[1])
 
 
+# ----------------------------------------------------------------------------- input sources
+
+
+@runtime_checkable
+class InputSource(Protocol):
+    """What steers one kite. Called on the physics thread once per block (keep it quick).
+
+    hand_target(t): where the hand should be at simulated time ``t`` s (the block's end), (3,) m
+        world frame, or None to keep it where it is. The world clamps it to the flyer's reach.
+    reel_rate(t, line_length): m/s (> 0 lets line out) for the block ending at ``t``, given the
+        line's current rest length m; None lets the kite's line-length target govern.
+    on_feedback(t, hand_force, tension): the block's per-step rows at the physics rate: t (n,) s,
+        hand_force (n, 3) N the string's pull on the hand, tension (n,) N at the bridle.
+    """
+
+    def hand_target(self, t: float) -> np.ndarray | None: ...
+
+    def reel_rate(self, t: float, line_length: float) -> float | None: ...
+
+    def on_feedback(self, t: np.ndarray, hand_force: np.ndarray, tension: np.ndarray) -> None: ...
+
+
+class HandMarker:
+    """The browser's hand marker: a target set by :meth:`World.set_hand` (the default source of
+    every kite). Thread-safe."""
+
+    name = "hand marker"
+
+    def __init__(self, target: np.ndarray | None = None) -> None:
+        self._lock = threading.Lock()
+        self._target = None if target is None else np.array(target, dtype=float)
+
+    def set(self, position: np.ndarray) -> None:
+        with self._lock:
+            self._target = np.array(position, dtype=float)
+
+    def hand_target(self, t: float) -> np.ndarray | None:
+        with self._lock:
+            return self._target
+
+    def reel_rate(self, t: float, line_length: float) -> float | None:
+        return None
+
+    def on_feedback(self, t: np.ndarray, hand_force: np.ndarray, tension: np.ndarray) -> None:
+        pass
+
+
+class ScriptedSource:
+    """A source from functions of simulated time, for tests and examples.
+
+    hand: t s → (3,) m hand position. reel: t s → m/s, or None (the line target governs).
+    Keeps every feedback row it receives: ``t`` (n,) s, ``hand_force`` (n, 3) N, ``tension`` (n,)
+    N (at most ``keep`` rows, the latest).
+    """
+
+    name = "script"
+
+    def __init__(
+        self,
+        hand: Callable[[float], Any],
+        reel: Callable[[float], float] | None = None,
+        keep: int = 200_000,
+    ) -> None:
+        self._hand = hand
+        self._reel = reel
+        self._keep = int(keep)
+        self._lock = threading.Lock()
+        self._rows: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+        self.blocks = 0
+
+    def hand_target(self, t: float) -> np.ndarray | None:
+        return np.asarray(self._hand(t), dtype=float).reshape(3)
+
+    def reel_rate(self, t: float, line_length: float) -> float | None:
+        return None if self._reel is None else float(self._reel(t))
+
+    def on_feedback(self, t: np.ndarray, hand_force: np.ndarray, tension: np.ndarray) -> None:
+        with self._lock:
+            self._rows.append((t, hand_force, tension))
+            self.blocks += 1
+            while sum(len(r[0]) for r in self._rows) > self._keep and len(self._rows) > 1:
+                self._rows.pop(0)
+
+    def feedback(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """All kept rows: t (n,) s, hand_force (n, 3) N, tension (n,) N."""
+        with self._lock:
+            rows = list(self._rows)
+        if not rows:
+            return np.zeros(0), np.zeros((0, 3)), np.zeros(0)
+        return (
+            np.concatenate([r[0] for r in rows]),
+            np.concatenate([r[1] for r in rows]),
+            np.concatenate([r[2] for r in rows]),
+        )
+
+
+def _source_name(source: Any) -> str:
+    return str(getattr(source, "name", type(source).__name__))
+
+
+# ----------------------------------------------------------------------------- kite slots
+
+
 @dataclass
 class _Tug:
     start: float  # s simulated
@@ -174,28 +383,119 @@ class _Tug:
 
 
 @dataclass
+class _Slot:
+    """One kite of the sky (touched by the physics thread; owner and source also by callers
+    under the world's lock)."""
+
+    id: int
+    settings: KiteSettings
+    kite: shapes.KiteParams  # the flown params (tails removed if off)
+    launch: tuple[float, float]  # (x, y) m of the flyer
+    owner: int | None = None
+    marker: HandMarker = field(default_factory=HandMarker)
+    source: Any = None  # InputSource; the marker when None
+    tug: _Tug | None = None
+    told: set[str] = field(default_factory=set)  # outcomes already announced this launch
+    relaunch_at: float | None = None  # s simulated
+
+    def steering(self) -> Any:
+        return self.marker if self.source is None else self.source
+
+
+def _kite_params(ks: KiteSettings) -> shapes.KiteParams:
+    k = shapes.load(ks.kite)
+    return k if ks.tails else dataclasses.replace(k, tails=())
+
+
+#: SimState fields with one row per kite, per chain and per node (carried over on a rebuild).
+_KITE_ROWS = (
+    "kite_pos kite_vel kite_quat kite_omega line_length hand tension tension_peak hand_force "
+    "aero_force lift alpha airspeed area_ratio bow crashed kite_status status_time status_reason "
+    "spar_stress spar_broken spar_broke_at reach reach_max reach_clamps"
+).split()
+_NODE_ROWS = ("node_pos", "node_vel", "node_mass", "node_area", "seg_rest")
+
+
+def carry_over(
+    old_params: sim.SimParams,
+    old: sim.SimState,
+    new_params: sim.SimParams,
+    new: sim.SimState,
+    keep: dict[int, int],
+) -> None:
+    """Copy kite ``keep[b] = a``'s rows of ``old`` into kite ``b`` of ``new`` (its rigid state,
+    outcomes, line length and every chain's nodes, via physics.sim.chains) and the clock; kites of
+    ``new`` not in ``keep`` stay as launched. The kite's params must be the same in both."""
+    for b, a in keep.items():
+        if old_params.kites[a] is not new_params.kites[b]:
+            raise ValueError(f"kite {a} -> {b}: a changed kite cannot carry its state over")
+        for name in _KITE_ROWS:
+            getattr(new, name)[b] = getattr(old, name)[a]
+    old_ch = [(c, ch) for c, ch in enumerate(sim.chains(old_params, old))]
+    new_ch = [(c, ch) for c, ch in enumerate(sim.chains(new_params, new))]
+    cap = new_params.packed.model.c_cap
+    for b, a in keep.items():
+        src = [x for x in old_ch if x[1].kite == a]
+        dst = [x for x in new_ch if x[1].kite == b]
+        for (co, o), (cn, n) in zip(src, dst, strict=True):
+            cnt = o.count
+            if cnt > int(cap[cn]):
+                raise ValueError(f"chain of kite {a} holds {cnt} nodes, room for {cap[cn]}")
+            for name in _NODE_ROWS:
+                getattr(new, name)[n.start : n.start + cnt] = getattr(old, name)[
+                    o.start : o.start + cnt
+                ]
+            new.chain_count[cn] = cnt
+            new.chain_pull[cn] = old.chain_pull[co]
+    new.t[:] = old.t
+
+
+@dataclass
+class _Op:
+    """A structural change run on the physics thread; the caller may wait for it."""
+
+    fn: Callable[[], Any]
+    done: threading.Event = field(default_factory=threading.Event)
+    result: Any = None
+    error: BaseException | None = None
+
+    def run(self) -> None:
+        try:
+            self.result = self.fn()
+        except BaseException as e:  # handed back to the caller
+            self.error = e
+        finally:
+            self.done.set()
+
+
+@dataclass
 class _Pending:
     """Changes queued by callers, applied by the physics thread at the next block boundary."""
 
-    settings: dict[str, Any] = field(default_factory=dict)
-    hand: np.ndarray | None = None
+    settings: dict[str, Any] = field(default_factory=dict)  # sky-wide
+    kites: dict[int, dict[str, Any]] = field(default_factory=dict)  # slot id -> KiteSettings
+    ops: list[_Op] = field(default_factory=list)
     reset: bool = False
     steps: int = 0  # single-step blocks requested while paused
-    tug: bool = False
+    tugs: set[int] = field(default_factory=set)  # slot ids
     wind: wind.Wind | None = None  # a wind model built off the physics thread
     wind_for: Settings | None = None
 
 
 class World:
-    """One shared sky with one kite, stepped by a background thread.
+    """One shared sky with one or more kites, stepped by a background thread.
 
-    settings: the initial Settings (validated: an unknown kite raises ValueError here).
+    settings: the initial Settings (validated: an unknown kite raises ValueError here); its kite
+        fields make kite 0.
     block_s: s of simulated time per compiled call (rounded to a whole number of dt, see
         :meth:`block_span`; 8 ms = 125 blocks per simulated second by default).
     on_event: called as ``on_event(kind, message)`` from the physics thread for things every viewer
-        should be told about (kind: ``"reset"``, ``"error"``, ``"info"``); keep it quick.
+        should be told about (kind: ``"reset"``, ``"error"``, ``"info"``, ``"kite"`` for one
+        kite's news: tumbled, spar broken, relaunched); keep it quick.
 
-    Thread safety: every public method may be called from any thread.
+    Kites are addressed by index (``kite_index``, 0 = the first); ``by`` is the client id of the
+    browser asking (None = the server itself, which always may). Thread safety: every public
+    method may be called from any thread.
     """
 
     def __init__(
@@ -204,10 +504,10 @@ class World:
         block_s: float = 0.008,
         on_event: Callable[[str, str], None] | None = None,
     ) -> None:
-        self._settings = settings or Settings()
+        s = settings or Settings()
         self.block_s = float(block_s)
         self._on_event = on_event or (lambda kind, msg: None)
-        self._lock = threading.Lock()
+        self._lock = threading.RLock()
         self._pending = _Pending()
         self._stop = threading.Event()
         self._wake = threading.Event()
@@ -215,22 +515,31 @@ class World:
         self._thread: threading.Thread | None = None
         self._resets = 0
         self._serial = 0
-        self._tug: _Tug | None = None
-        self._hand_target: np.ndarray | None = None
+        self._next_id = 0
         self._rate_window: deque[tuple[float, float, int]] = deque(maxlen=240)
         self.history: deque[tuple[float, float, float]] = deque(
             maxlen=int(HISTORY_SECONDS / HISTORY_EVERY) + 1
         )
         self._next_history = 0.0
         self._wind_building = False
-        self._build(self._settings)  # raises on a bad kite, before any thread starts
+        self.failures = 0  # exceptions the physics thread recovered from
+        self.state: sim.SimState  # set by _relaunch
+        self.params: sim.SimParams
+        self.inputs: sim.Inputs
+        ks = KiteSettings(s.kite, s.tails, s.line_length, s.beta_f)
+        self._slots: list[_Slot] = [self._new_slot(ks, (0.0, 0.0))]
+        self._settings = s
+        self.wind = self._make_wind(s)
+        self._relaunch(self._slots, {}, s)  # raises on a bad kite or dt, before any thread
+        self._good = self._config()
         self._snapshot = self._make_snapshot(0.0, 0.0)
 
     # ------------------------------------------------------------------ construction
 
-    def _kite_params(self, s: Settings) -> shapes.KiteParams:
-        k = shapes.load(s.kite)
-        return k if s.tails else dataclasses.replace(k, tails=())
+    def _new_slot(self, ks: KiteSettings, launch: tuple[float, float]) -> _Slot:
+        slot = _Slot(id=self._next_id, settings=ks, kite=_kite_params(ks), launch=launch)
+        self._next_id += 1
+        return slot
 
     def _make_wind(self, s: Settings) -> wind.Wind:
         gust = s.gust_intensity if gusts_available() else 0.0
@@ -260,42 +569,88 @@ class World:
         dom = fluid.domain_for_line(max(s.line_length, 30.0), s.grid)
         return terrain.make(s.terrain, dom.extent_xy)
 
-    def _build(self, s: Settings, keep_wind: bool = False) -> None:
-        kite = self._kite_params(s)
-        if not keep_wind:
-            self.wind = self._make_wind(s)
-        hf, heading = self._ground(s)
-        params = sim.SimParams(
-            kites=(kite,),
-            line=sim.LineParams(length=s.line_length),
+    def _sim_params(
+        self, kites: list[shapes.KiteParams], slots: list[_Slot], s: Settings, ground: Any = None
+    ) -> sim.SimParams:
+        hf, heading = ground if ground is not None else (self.heightfield, self.terrain_heading)
+        return sim.SimParams(
+            kites=tuple(kites),
+            line=sim.LineParams(length=slots[0].settings.line_length),
+            lines=tuple(sim.LineParams(length=sl.settings.line_length) for sl in slots),
+            hands=tuple(sl.launch for sl in slots),
             terrain=hf,
             terrain_heading_deg=heading,
         )
+
+    def _relaunch(self, slots: list[_Slot], keep: dict[int, int], s: Settings) -> None:
+        """Make ``slots`` the sky: new SimParams, kites ``keep`` (new index -> old index) carried
+        over from the current state, the others launched afresh. Nothing is committed unless the
+        physics accepts the parameters (check_dt)."""
+        ground = self._ground(s)
+        params = self._sim_params([sl.kite for sl in slots], slots, s, ground)
         sim.check_dt(params, s.dt)
-        self.heightfield = hf
-        self.kite = kite
-        self.params = params
-        self.state = sim.initial_state(params, s.wind_dir_deg)
-        self.inputs = sim.Inputs.hold(self.state, s.beta_f)
-        self._hand_target = self.state.hand[0].copy()
-        self._launch_hand = self.state.hand[0].copy()
-        self._line_target = s.line_length
-        self._tug = None
-        self.history.clear()
-        self._next_history = 0.0
+        state = sim.initial_state(params, s.wind_dir_deg)
+        old_inputs = getattr(self, "inputs", None)
+        if keep and getattr(self, "state", None) is not None:
+            carry_over(self.params, self.state, params, state, keep)
+        inputs = sim.Inputs.hold(state)
+        for b, sl in enumerate(slots):
+            inputs.beta_f[b] = sl.settings.beta_f
+            if b in keep and old_inputs is not None:
+                inputs.hand[b] = old_inputs.hand[keep[b]]
+            else:
+                sl.marker.set(state.hand[b])
+                sl.tug = None
+                sl.told = set()
+                sl.relaunch_at = None
+        with self._lock:
+            self.heightfield, self.terrain_heading = ground
+            self.params = params
+            self.state = state
+            self.inputs = inputs
+            self._slots = slots
+            self.kite = slots[0].kite
+            self._settings = self._mirror(s, slots)
+        if not keep:
+            self.history.clear()
+            self._next_history = 0.0
+
+    @staticmethod
+    def _mirror(s: Settings, slots: list[_Slot]) -> Settings:
+        """``s`` with kite 0's settings in its kite fields."""
+        k0 = slots[0].settings
+        return dataclasses.replace(
+            s, kite=k0.kite, tails=k0.tails, line_length=k0.line_length, beta_f=k0.beta_f
+        )
+
+    def _config(self) -> tuple[Settings, list[tuple[int, KiteSettings, tuple[float, float]]]]:
+        return self._settings, [(sl.id, sl.settings, sl.launch) for sl in self._slots]
 
     # ------------------------------------------------------------------ public API (any thread)
 
     @property
     def settings(self) -> Settings:
+        """The sky's settings (kite fields: kite 0's)."""
         with self._lock:
             return self._settings
 
-    def configure(self, **changes: Any) -> None:
-        """Queue new settings (the names of :class:`Settings`); numbers are clamped to their
-        ranges. Raises ValueError (at once, in the caller's thread) for an unknown name, a
-        non-finite number, an unknown kite or wind model."""
-        names = {f.name for f in dataclasses.fields(Settings)}
+    @property
+    def n_kites(self) -> int:
+        with self._lock:
+            return len(self._slots)
+
+    def kite_settings(self, kite_index: int = 0) -> KiteSettings:
+        with self._lock:
+            return self._slot(kite_index).settings
+
+    def _slot(self, kite_index: int) -> _Slot:
+        slots = self._slots
+        if not (isinstance(kite_index, int | np.integer) and 0 <= kite_index < len(slots)):
+            raise ValueError(f"there is no kite {kite_index} (the sky has {len(slots)})")
+        return slots[int(kite_index)]
+
+    def _clean(self, changes: dict[str, Any]) -> dict[str, Any]:
+        names = {f.name for f in dataclasses.fields(Settings)} | {"design"}
         clean: dict[str, Any] = {}
         for k, v in changes.items():
             if k not in names:
@@ -321,41 +676,129 @@ class World:
             elif k == "grid" and v not in (16, 32, 64):
                 raise ValueError(f"fluid grid must be 16, 32 or 64 cells, got {v!r}")
             elif k == "dt":
-                v = _clamp(v, (1e-4, 5e-3), "dt (s)")
+                v = float(v)
+                if not (math.isfinite(v) and v > 0):
+                    raise ValueError(f"dt must be a positive number of seconds, got {v}")
+                v = max(v, DT_MIN)
+            elif k == "tails":
+                v = bool(v)
+            elif k == "design":
+                v = str(v)
             clean[k] = v
+        return clean
+
+    def _prospective(
+        self,
+        sky: dict[str, Any],
+        kite_changes: dict[int, dict[str, Any]],
+        extra: KiteSettings | None = None,
+    ) -> None:
+        """Check that the sky with queued changes plus ``sky`` / ``kite_changes`` (slot id ->
+        changes), and an ``extra`` kite, is one the physics accepts (raises ValueError)."""
         with self._lock:
-            self._pending.settings.update(clean)
+            s = dataclasses.replace(self._settings, **self._pending.settings, **sky)
+            slots = list(self._slots)
+            pend = {i: dict(c) for i, c in self._pending.kites.items()}
+        kites, fake = [], []
+        for sl in slots:
+            ch = {**pend.get(sl.id, {}), **kite_changes.get(sl.id, {})}
+            ks = dataclasses.replace(sl.settings, **ch) if ch else sl.settings
+            kites.append(sl.kite if ks == sl.settings else _kite_params(ks))
+            fake.append(dataclasses.replace(sl, settings=ks))
+        if extra is not None:
+            kites.append(_kite_params(extra))
+            fake.append(dataclasses.replace(fake[0], settings=extra, launch=(0.0, 1e3)))
+        sim.check_dt(self._sim_params(kites, fake, s), s.dt)
+
+    def configure(
+        self, kite_index: int | None = None, by: int | None = None, **changes: Any
+    ) -> None:
+        """Queue new settings (the names of :class:`Settings`, plus ``design``); numbers are
+        clamped to their ranges. Kite settings (kite, tails, line_length, beta_f, design) go to
+        kite ``kite_index`` (default 0), the rest to the sky. Raises ValueError at once, in the
+        caller's thread, for an unknown name, a non-finite number, an unknown kite or wind model,
+        or a dt beyond the physics' stability bound for these kites (the message names it);
+        PermissionError if ``by`` (a client id) does not own that kite and asks to change it."""
+        clean = self._clean(changes)
+        kite = {k: v for k, v in clean.items() if k in (*KITE_FIELDS, "design")}
+        sky = {k: v for k, v in clean.items() if k not in kite}
+        with self._lock:
+            slot = self._slot(0 if kite_index is None else kite_index)
+            if kite and by is not None and slot.owner != by:
+                raise PermissionError(f"kite {kite_index or 0} is not yours to change")
+            sid = slot.id
+        if "dt" in sky or "kite" in kite or "tails" in kite:
+            self._prospective(sky, {sid: kite})
+        with self._lock:
+            self._pending.settings.update(sky)
+            if kite:
+                self._pending.kites.setdefault(sid, {}).update(kite)
         self._wake.set()
 
-    def set_hand(self, position: np.ndarray | tuple[float, float, float]) -> None:
-        """Queue a new hand position (3,) m, world frame; clamped to the flyer's reach."""
+    def _may_steer(self, slot: _Slot, index: int, by: int | None) -> None:
+        if by is not None and slot.owner != by:
+            who = "nobody" if slot.owner is None else f"browser {slot.owner}"
+            raise PermissionError(f"kite {index} is flown by {who}, not by you")
+
+    def set_hand(
+        self,
+        position: np.ndarray | tuple[float, float, float],
+        kite_index: int = 0,
+        by: int | None = None,
+    ) -> None:
+        """Move kite ``kite_index``'s hand marker to ``position`` (3,) m, world frame; clamped to
+        the flyer's reach. PermissionError if ``by`` does not own the kite or another source
+        steers it."""
         p = np.asarray(position, dtype=float).reshape(3)
         if not np.all(np.isfinite(p)):
             raise ValueError(f"hand position must be finite, got {p}")
-        r = math.hypot(p[0], p[1])
-        if r > HAND_REACH:
-            p[:2] *= HAND_REACH / r
-        p[2] = min(max(p[2], HAND_Z_RANGE[0]), HAND_Z_RANGE[1])
         with self._lock:
-            self._pending.hand = p
+            slot = self._slot(kite_index)
+            self._may_steer(slot, kite_index, by)
+            if slot.source is not None:
+                raise PermissionError(
+                    f"kite {kite_index} is steered by its {_source_name(slot.source)}"
+                )
+            slot.marker.set(self._reach(p, slot.launch))
         self._wake.set()
 
-    def reel(self, metres: float) -> None:
-        """Let out (> 0) or reel in (< 0) ``metres`` of line: moves the target line length."""
-        with self._lock:
-            cur = self._pending.settings.get("line_length", self._settings.line_length)
-        self.configure(line_length=float(cur) + float(metres))
+    @staticmethod
+    def _reach(p: np.ndarray, launch: tuple[float, float]) -> np.ndarray:
+        p = np.array(p, dtype=float)
+        d = p[:2] - np.asarray(launch)
+        r = math.hypot(d[0], d[1])
+        if r > HAND_REACH:
+            p[:2] = np.asarray(launch) + d * (HAND_REACH / r)
+        p[2] = min(max(p[2], HAND_Z_RANGE[0]), HAND_Z_RANGE[1])
+        return p
 
-    def tug(self) -> None:
+    def reel(self, metres: float, kite_index: int = 0, by: int | None = None) -> None:
+        """Let out (> 0) or reel in (< 0) ``metres`` of kite ``kite_index``'s line: moves its
+        target line length."""
+        with self._lock:
+            slot = self._slot(kite_index)
+            self._may_steer(slot, kite_index, by)
+            cur = self._pending.kites.get(slot.id, {}).get("line_length", slot.settings.line_length)
+        self.configure(kite_index=kite_index, line_length=float(cur) + float(metres))
+
+    def tug(self, kite_index: int = 0, by: int | None = None) -> None:
         """A quick tug: the hand moves TUG_DISTANCE upwind and back over TUG_SECONDS."""
         with self._lock:
-            self._pending.tug = True
-
-    def reset(self) -> None:
-        """Relaunch the kite with the current settings."""
-        with self._lock:
-            self._pending.reset = True
+            slot = self._slot(kite_index)
+            self._may_steer(slot, kite_index, by)
+            self._pending.tugs.add(slot.id)
         self._wake.set()
+
+    def reset(self, kite_index: int | None = None) -> None:
+        """Relaunch every kite with the current settings (or only kite ``kite_index``)."""
+        if kite_index is None:
+            with self._lock:
+                self._pending.reset = True
+            self._wake.set()
+            return
+        with self._lock:
+            sid = self._slot(kite_index).id
+        self._submit(lambda: self._relaunch_ids({sid}), wait=False)
 
     def pause(self, paused: bool = True) -> None:
         with self._lock:
@@ -382,15 +825,167 @@ class World:
         dt = self.settings.dt
         return max(1, round(self.block_s / dt)) * dt
 
-    def hand_home(self) -> np.ndarray:
-        """The launch position of the hand (3,) m."""
-        return self._launch_hand.copy()
+    def hand_home(self, kite_index: int = 0) -> np.ndarray:
+        """The launch position of kite ``kite_index``'s hand (3,) m."""
+        with self._lock:
+            return sim.hand_positions(self.params, self._settings.wind_dir_deg)[kite_index].copy()
+
+    # -- kites
+
+    def add_kite(
+        self,
+        preset: str = "rectangular",
+        line_length: float = 30.0,
+        owner: int | None = None,
+        tails: bool = True,
+        beta_f: float = 1.0,
+        design: str = "",
+    ) -> int:
+        """Launch one more kite; returns its index. Its flyer stands LAUNCH_SPACING m from the
+        others across the wind (the nearest free place). The other kites fly on undisturbed.
+        Raises ValueError for a bad preset, a full sky (MAX_KITES) or a dt the new kite cannot
+        run at."""
+        c = self._clean(
+            {"kite": preset, "line_length": line_length, "beta_f": beta_f, "tails": tails}
+        )
+        ks = KiteSettings(c["kite"], c["tails"], c["line_length"], c["beta_f"], str(design))
+        if self.n_kites >= MAX_KITES:
+            raise ValueError(f"the sky holds at most {MAX_KITES} kites")
+        self._prospective({}, {}, extra=ks)
+
+        def op() -> int:
+            if len(self._slots) >= MAX_KITES:
+                raise ValueError(f"the sky holds at most {MAX_KITES} kites")
+            slot = self._new_slot(ks, self._free_launch())
+            slot.owner = owner
+            slots = [*self._slots, slot]
+            self._relaunch(slots, {i: i for i in range(len(slots) - 1)}, self._settings)
+            self._publish_idle()
+            return len(slots) - 1
+
+        return int(self._submit(op))
+
+    def remove_kite(self, kite_index: int) -> None:
+        """Take kite ``kite_index`` out of the sky (the others keep flying; indices after it shift
+        down by one). ValueError for the last kite."""
+        with self._lock:
+            sid = self._slot(kite_index).id
+            if len(self._slots) == 1:
+                raise ValueError("the last kite cannot be removed")
+
+        def op() -> None:
+            old = self._slots
+            idx = next(i for i, sl in enumerate(old) if sl.id == sid)
+            slots = [sl for sl in old if sl.id != sid]
+            keep = {b: (b if b < idx else b + 1) for b in range(len(slots))}
+            self._relaunch(slots, keep, self._settings)
+            self._publish_idle()
+
+        self._submit(op)
+
+    def _free_launch(self) -> tuple[float, float]:
+        """The nearest place across the wind, LAUNCH_SPACING m from every flyer."""
+        a = math.radians(self._settings.wind_dir_deg)
+        side = np.array([-math.sin(a), math.cos(a)])
+        taken = [np.asarray(sl.launch) for sl in self._slots]
+        for j in range(1, 4 * MAX_KITES):
+            off = (j + 1) // 2 * (1 if j % 2 else -1) * LAUNCH_SPACING
+            p = side * off
+            if all(np.linalg.norm(p - q) > 0.5 * LAUNCH_SPACING for q in taken):
+                return float(p[0]), float(p[1])
+        return float(side[0] * 100.0), float(side[1] * 100.0)
+
+    def owner(self, kite_index: int) -> int | None:
+        with self._lock:
+            return self._slot(kite_index).owner
+
+    def own_kite(self, client_id: int) -> int | None:
+        """The index of the kite browser ``client_id`` flies, or None."""
+        with self._lock:
+            for i, sl in enumerate(self._slots):
+                if sl.owner == client_id:
+                    return i
+        return None
+
+    def set_owner(self, kite_index: int, client_id: int | None) -> None:
+        """Give kite ``kite_index`` to browser ``client_id`` (None frees it). A browser flies one
+        kite: any other it owned becomes free."""
+        with self._lock:
+            slot = self._slot(kite_index)
+            if client_id is not None:
+                for sl in self._slots:
+                    if sl.owner == client_id and sl is not slot:
+                        sl.owner = None
+            slot.owner = client_id
+        self._refresh_snapshot()
+
+    def take_kite(self, kite_index: int, client_id: int) -> None:
+        """Browser ``client_id`` takes kite ``kite_index`` if nobody flies it (PermissionError)."""
+        with self._lock:
+            slot = self._slot(kite_index)
+            if slot.owner not in (None, client_id):
+                raise PermissionError(f"kite {kite_index} is flown by browser {slot.owner}")
+            self.set_owner(kite_index, client_id)
+
+    def release(self, client_id: int) -> None:
+        """Free every kite browser ``client_id`` flies (it has gone)."""
+        with self._lock:
+            for sl in self._slots:
+                if sl.owner == client_id:
+                    sl.owner = None
+        self._refresh_snapshot()
+
+    def register_source(self, source: InputSource, kite_index: int) -> None:
+        """Bind ``source`` to kite ``kite_index``: from the next block it steers that kite and
+        receives its per-step feedback. A source steers one kite; a kite has one source
+        (ValueError if either is already bound)."""
+        for name in ("hand_target", "reel_rate", "on_feedback"):
+            if not callable(getattr(source, name, None)):
+                raise TypeError(f"an input source needs a {name}() method")
+        with self._lock:
+            slot = self._slot(kite_index)
+            if any(sl.source is source for sl in self._slots):
+                raise ValueError("this source already steers a kite; unregister it first")
+            if slot.source is not None:
+                raise ValueError(
+                    f"kite {kite_index} is already steered by its {_source_name(slot.source)}"
+                )
+            slot.source = source
+
+    def unregister_source(self, source: InputSource) -> None:
+        """Unbind ``source``; its kite goes back to its hand marker (left where the hand is)."""
+        with self._lock:
+            for i, sl in enumerate(self._slots):
+                if sl.source is source:
+                    sl.marker.set(self.inputs.hand[i].copy())
+                    sl.source = None
 
     # ------------------------------------------------------------------ thread
+
+    def _submit(self, fn: Callable[[], Any], wait: bool = True) -> Any:
+        """Run ``fn`` on the physics thread at the next block boundary (at once when the thread is
+        not running) and hand back its result or exception."""
+        op = _Op(fn)
+        running = self._thread is not None and self._thread.is_alive()
+        if not running:
+            with self._lock:
+                op.run()
+        else:
+            with self._lock:
+                self._pending.ops.append(op)
+            self._wake.set()
+            if not wait:
+                return None
+            if not op.done.wait(APPLY_TIMEOUT):
+                raise TimeoutError("the physics thread did not apply the change in time")
+        if op.error is not None:
+            raise op.error
+        return op.result
 
     def start(self) -> None:
         if self._thread is not None:
             return
+        self._stop.clear()
         self._thread = threading.Thread(target=self._run, name="takoage-physics", daemon=True)
         self._thread.start()
 
@@ -401,12 +996,20 @@ class World:
             self._thread.join(timeout)
             self._thread = None
 
+    @property
+    def alive(self) -> bool:
+        """Whether the physics thread runs."""
+        return self._thread is not None and self._thread.is_alive()
+
     def run_blocks(self, n: int) -> None:
         """Advance ``n`` blocks synchronously in the caller's thread (tests, headless use; do not
-        call while the thread runs)."""
+        call while the thread runs). Failures recover as in the thread."""
         for _ in range(n):
-            self._apply_pending()
-            self._block()
+            try:
+                self._apply_pending()
+                self._block()
+            except Exception as e:
+                self._recover(e)
 
     def _run(self) -> None:
         wall0 = time.perf_counter()
@@ -415,36 +1018,73 @@ class World:
         while not self._stop.is_set():
             try:
                 self._apply_pending()
-            except Exception as e:  # a bad change must not kill the thread
-                self._on_event("error", f"could not apply the change: {e}")
-            with self._lock:
-                paused = self._paused
-                steps = self._pending.steps
-                self._pending.steps = 0
-                speed = self._settings.speed
-            if paused:
-                for _ in range(steps):
+                with self._lock:
+                    paused = self._paused
+                    steps = self._pending.steps
+                    self._pending.steps = 0
+                    speed = self._settings.speed
+                if paused:
+                    for _ in range(steps):
+                        self._block()
+                    self._publish_idle()
+                    self._wake.wait(0.05)
+                    self._wake.clear()
+                    wall0, sim_done = time.perf_counter(), 0.0
+                    continue
+                now = time.perf_counter()
+                span = self.block_span()
+                owed = (now - wall0) * speed - sim_done
+                if owed > max_lag_s:  # fell behind: drop the debt instead of fast-forwarding
+                    sim_done += owed - span
+                    owed = span
+                if owed >= span:
                     self._block()
-                self._publish_idle()
-                self._wake.wait(0.05)
-                self._wake.clear()
+                    sim_done += span
+                else:
+                    self._wake.wait((span - owed) / max(speed, 1e-3))
+                    self._wake.clear()
+                if now - wall0 > 60.0:  # keep the float sums small
+                    wall0 += now - wall0
+                    sim_done = 0.0
+            except Exception as e:  # the thread must never die silently
+                self._recover(e)
+                self._stop.wait(0.05)
                 wall0, sim_done = time.perf_counter(), 0.0
-                continue
-            now = time.perf_counter()
-            span = self.block_span()
-            owed = (now - wall0) * speed - sim_done
-            if owed > max_lag_s:  # fell behind: drop the debt instead of fast-forwarding
-                sim_done += owed - span
-                owed = span
-            if owed >= span:
-                self._block()
-                sim_done += span
-            else:
-                self._wake.wait((span - owed) / max(speed, 1e-3))
-                self._wake.clear()
-            if now - wall0 > 60.0:  # keep the float sums small
-                wall0 += now - wall0
-                sim_done = 0.0
+
+    def _recover(self, e: BaseException) -> None:
+        """After a failure anywhere in the loop: tell every viewer, rebuild the sky from the last
+        settings that worked (a fresh wind too), keep the owners and sources."""
+        self.failures += 1
+        msg = f"{type(e).__name__}: {e}"
+        try:
+            self._on_event(
+                "reset", f"The physics failed ({msg}); the sky was rebuilt from the last settings."
+            )
+        except Exception:
+            pass
+        s, kites = self._good
+        owners = {sl.id: (sl.owner, sl.source) for sl in self._slots}
+        for attempt in (s, Settings()):
+            try:
+                slots = []
+                for sid, ks, launch in kites if attempt is s else [(0, KiteSettings(), (0, 0))]:
+                    sl = _Slot(id=sid, settings=ks, kite=_kite_params(ks), launch=launch)
+                    sl.owner, sl.source = owners.get(sid, (None, None))
+                    slots.append(sl)
+                self.wind = self._make_wind(attempt)
+                self._relaunch(slots, {}, attempt)
+                with self._lock:
+                    self._pending = _Pending()
+                    self._resets += 1
+                self._good = self._config()
+                self._publish_idle()
+                return
+            except Exception as e2:  # even the last good settings fail: try the defaults
+                msg = f"{type(e2).__name__}: {e2}"
+        try:
+            self._on_event("error", f"could not rebuild the sky ({msg})")
+        except Exception:
+            pass
 
     # ------------------------------------------------------------------ inside the thread
 
@@ -453,10 +1093,46 @@ class World:
             p = self._pending
             self._pending = _Pending(steps=p.steps)
             old = self._settings
+        for op in p.ops:
+            op.run()
+        try:
+            self._commit(p, old)
+        except Exception as e:  # a refused change: the old settings stay, the viewers are told
+            self._on_event("error", f"could not apply the change: {e}")
+        with self._lock:
+            slots = list(self._slots)
+        for sid in p.tugs:
+            for sl in slots:
+                if sl.id == sid:
+                    d = -wind.direction_vector(self._settings.wind_dir_deg)
+                    sl.tug = _Tug(self.state.time, d)
+
+    def _commit(self, p: _Pending, old: Settings) -> None:
+        """Apply the queued settings ``p`` to a copy, build, and only then make them current."""
         new = dataclasses.replace(old, **p.settings) if p.settings else old
-        rebuild = p.reset or any(
-            getattr(new, k) != getattr(old, k) for k in ("kite", "tails", "dt")
-        )
+        slots = list(self._slots)
+        changed_kites: dict[int, KiteSettings] = {}
+        for sl in slots:
+            ch = p.kites.get(sl.id)
+            if ch:
+                changed_kites[sl.id] = dataclasses.replace(sl.settings, **ch)
+        relaunch: set[int] = set()
+        if p.reset:
+            relaunch = {sl.id for sl in slots}
+        for sl in slots:
+            ks = changed_kites.get(sl.id)
+            if ks is not None and (ks.kite != sl.settings.kite or ks.tails != sl.settings.tails):
+                relaunch.add(sl.id)
+        if new.dt != old.dt or relaunch:
+            # Build the new sky first: a dt or kite the physics refuses raises here, before
+            # anything is committed.
+            kites = [
+                _kite_params(changed_kites[sl.id])
+                if sl.id in relaunch and sl.id in changed_kites
+                else sl.kite
+                for sl in slots
+            ]
+            sim.check_dt(self._sim_params(kites, slots, new), new.dt)
         wind_changed = any(
             getattr(new, k) != getattr(old, k)
             for k in ("wind_model", "terrain", "grid", "gust_intensity", "seed")
@@ -469,24 +1145,40 @@ class World:
         if wind_changed:
             self._build_wind_async(new)
         elif new.wind_speed != old.wind_speed or new.wind_dir_deg != old.wind_dir_deg:
-            if not self._set_analytic(new):
+            if not self.wind.retune(new.wind_speed, new.wind_dir_deg):
                 self._build_wind_async(new)
-        with self._lock:
-            self._settings = new
-        if rebuild:
-            self._build(new, keep_wind=True)
-            self._resets += 1
+        new_slots = []
+        for sl in slots:
+            ks = changed_kites.get(sl.id)
+            if ks is None:
+                new_slots.append(sl)
+                continue
+            if sl.id in relaunch:
+                sl = dataclasses.replace(sl, settings=ks, kite=_kite_params(ks))
+            else:
+                sl.settings = ks
+            new_slots.append(sl)
+        if relaunch:
+            keep = {i: i for i, sl in enumerate(new_slots) if sl.id not in relaunch}
+            self._relaunch(new_slots, keep, new)
+            if p.reset:
+                self._resets += 1
         else:
+            with self._lock:
+                self._settings = self._mirror(new, new_slots)
+                self._slots = new_slots
             if wind_changed or p.wind is not None or new.wind_dir_deg != old.wind_dir_deg:
                 self._retarget_ground(new)
-            if new.line_length != old.line_length:
-                self._line_target = new.line_length
-            self.inputs.beta_f[:] = new.beta_f
-        if p.hand is not None:
-            self._hand_target = p.hand
-        if p.tug:
-            d = -wind.direction_vector(new.wind_dir_deg)
-            self._tug = _Tug(self.state.time, d)
+        for i, sl in enumerate(self._slots):
+            self.inputs.beta_f[i] = sl.settings.beta_f
+        self.kite = self._slots[0].kite
+        self._good = self._config()
+
+    def _relaunch_ids(self, ids: set[int]) -> None:
+        """Relaunch the kites with slot ids ``ids``; the others carry over."""
+        slots = list(self._slots)
+        keep = {i: i for i, sl in enumerate(slots) if sl.id not in ids}
+        self._relaunch(slots, keep, self._settings)
 
     def _ground(self, s: Settings) -> tuple[Any, float]:
         """The heightfield under the current wind (the fluid's own, or built for ``s``) and its
@@ -504,18 +1196,17 @@ class World:
         """Give the physics the ground of the current wind/terrain (the state carries over)."""
         hf, heading = self._ground(s)
         if hf is not self.heightfield or heading != self.params.terrain_heading_deg:
-            self.heightfield = hf
-            self.params = dataclasses.replace(self.params, terrain=hf, terrain_heading_deg=heading)
+            with self._lock:
+                self.heightfield, self.terrain_heading = hf, heading
+                self.params = dataclasses.replace(
+                    self.params, terrain=hf, terrain_heading_deg=heading
+                )
 
     @staticmethod
     def _wind_key(s: Settings) -> Settings:
         return dataclasses.replace(
             s, kite="", tails=True, beta_f=0.0, speed=1.0, line_length=0.0, dt=0.0
         )
-
-    def _set_analytic(self, s: Settings) -> bool:
-        """Change speed and direction of the running wind in place if it allows it."""
-        return self.wind.retune(s.wind_speed, s.wind_dir_deg)
 
     def _build_wind_async(self, s: Settings) -> None:
         """Build a wind model (a fluid spin-up may take seconds) off the physics thread and hand it
@@ -548,55 +1239,123 @@ class World:
 
         threading.Thread(target=work, name="takoage-wind-build", daemon=True).start()
 
+    def _inputs_for_block(self, span: float) -> None:
+        """Each kite's hand and reel rate for the next block, from its source."""
+        st = self.state
+        t_end = st.time + span
+        for k, sl in enumerate(self._slots):
+            src = sl.steering()
+            try:
+                target = src.hand_target(t_end)
+                rate = src.reel_rate(t_end, float(st.line_length[k]))
+            except Exception as e:  # a failing source lets go of its kite, the sky flies on
+                self._on_event("error", f"kite {k}'s {_source_name(src)} failed ({e}); released")
+                with self._lock:
+                    sl.source = None
+                    sl.marker.set(st.hand[k].copy())
+                target, rate = None, None
+            hand = st.hand[k].copy() if target is None else np.asarray(target, dtype=float)
+            if not np.all(np.isfinite(hand)):
+                hand = st.hand[k].copy()
+            hand = self._reach(hand, sl.launch)
+            if sl.tug is not None:
+                age = t_end - sl.tug.start
+                if age >= TUG_SECONDS:
+                    sl.tug = None
+                else:
+                    hand = hand + sl.tug.direction * TUG_DISTANCE * math.sin(
+                        math.pi * age / TUG_SECONDS
+                    )
+            self.inputs.hand[k] = hand
+            if rate is None or not math.isfinite(rate):
+                gap = sl.settings.line_length - float(st.line_length[k])
+                rate = 0.0 if abs(gap) < 1e-6 else gap / span
+            self.inputs.reel_rate[k] = max(-REEL_RATE_MAX, min(REEL_RATE_MAX, rate))
+
     def _block(self) -> None:
         s = self._settings
         st = self.state
         n = max(1, round(self.block_s / s.dt))
         span = n * s.dt
-        # Hand: the latest target plus any tug in progress.
-        target = self._hand_target if self._hand_target is not None else st.hand[0]
-        hand = np.array(target, dtype=float)
-        if self._tug is not None:
-            age = st.time + span - self._tug.start
-            if age >= TUG_SECONDS:
-                self._tug = None
-            else:
-                hand = hand + self._tug.direction * TUG_DISTANCE * math.sin(
-                    math.pi * age / TUG_SECONDS
-                )
-        self.inputs.hand[0] = hand
-        # Reel toward the target length at up to REEL_RATE_MAX.
-        gap = self._line_target - float(st.line_length[0])
-        self.inputs.reel_rate[0] = (
-            0.0 if abs(gap) < 1e-6 else max(-REEL_RATE_MAX, min(REEL_RATE_MAX, gap / span))
-        )
+        self._inputs_for_block(span)
+        slots = self._slots
+        listeners = [(k, sl.source) for k, sl in enumerate(slots) if sl.source is not None]
+        trace = sim.Trace.empty(n, len(slots)) if listeners else None
         t0 = st.time
-        wall0 = time.perf_counter()
         try:
-            sim.advance(self.params, st, self.inputs, s.dt, self.wind, n)
+            sim.advance(self.params, st, self.inputs, s.dt, self.wind, n, trace=trace)
             self.wind.advance(t0, span)
-            far = float(np.linalg.norm(st.kite_pos[0] - st.hand[0]))
-            if not math.isfinite(far) or far > RUNAWAY_DISTANCE:
-                raise sim.SimulationDiverged(f"kite ran away to {far:.3g} m from the flyer")
-        except (sim.SimulationDiverged, FloatingPointError, ValueError) as e:
-            self._build(s, keep_wind=True)
+            far = np.linalg.norm(st.kite_pos - st.hand, axis=1)
+            if not np.all(np.isfinite(far)) or float(far.max()) > RUNAWAY_DISTANCE:
+                raise sim.SimulationDiverged(f"a kite ran away to {far.max():.3g} m from its flyer")
+        except (sim.SimulationDiverged, FloatingPointError) as e:
+            self._relaunch(slots, {}, s)
             self._resets += 1
             self._on_event("reset", f"The simulation went unstable and was reset ({e}).")
-        wall = time.perf_counter() - wall0
+            trace = None
+        if trace is not None:
+            for k, src in listeners:
+                try:
+                    src.on_feedback(
+                        trace.t[:n].copy(),
+                        trace.hand_force[:n, k].copy(),
+                        trace.tension[:n, k].copy(),
+                    )
+                except Exception as e:
+                    self._on_event("error", f"kite {k}'s {_source_name(src)} feedback failed: {e}")
+        self._outcomes()
         self._rate_window.append((time.perf_counter(), span, n))
         t = self.state.time
         if t >= self._next_history:
             self.history.append((t, float(self.state.tension[0]), float(self.state.kite_pos[0, 2])))
             self._next_history = t + HISTORY_EVERY
-        del wall
         snap = self._make_snapshot(*self._rates())
         with self._lock:
             self._snapshot = snap
+
+    def _outcomes(self) -> None:
+        """Announce a tumble or a broken spar once per launch; relaunch a tumbled kite after
+        RELAUNCH_PAUSE."""
+        st = self.state
+        due: set[int] = set()
+        for k, sl in enumerate(self._slots):
+            if st.tumbled(k) and "tumble" not in sl.told:
+                sl.told.add("tumble")
+                sl.relaunch_at = st.time + RELAUNCH_PAUSE
+                self._on_event(
+                    "kite",
+                    f"kite {k} tumbled: {st.outcome(k)}; relaunching in {RELAUNCH_PAUSE:g} s",
+                )
+            if st.spar_broken[k] and "spar" not in sl.told:
+                sl.told.add("spar")
+                self._on_event(
+                    "kite", f"kite {k}: its spar broke at t = {st.spar_broke_at[k]:.2f} s"
+                )
+            if sl.relaunch_at is not None and st.time >= sl.relaunch_at:
+                due.add(sl.id)
+        if due:
+            self._relaunch_ids(due)
+            self._on_event("kite", f"relaunched {len(due)} kite(s)")
 
     def _publish_idle(self) -> None:
         snap = self._make_snapshot(0.0, 0.0)
         with self._lock:
             self._snapshot = snap
+
+    def _refresh_snapshot(self) -> None:
+        """A new snapshot with the current owners (the state object is not touched)."""
+        with self._lock:
+            old = self._snapshot
+            owners = {sl.id: sl.owner for sl in self._slots}
+            sources = {sl.id: _source_name(sl.steering()) for sl in self._slots}
+            kites = tuple(
+                dataclasses.replace(
+                    kv, owner=owners.get(kv.id, kv.owner), source=sources.get(kv.id, kv.source)
+                )
+                for kv in old.kites
+            )
+            self._serial += 1
+            self._snapshot = dataclasses.replace(old, kites=kites, serial=self._serial)
 
     def _rates(self) -> tuple[float, float]:
         w = self._rate_window
@@ -614,47 +1373,83 @@ class World:
 
     def _make_snapshot(self, rate: float, steps: float) -> Snapshot:
         st = self.state
-        pk = self.params.packed
         s = self._settings
-        self._serial += 1
-        rel = st.kite_pos[0] - st.hand[0]
-        el, az = elevation_azimuth(rel, s.wind_dir_deg)
+        slots = self._slots
+        md = self.params.packed.model
+        chains = sim.chains(self.params, st)
         try:
-            w_k = self.wind.sample(st.kite_pos[:1], st.time)[0]
+            w_k = np.asarray(self.wind.sample(st.kite_pos, st.time), dtype=float)
         except Exception:
-            w_k = np.zeros(3)
-        chains = tuple(
-            (int(pk.c_kind[c]), int(pk.c_start[c]), int(pk.c_count[c]))
-            for c in range(len(pk.c_start))
-        )
+            w_k = np.zeros((len(slots), 3))
+        homes = sim.hand_positions(self.params, s.wind_dir_deg)
+        fb = sim.feedback(st, self.inputs)
+        views = []
+        for k, sl in enumerate(slots):
+            rel = st.kite_pos[k] - st.hand[k]
+            el, az = elevation_azimuth(rel, s.wind_dir_deg)
+            mine = [(c, ch) for c, ch in enumerate(chains) if ch.kite == k]
+            string = next(
+                st.node_pos[ch.start : ch.start + ch.count].copy()
+                for _, ch in mine
+                if ch.kind == tether.KIND_STRING
+            )
+            tails = tuple(
+                st.node_pos[ch.start : ch.start + ch.count].copy()
+                for _, ch in mine
+                if ch.kind == tether.KIND_TAIL
+            )
+            views.append(
+                KiteView(
+                    index=k,
+                    id=sl.id,
+                    settings=sl.settings,
+                    kite=sl.kite,
+                    owner=sl.owner,
+                    source=_source_name(sl.steering()),
+                    launch=homes[k].copy(),
+                    pos=st.kite_pos[k].copy(),
+                    quat=st.kite_quat[k].copy(),
+                    vel=st.kite_vel[k].copy(),
+                    hand=st.hand[k].copy(),
+                    string=string,
+                    tails=tails,
+                    tension=float(st.tension[k]),
+                    feedback=fb[k].copy(),
+                    hand_force=st.hand_force[k].copy(),
+                    aero_force=st.aero_force[k].copy(),
+                    lift=st.lift[k].copy(),
+                    string_pull=st.chain_pull[int(md.k_string[k])].copy(),
+                    alpha=float(st.alpha[k]),
+                    airspeed=float(st.airspeed[k]),
+                    bow=float(st.bow[k]),
+                    area_ratio=float(st.area_ratio[k]),
+                    line_length=float(st.line_length[k]),
+                    elevation_deg=el,
+                    azimuth_deg=az,
+                    wind_at_kite=w_k[k].copy() if len(w_k) > k else np.zeros(3),
+                    status=int(st.kite_status[k]),
+                    outcome=st.outcome(k),
+                    spar_broken=bool(st.spar_broken[k]),
+                    spar_stress=float(st.spar_stress[k]),
+                    crashed=bool(st.crashed[k]),
+                    reach_max=float(st.reach_max[k]),
+                    reach_clamps=int(st.reach_clamps[k]),
+                )
+            )
+        with self._lock:
+            self._serial += 1
+            serial = self._serial
+            paused = self._paused
         return Snapshot(
             t=st.time,
-            serial=self._serial,
-            kite=self.kite,
+            serial=serial,
+            kites=tuple(views),
             params=self.params,
-            kite_pos=st.kite_pos[0].copy(),
-            kite_quat=st.kite_quat[0].copy(),
-            kite_vel=st.kite_vel[0].copy(),
             node_pos=st.node_pos.copy(),
             chains=chains,
-            hand=st.hand[0].copy(),
-            tension=float(st.tension[0]),
-            feedback=sim.feedback(st, self.inputs)[0].copy(),
-            aero_force=st.aero_force[0].copy(),
-            lift=st.lift[0].copy(),
-            string_pull=st.chain_pull[int(pk.c_string[0])].copy(),
-            alpha=float(st.alpha[0]),
-            airspeed=float(st.airspeed[0]),
-            bow=float(st.bow[0]),
-            area_ratio=float(st.area_ratio[0]),
-            line_length=float(st.line_length[0]),
-            elevation_deg=el,
-            azimuth_deg=az,
-            wind_at_kite=np.asarray(w_k, dtype=float),
             physics_rate=rate,
             steps_per_s=steps,
-            paused=self._paused,
+            paused=paused,
             settings=s,
             resets=self._resets,
-            crashed=bool(st.crashed[0]),
         )
