@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 import secrets
 import threading
+from collections import deque
 from collections.abc import Callable
 from typing import Any
 
@@ -267,6 +268,8 @@ class ControlPanel:
 
         scene.on_hand_drag = self._hand_drag
         self._last_controller: int | None = None
+        #: (client id, kite index) of every refused hand drag (the last 100), for tests and logs.
+        self.refused: deque[tuple[int | None, int]] = deque(maxlen=100)
 
         self.initial_camera()
         classroom.listeners.append(self._refresh_roles)
@@ -320,6 +323,7 @@ class ControlPanel:
         try:
             self.world.set_hand(np.asarray(event.end_position, dtype=float), index, by=cid)
         except PermissionError as e:
+            self.refused.append((cid, index))
             if event.phase == "start":
                 notify(event.client, "Not your kite", str(e))
         except ValueError as e:

@@ -68,10 +68,55 @@ def decode(raw: bytes, dctx: Any) -> list[dict[str, Any]]:
     return list(doc.get("messages", ()))
 
 
+def camera_message() -> dict[str, Any]:
+    """A ViewerCameraMessage: viser counts a websocket as a connected client (GUI, callbacks)
+    only after its first camera report."""
+    return {
+        "type": "ViewerCameraMessage",
+        "wxyz": (1.0, 0.0, 0.0, 0.0),
+        "position": (-10.0, 0.0, 3.0),
+        "fov": 1.0,
+        "near": 0.01,
+        "far": 1000.0,
+        "image_height": 600,
+        "image_width": 800,
+        "look_at": (10.0, 0.0, 10.0),
+        "up_direction": (0.0, 0.0, 1.0),
+    }
+
+
+def drag_message(name: str, phase: str, to: tuple[float, float, float]) -> dict[str, Any]:
+    """A SceneNodeDragMessage: the browser dragging scene node ``name`` to ``to`` (m)."""
+    return {
+        "type": "SceneNodeDragMessage",
+        "phase": phase,
+        "name": name,
+        "instance_index": None,
+        "start_position": to,
+        "start_screen_pos": (0.5, 0.5),
+        "end_position": to,
+        "end_screen_pos": (0.5, 0.5),
+        "button": "left",
+        "modifier": None,
+    }
+
+
 async def watch(
-    url: str, seconds: float, decode_messages: bool = True, warmup: float = 1.0
+    url: str,
+    seconds: float,
+    decode_messages: bool = True,
+    warmup: float = 1.0,
+    viewer: bool = False,
+    script: Any = (),
 ) -> ProbeStats:
-    """Connect to ``url`` (ws://host:port), receive for ``seconds`` s, disconnect."""
+    """Connect to ``url`` (ws://host:port), receive for ``seconds`` s, disconnect.
+
+    viewer: report a camera at once, so the server treats this as a connected browser.
+    script: (at_s, message) pairs or a callable returning them (messages as dicts with a
+    ``"type"``, e.g. :func:`drag_message`), sent ``at_s`` seconds after connecting; a callable
+    is polled whenever nothing is queued and returns the next batch, usually ``[]`` (for
+    messages that depend on server state; it must return each batch once).
+    """
     st = ProbeStats()
     dctx = zstandard.ZstdDecompressor()
     proto = websockets.Subprotocol(f"viser-v{viser.__version__}")
@@ -81,14 +126,27 @@ async def watch(
         st.started = time.perf_counter()
         deadline = st.started + seconds
         st.steady_start = st.started + min(warmup, 0.5 * seconds)
+        if viewer:
+            await ws.send(msgspec.msgpack.encode(camera_message()))
+        poll = script if callable(script) else None
+        queue = [] if poll is not None else sorted(script, key=lambda x: x[0])
         while True:
-            left = deadline - time.perf_counter()
+            now = time.perf_counter()
+            left = deadline - now
             if left <= 0:
                 break
+            if poll is not None and not queue:
+                queue = sorted(poll() or [], key=lambda x: x[0])
+            while queue and now - st.started >= queue[0][0]:
+                await ws.send(msgspec.msgpack.encode(queue.pop(0)[1]))
+            if queue:
+                left = min(left, max(queue[0][0] - (now - st.started), 0.0) + 1e-3)
+            elif poll is not None:
+                left = min(left, 0.05)
             try:
                 raw = await asyncio.wait_for(ws.recv(), timeout=left)
             except TimeoutError:
-                break
+                continue
             assert isinstance(raw, bytes)
             st.bytes += len(raw)
             st.windows += 1
@@ -110,6 +168,6 @@ async def watch(
     return st
 
 
-def watch_sync(url: str, seconds: float, warmup: float = 1.0) -> ProbeStats:
-    """:func:`watch` from synchronous code (its own event loop)."""
-    return asyncio.run(watch(url, seconds, warmup=warmup))
+def watch_sync(url: str, seconds: float, warmup: float = 1.0, **kw: Any) -> ProbeStats:
+    """:func:`watch` from synchronous code (its own event loop); ``kw`` as for watch."""
+    return asyncio.run(watch(url, seconds, warmup=warmup, **kw))
