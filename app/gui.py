@@ -41,7 +41,7 @@ FEEDBACK_BAR_FULL = 50.0
 REEL_STEP = 5.0
 """m of line per reel button press."""
 
-CAMERA_PRESETS = ("Overview", "Flyer's eye", "Side view", "Follow kite")
+CAMERA_PRESETS = ("Overview", "Flyer's eye", "Side view", "Follow kite", "All kites")
 
 
 #: Settings whose GUI control mirrors World.settings one to one (same name, same value).
@@ -589,6 +589,12 @@ class ControlPanel:
             ]
         )
         side = np.array([-d[1], d[0], 0.0])
+        if mode == "All kites":  # behind the row of flyers, every kite and hand in view
+            pts = np.array([p for kv in snap.kites for p in (kv.pos, kv.hand)])
+            centre = pts.mean(axis=0)
+            spread = float(np.max(np.linalg.norm(pts - centre, axis=1)))
+            back = 1.6 * spread + 8.0
+            return centre - back * d + np.array([0.0, 0.0, 0.25 * spread]), centre
         if mode == "Flyer's eye":
             return hand - 1.5 * d + np.array([0, 0, 0.5]), k
         if mode == "Follow kite":

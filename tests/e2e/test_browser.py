@@ -97,3 +97,39 @@ def test_page_shows_the_kite_and_the_wind_slider_works(app: App) -> None:
     keep = ROOT / "docs" / "screenshot.png"
     if os.environ.get("TAKOAGE_UPDATE_SCREENSHOT") == "1" or not keep.exists():
         shutil.copyfile(ARTIFACTS / "browser.png", keep)
+
+
+def test_two_kites_are_drawn(app: App) -> None:
+    """A second kite launched beside the first: both sails, strings and hand markers are drawn
+    (tests/artifacts/browser_two_kites.png)."""
+    if not Path(CHROMIUM).exists():
+        pytest.skip("Debian chromium is not installed (.ci/run installs it)")
+    sync_api = pytest.importorskip("playwright.sync_api")
+    ARTIFACTS.mkdir(parents=True, exist_ok=True)
+    names = app.panel.handles["painting"]
+    names.value = "rising_sun" if "rising_sun" in names.options else names.options[0]
+    index = app.world.add_kite("diamond", line_length=25.0, design="koi")
+    assert index == 1
+    with sync_api.sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+        try:
+            page = browser.new_page(viewport={"width": 1200, "height": 800})
+            page.goto(f"http://127.0.0.1:{app.port}", timeout=60_000)
+            page.wait_for_selector("canvas", timeout=60_000)
+            assert _wait(lambda: len(app.panel._views) == 1)
+            assert _wait(lambda: sorted(app.scene.kites) == [0, 1])
+            view = next(iter(app.panel._views.values()))
+            time.sleep(4.0)  # let both kites climb
+            view["camera_handle"].value = "All kites"
+            time.sleep(4.0)
+            shot = np.asarray(Image.open(io.BytesIO(page.screenshot())).convert("RGB"))
+            Image.fromarray(shot).save(ARTIFACTS / "browser_two_kites.png")
+            snap = app.world.snapshot()
+            assert len(snap.kites) == 2
+            for k in snap.kites:
+                assert k.pos[2] > 3.0 and np.all(np.isfinite(k.pos)), k.outcome
+            scene = shot[60:780, 0:900]
+            assert scene.reshape(-1, 3).std(axis=0).mean() > 10.0
+            assert _red_fraction(scene) > 1e-4, "the first kite's red sun is not on screen"
+        finally:
+            browser.close()
