@@ -589,12 +589,10 @@ class ControlPanel:
             ]
         )
         side = np.array([-d[1], d[0], 0.0])
-        if mode == "All kites":  # behind the row of flyers, every kite and hand in view
-            pts = np.array([p for kv in snap.kites for p in (kv.pos, kv.hand)])
-            centre = pts.mean(axis=0)
-            spread = float(np.max(np.linalg.norm(pts - centre, axis=1)))
-            back = 1.6 * spread + 8.0
-            return centre - back * d + np.array([0.0, 0.0, 0.25 * spread]), centre
+        if mode == "All kites":  # just behind the row of flyers, looking up at every kite
+            hands = np.array([kv.hand for kv in snap.kites])
+            kites = np.array([kv.pos for kv in snap.kites])
+            return hands.mean(axis=0) - 6.0 * d + np.array([0.0, 0.0, 1.5]), kites.mean(axis=0)
         if mode == "Flyer's eye":
             return hand - 1.5 * d + np.array([0, 0, 0.5]), k
         if mode == "Follow kite":

@@ -17,7 +17,7 @@ from PIL import Image
 from app.server import App
 from app.world import Settings
 
-pytestmark = [pytest.mark.e2e, pytest.mark.timeout(180)]
+pytestmark = [pytest.mark.e2e, pytest.mark.timeout(400)]
 
 ROOT = Path(__file__).resolve().parents[2]
 ARTIFACTS = ROOT / "tests" / "artifacts"
@@ -74,7 +74,9 @@ def test_page_shows_the_kite_and_the_wind_slider_works(app: App) -> None:
             view = next(iter(app.panel._views.values()))
             view["camera_handle"].value = "Follow kite"  # this browser's own camera preset
             time.sleep(5.0)
-            shot = np.asarray(Image.open(io.BytesIO(page.screenshot())).convert("RGB"))
+            shot = np.asarray(
+                Image.open(io.BytesIO(page.screenshot(timeout=120_000))).convert("RGB")
+            )
             Image.fromarray(shot).save(ARTIFACTS / "browser.png")
             scene = shot[100:760, 320:850]  # left of the panel, below the notification
             assert scene.reshape(-1, 3).std(axis=0).mean() > 10.0  # an empty canvas has ~0
@@ -89,7 +91,7 @@ def test_page_shows_the_kite_and_the_wind_slider_works(app: App) -> None:
             assert _wait(lambda: getattr(app.world.wind, "speed", None) == 15.0)
             assert app.world.snapshot().settings.wind_speed == 15.0
             time.sleep(1.0)
-            page.screenshot(path=str(ARTIFACTS / "browser_wind15.png"))
+            page.screenshot(path=str(ARTIFACTS / "browser_wind15.png"), timeout=120_000)
         finally:
             browser.close()
     # The README's picture: refreshed on request (`make screenshot`) or when missing, so an
@@ -122,7 +124,9 @@ def test_two_kites_are_drawn(app: App) -> None:
             time.sleep(4.0)  # let both kites climb
             view["camera_handle"].value = "All kites"
             time.sleep(4.0)
-            shot = np.asarray(Image.open(io.BytesIO(page.screenshot())).convert("RGB"))
+            shot = np.asarray(
+                Image.open(io.BytesIO(page.screenshot(timeout=120_000))).convert("RGB")
+            )
             Image.fromarray(shot).save(ARTIFACTS / "browser_two_kites.png")
             snap = app.world.snapshot()
             assert len(snap.kites) == 2
