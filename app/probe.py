@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import asyncio
 import time
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -19,6 +20,9 @@ import websockets
 import zstandard
 
 KITE_NODE = "/kite"
+
+#: Messages a probe sends: (at_s, message dict) pairs, or a function returning the next batch.
+Script = Iterable[tuple[float, dict[str, Any]]] | Callable[[], list[tuple[float, dict[str, Any]]]]
 
 
 @dataclass
@@ -107,7 +111,7 @@ async def watch(
     decode_messages: bool = True,
     warmup: float = 1.0,
     viewer: bool = False,
-    script: Any = (),
+    script: Script = (),
 ) -> ProbeStats:
     """Connect to ``url`` (ws://host:port), receive for ``seconds`` s, disconnect.
 
@@ -129,7 +133,9 @@ async def watch(
         if viewer:
             await ws.send(msgspec.msgpack.encode(camera_message()))
         poll = script if callable(script) else None
-        queue = [] if poll is not None else sorted(script, key=lambda x: x[0])
+        queue: list[tuple[float, dict[str, Any]]] = (
+            [] if callable(script) else sorted(script, key=lambda x: x[0])
+        )
         while True:
             now = time.perf_counter()
             left = deadline - now

@@ -259,7 +259,7 @@ def test_browsers_steer_only_their_own_kite(app: App) -> None:
     np.testing.assert_allclose(hand(1), home1, atol=1e-9)
     with lock:
         batches["b"].append(drag("/hand_1", (2.0, 12.0, 2.0)))  # b drags its own
-    assert wait_for(lambda: np.linalg.norm(hand(1) - np.array([2.0, 12.0, 2.0])) < 1e-6)
+    assert wait_for(lambda: bool(np.linalg.norm(hand(1) - np.array([2.0, 12.0, 2.0])) < 1e-6))
     np.testing.assert_allclose(hand(0), home0, atol=1e-9)
     with pytest.raises(PermissionError):
         app.panel.remove(b, 0)

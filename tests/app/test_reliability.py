@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import gc
 import math
+from typing import Any
 
 import numpy as np
 import psutil
@@ -37,7 +38,8 @@ def _finite(s: world.Snapshot) -> bool:
 def test_slider_extreme_for_10_simulated_seconds(key: str, end: int) -> None:
     events: list[tuple[str, str]] = []
     w = World(Settings(), on_event=lambda k, m: events.append((k, m)))
-    w.configure(**{key: SLIDERS[key][end]})
+    change: dict[str, Any] = {key: SLIDERS[key][end]}
+    w.configure(**change)
     blocks = round(SIM_SECONDS / w.block_span())
     w.run_blocks(blocks)
     s = w.snapshot()
