@@ -88,9 +88,7 @@ def run(quick: bool = False) -> dict:
         reps,
     )
     return {
-        "physics_steps_per_s_block_before (1 kite, 100-seg line, 2x10-seg tails; step of 190ef56)": (
-            round(best["old"])
-        ),
+        "physics_steps_per_s_block_before (the same, the step of 190ef56)": round(best["old"]),
         "physics_steps_per_s_block (1 kite, 100-seg line, 2x10-seg tails)": round(best["new"]),
         "physics_speedup_vs_before": round(best["new"] / best["old"], 2),
         "physics_steps_per_s_python_step_before (one step() call per step)": round(

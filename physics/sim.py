@@ -62,8 +62,8 @@ REEL_RATE_LIMIT = 10.0
 #: Fewest segments of a string, whatever its length and segment length.
 MIN_SEGMENTS = 4
 #: Eq. 6 is small-deflection beam theory; beyond a centre deflection of BOW_LIMIT × span it
-#: overstates the bow (the elastica stiffens and the sail, tied to the spar's tips, holds it), so the
-#: deflection is clamped there. A broken spar sits at the limit.
+#: overstates the bow (the elastica stiffens and the sail, tied to the spar's tips, holds it), so
+#: the deflection is clamped there. A broken spar sits at the limit.
 BOW_LIMIT = 0.2
 #: The gust/wind speed the default dt bound is stated for (the app's maximum), m/s.
 WIND_SPEED_MAX = 15.0
@@ -242,8 +242,8 @@ class Model(NamedTuple):
     Kites: k_mass (K,) kg; k_inertia, k_inv_inertia (K, 3, 3) kg m², body; k_bridle (K, 3) m,
     body; k_yaw_damping (K,) N m s/rad; k_bow_span (K,) m, k_bow_ei (K,) N m² (1e308 = rigid),
     k_bow_z (K,) m⁻¹ the bowing spar's h/(2I)·l/4 so that stress = k_bow_z × P (Pa per N),
-    k_bow_strength (K,) Pa; k_strip0, k_strip1 (K,) the kite's rows of the strip table; k_string (K,)
-    its string's chain.
+    k_bow_strength (K,) Pa; k_strip0, k_strip1 (K,) the kite's rows of the strip table;
+    k_string (K,) its string's chain.
     Strips: s_rect (S, 4) m body; s_plane (S,) PLANE_PITCH / PLANE_ROLL.
     Chains: c_start (C,) first row; c_cap (C,) rows reserved; c_kind (C,) KIND_STRING / KIND_TAIL
     (for renderers); c_kite (C,) owner; c_end0, c_end1 (C,) END_*; c_attach (C, 3) m body point
@@ -252,8 +252,9 @@ class Model(NamedTuple):
     c_drag (C,) DRAG_CROSS / DRAG_FULL; c_compliance (C,) 1/N = 4/EA (0 inextensible);
     c_damping (C,) s = D/EA; c_len_min, c_len_max (C,) m reeling limits.
     Ground: ground_h (gx, gy) m heights; ground_meta (6,) x0, y0, dx, dy m, cos and sin of the
-    terrain's heading; ground_top m the highest ground. Air: rho kg/m³, g m/s², model (aero model code). Projection: iterations,
-    tol. friction: ground friction per step. stretch_bound: the reach invariant's strain.
+    terrain's heading; ground_top m the highest ground. Air: rho kg/m³, g m/s², model (aero
+    model code). Projection: iterations, tol. friction: ground friction per step.
+    stretch_bound: the reach invariant's strain.
     """
 
     k_mass: np.ndarray
