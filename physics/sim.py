@@ -339,7 +339,6 @@ class KernelState(NamedTuple):
     reach_max: np.ndarray
     reach_clamps: np.ndarray
     projection_iters: np.ndarray
-    seg_force: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -661,8 +660,6 @@ class SimState:
     reach_max: (K,) its largest value so far; reach_clamps: (K,) int, steps in which the reach
     invariant had to be enforced (0 in a sound flight); projection_iters: (1,) int, the most
     Gauss–Newton iterations any projection took in the last advance() call.
-    seg_force: (M,) N, each segment's last projection multiplier over dt² (the next step's
-    starting guess; half the segment's tension).
     """
 
     t: np.ndarray
@@ -699,7 +696,6 @@ class SimState:
     reach_max: np.ndarray
     reach_clamps: np.ndarray
     projection_iters: np.ndarray
-    seg_force: np.ndarray
 
     def copy(self) -> SimState:
         return SimState(**{k: v.copy() for k, v in self.__dict__.items()})
@@ -872,7 +868,6 @@ def initial_state(
         reach_max=np.zeros(k_n),
         reach_clamps=np.zeros(k_n, dtype=np.int64),
         projection_iters=np.zeros(1, dtype=np.int64),
-        seg_force=np.zeros(m),
     )
     for i, kp in enumerate(params.kites):
         length = params.line_of(i).length
@@ -1158,7 +1153,6 @@ def _resegment(md, st, c):
                 st.node_pos[i, a] = st.node_pos[i - 1, a]
                 st.node_vel[i, a] = st.node_vel[i - 1, a]
             st.seg_rest[i] = st.seg_rest[i - 1]
-            st.seg_force[i] = st.seg_force[i - 1]
         f = (r0 - seg) / r0
         for a in range(3):
             st.node_pos[n0 + 1, a] = st.node_pos[n0, a] + f * (
@@ -1179,7 +1173,6 @@ def _resegment(md, st, c):
                 st.node_pos[i, a] = st.node_pos[i + 1, a]
                 st.node_vel[i, a] = st.node_vel[i + 1, a]
             st.seg_rest[i] = st.seg_rest[i + 1]
-            st.seg_force[i] = st.seg_force[i + 1]
         st.chain_count[c] = cnt - 1
         _chain_masses(md, c, st.seg_rest, st.chain_count, st.node_mass, st.node_area)
     else:
@@ -1416,8 +1409,6 @@ def _shorten(md, st, c, dt, inv_m, x_start, lam, work, active):
         x_start,
         work,
         active,
-        st.seg_force,
-        dt * dt,
     )
     st.projection_iters[0] = max(st.projection_iters[0], iters)
     if bridle:

@@ -92,8 +92,6 @@ def project_chain(
     prev: np.ndarray,
     work: np.ndarray,
     active: np.ndarray,
-    warm: np.ndarray,
-    warm_scale: float,
 ) -> int:
     """Fast projection of one chain onto its segment lengths (one-sided), in place.
 
@@ -112,11 +110,6 @@ def project_chain(
         ((1 + γ) A + α̃ I) δλ = C − α̃ λ + γ ∇C·(x − prev). prev: (M, 3) m, the positions at the
         start of the step (read only when damping > 0).
     work: (≥ 6, ≥ count − 1) scratch; active: (≥ count − 1,) bool scratch (no allocation here).
-    warm: (M,) the last step's multipliers over dt² (N, rows as ``rest``), read as the starting
-        guess and overwritten with this step's; warm_scale: dt² (s²) to turn them into
-        multipliers, 0 for a cold start. The iteration converges to the same solution from any
-        start; a warm one (the line's tension changes little from step to step) usually needs
-        none or one Gauss–Newton step instead of three to eight.
     Returns the number of iterations taken.
     """
     nseg = count - 1
@@ -124,30 +117,6 @@ def project_chain(
         lam[j] = 0.0
     if nseg <= 0:
         return 0
-    if warm_scale > 0.0:
-        # Apply the last step's multipliers first (along the current gradients).
-        for j in range(nseg):
-            lw = warm[start + j] * warm_scale
-            if lw <= 0.0:
-                continue
-            a = start + j
-            r = rest[a]
-            ex = pos[a + 1, 0] - pos[a, 0]
-            ey = pos[a + 1, 1] - pos[a, 1]
-            ez = pos[a + 1, 2] - pos[a, 2]
-            # Only where the segment is stretched or nearly so: a slack one starts cold.
-            if ex * ex + ey * ey + ez * ez < (0.99 * r) ** 2:
-                continue
-            lam[j] = lw
-            wa = inv_mass[a]
-            wb = inv_mass[a + 1]
-            k = 2.0 * lw / r
-            pos[a, 0] += wa * k * ex
-            pos[a, 1] += wa * k * ey
-            pos[a, 2] += wa * k * ez
-            pos[a + 1, 0] -= wb * k * ex
-            pos[a + 1, 1] -= wb * k * ey
-            pos[a + 1, 2] -= wb * k * ez
     diag = work[0]
     off = work[1]
     rhs = work[2]
@@ -229,9 +198,6 @@ def project_chain(
             pos[a + 1, 1] -= wb * gy[j] * dl
             pos[a + 1, 2] -= wb * gz[j] * dl
         it += 1
-    if warm_scale > 0.0:
-        for j in range(nseg):
-            warm[start + j] = lam[j] / warm_scale
     return it
 
 

@@ -34,7 +34,7 @@ import numba as nb
 import numpy as np
 
 if TYPE_CHECKING:
-    from physics.terrain import Heightfield
+    pass
 
 PROFILE_UNIFORM = 0
 PROFILE_LOG = 1
@@ -338,60 +338,6 @@ def log_law(z: np.ndarray, speed_ref: float, z_ref: float, z0: float) -> np.ndar
     with np.errstate(divide="ignore", invalid="ignore"):
         u = speed_ref * np.log(np.maximum(z, z0) / z0) / math.log(z_ref / z0)
     return np.where(z > z0, u, 0.0)
-
-
-def make(
-    model: str,
-    speed: float = 5.0,
-    direction_deg: float = 0.0,
-    z0: float = 0.03,
-    z_ref: float = 10.0,
-    terrain: str = "flat",
-    grid: int = 16,
-    line_length: float = 30.0,
-    gust_intensity: float = 0.0,
-    seed: int = 0,
-) -> Wind:
-    """A wind model by name: ``uniform``, ``log`` or ``fluid`` (stable fluids over ``terrain``),
-    with seeded gusts of ``gust_intensity`` (σ/U) on top when > 0. Speeds m/s, lengths m."""
-    if model in ("uniform", "log"):
-        base: Wind = AnalyticWind(speed, direction_deg, model, z_ref, z0)
-    elif model == "fluid":
-        from physics.wind import fluid
-
-        base = fluid.make_wind(
-            terrain,
-            grid=grid,
-            params=fluid.play_params(grid),
-            speed=speed,
-            direction_deg=direction_deg,
-            z0=z0,
-            line_length=line_length,
-        )
-    else:
-        raise ValueError(f"unknown wind model {model!r}; choose uniform, log or fluid")
-    if gust_intensity > 0:
-        from physics.wind import gusts
-
-        return gusts.GustyWind(base, intensity=gust_intensity, seed=seed)
-    return base
-
-
-def terrain_of(model: Wind) -> Heightfield | None:
-    """The heightfield a wind model flows over (a fluid's terrain), or None for open flat ground.
-
-    The simulation's ground contact should use the same ground: ``SimParams(terrain=...)``.
-    """
-    inner = getattr(model, "base_wind", model)
-    grid = getattr(inner, "grid", None)
-    return getattr(grid, "terrain", None)
-
-
-def terrain_heading_of(model: Wind) -> float:
-    """Direction (deg from +X toward +Y) of the terrain's +x axis for a fluid wind (its wind
-    direction; the fluid lays its grid out along the wind), 0 for any other wind."""
-    inner = getattr(model, "base_wind", model)
-    return float(getattr(inner, "heading_deg", 0.0))
 
 
 @nb.njit(cache=True)
