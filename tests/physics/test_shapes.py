@@ -189,15 +189,16 @@ def _re(s: str) -> str:
 
 
 def test_preset_mass_and_inertia_unchanged():
-    # Golden numbers from before validation was tightened: the presets load exactly as before.
+    # Golden numbers from before validation was tightened: the presets load exactly as before
+    # (the kaku-dako's upper cross spar since thickened from 3 to 3.5 mm for its strength: +1.05 g).
     expect = {
         "diamond": (
             0.02844,
             [0.0009203981437974688, 0.00041394240000000007, 0.0013343405437974685],
         ),
         "rectangular": (
-            0.045754604299087745,
-            [0.001857724171454187, 0.0007694709228976615, 0.002627195094351848],
+            0.04680460429908775,
+            [0.0018969191488998984, 0.0007913459228976614, 0.0026882650717975597],
         ),
         "yakko": (0.05661, [0.002420629798092211, 0.002627073, 0.005047702798092211]),
     }
@@ -361,7 +362,7 @@ def test_touching_and_overlapping_rectangles_are_one_piece():
 
 def test_spar_strength_and_bow_fields():
     assert shapes.Spar((0.0, 0.0), (1.0, 0.0), 0.01, 0.01, 700.0, 18e9).strength == 200e6
-    for name, h in (("rectangular", 0.003), ("diamond", 0.003), ("yakko", 0.005)):
+    for name, h in (("rectangular", 0.0035), ("diamond", 0.003), ("yakko", 0.005)):
         k = shapes.load(name)
         assert k.bow_thickness == h
         assert k.bow_strength == shapes.BAMBOO_STRENGTH_PA
