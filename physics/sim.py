@@ -1012,9 +1012,15 @@ def advance(
 
 
 def _check_state(state: SimState) -> None:
-    for name in ("kite_pos", "kite_vel", "kite_quat", "kite_omega", "node_pos", "node_vel", "hand"):
+    names = ("kite_pos", "kite_vel", "kite_quat", "kite_omega", "node_pos", "node_vel", "hand")
+    with np.errstate(over="ignore", invalid="ignore"):
+        # One reduction an array: a NaN or inf anywhere makes the sum non-finite.
+        sums = [float(getattr(state, n).sum()) for n in names]
+    for name, total in zip(names, sums, strict=True):
+        if math.isfinite(total):
+            continue
         bad = ~np.isfinite(getattr(state, name))
-        if bad.any():
+        if bad.any():  # (else finite values whose sum overflowed)
             row = int(np.argwhere(bad)[0][0])
             raise SimulationDiverged(
                 f"state.{name} is non-finite (row {row}) at t = {state.time} s"
