@@ -1,6 +1,8 @@
 """The flight matrix of issue 7: every preset × wind {2, 5, 10, 15} m/s × line {5, 10, 30, 100,
 200} m at the default dt either flies within its invariants or ends as a reported result (crashed,
-spar broken, tumbled); none leaves its line's reach, none raises."""
+spar broken, tumbled); none leaves its line's reach, none raises. 3 s a flight: the launch, where
+the reach, the snatch and the spar are loaded hardest; longer flights of the same set-ups are in
+test_flight.py and test_robustness.py."""
 
 from __future__ import annotations
 
@@ -17,7 +19,7 @@ pytestmark = pytest.mark.slow
 @pytest.mark.parametrize("name", ["rectangular", "diamond", "yakko"])
 def test_flight_matrix(name, speed, length):
     p = sim.SimParams(kites=(shapes.load(name),), line=sim.LineParams(length=length))
-    f = flight.fly(p, wind.AnalyticWind(speed), flight.FlightPlan(seconds=5.0))
+    f = flight.fly(p, wind.AnalyticWind(speed), flight.FlightPlan(seconds=3.0))
     s, st = f.summary, f.state
     assert s["status"] in ("ok", "crashed", "spar broken", "tumbled"), s["outcome"]
     assert st.reach_clamps[0] == 0 and s["reach_max"] <= 1.0 + sim.STRETCH_BOUND

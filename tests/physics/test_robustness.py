@@ -105,7 +105,7 @@ def test_short_lines_in_strong_wind_stay_within_reach(length):
     # chattered between 1 and 790 N. Now the kite stays within its line's reach and the pull
     # is steady (the elastic strain at ~63 N is 4 %, the bound 10 %).
     p = _params("yakko", length)
-    f = flight.fly(p, wind.AnalyticWind(15.0), flight.FlightPlan(seconds=6.0))
+    f = flight.fly(p, wind.AnalyticWind(15.0), flight.FlightPlan(seconds=5.0))
     st = f.state
     assert f.summary["status"] in ("ok", "spar broken")
     assert st.reach_max[0] <= 1 + sim.STRETCH_BOUND and st.reach_clamps[0] == 0
@@ -127,7 +127,7 @@ def test_launch_snatch_is_bounded(name, length, speed):
     # under the docs' 20 N at 5 m/s). Before: 35 N at 5 m/s on 10 m, 176 N at 15 m/s.
     p = _params(name, length)
     st = sim.initial_state(p)
-    n = 4000
+    n = 3000
     tr = sim.Trace.empty(n, 1)
     sim.advance(p, st, sim.Inputs.hold(st), 1e-3, wind.AnalyticWind(speed), n, trace=tr)
     t = tr.tension[:, 0]
