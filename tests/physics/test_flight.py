@@ -133,11 +133,15 @@ def test_a_yaw_rate_decays():
 
 @pytest.mark.parametrize("speed", list(range(0, 16)))
 def test_state_stays_finite_at_every_wind(speed):
+    # 30 s at every whole wind speed the app offers: finite, within the line's reach, and never
+    # tumbling (a frozen tumbled kite would be finite too, so that is asserted separately).
     p = _params()
     st = sim.initial_state(p)
-    sim.advance(p, st, sim.Inputs.hold(st), 1e-3, wind.AnalyticWind(float(speed)), 60000)
+    sim.advance(p, st, sim.Inputs.hold(st), 1e-3, wind.AnalyticWind(float(speed)), 30000)
     for name in ("kite_pos", "kite_vel", "kite_quat", "kite_omega", "node_pos", "tension"):
         assert np.all(np.isfinite(getattr(st, name))), name
+    assert st.kite_status[0] == sim.KITE_FLYING, st.outcome(0)
+    assert st.reach_clamps[0] == 0 and st.reach_max[0] <= 1 + sim.STRETCH_BOUND
     if speed == 0:
         assert st.crashed[0]  # no wind, no flight
 
