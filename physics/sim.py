@@ -37,16 +37,6 @@ import numpy as np
 from physics import aero, kite, tether, wind
 from physics.shapes import KiteParams
 
-STATUS_OK = 0
-_STATUS_NAMES = {
-    1: "kite position",
-    2: "kite velocity",
-    3: "kite attitude (quaternion)",
-    4: "kite angular velocity",
-    5: "string or tail node position",
-    6: "string or tail node velocity",
-}
-
 #: The reach invariant: no kite's bridle is ever farther from its hand than its line's rest
 #: length × (1 + STRETCH_BOUND). 10 % is the elastic strain of the default line (EA = 1500 N) at
 #: 150 N, five times the pull of the biggest preset at 15 m/s; braided polyester parts at 10–15 %.
@@ -346,29 +336,12 @@ class Packed:
     """The compiled loop's view of SimParams: the :class:`Model` and the node layout.
 
     model: the static struct. n_nodes: rows of the node arrays. dt_max: s, the default bound
-    (:func:`dt_bound` at WIND_SPEED_MAX). c_start, c_kind, c_kite, c_string: views of the model's
-    chain table for Python callers.
+    (:func:`dt_bound` at WIND_SPEED_MAX).
     """
 
     model: Model
     n_nodes: int
     dt_max: float
-
-    @property
-    def c_start(self) -> np.ndarray:
-        return self.model.c_start
-
-    @property
-    def c_kind(self) -> np.ndarray:
-        return self.model.c_kind
-
-    @property
-    def c_kite(self) -> np.ndarray:
-        return self.model.c_kite
-
-    @property
-    def c_string(self) -> np.ndarray:
-        return self.model.k_string
 
 
 def _bow_numbers(k: KiteParams) -> tuple[float, float, float, float]:
