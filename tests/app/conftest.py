@@ -27,3 +27,36 @@ def wait_for(cond: Callable[[], bool], timeout: float = 10.0) -> bool:
             return True
         time.sleep(0.02)
     return cond()
+
+
+def connect_browsers(app: App, n: int = 1, seconds: float = 60.0) -> list[int]:
+    """Connect ``n`` headless websocket browsers (app.probe, each reporting a camera) for up to
+    ``seconds`` s (they end with the app); returns their client ids once each has its panel."""
+    import threading
+
+    from app import probe
+
+    def browse() -> None:
+        try:
+            probe.watch_sync(f"ws://127.0.0.1:{app.port}", seconds, viewer=True)
+        except Exception:  # the app stopped first: the browser's tab closes with it
+            pass
+
+    before = set(app.panel._views)
+    for _ in range(n):
+        threading.Thread(target=browse, daemon=True).start()
+    assert wait_for(lambda: len(set(app.panel._views) - before) >= n, 20.0)
+    new = [c for c in app.panel._views if c not in before]
+    return sorted(new)
+
+
+def browser_sets(app: App, client_id: int, key: str, value: object) -> None:
+    """What viser does when browser ``client_id`` changes widget ``key`` of its panel: the new
+    value, then its update callbacks with that browser's id."""
+    from viser import GuiEvent
+
+    panel = app.panel._views[client_id]
+    handle = panel.h[key]
+    handle._impl.value = value
+    for cb in list(handle._impl.update_cb):
+        cb(GuiEvent(client_id=client_id, client=panel.client, target=handle))

@@ -12,7 +12,7 @@ import pytest
 from app import probe
 from app.gui import Classroom
 from app.server import App
-from tests.app.conftest import wait_for
+from tests.app.conftest import browser_sets, connect_browsers, wait_for
 
 pytestmark = pytest.mark.timeout(120)
 
@@ -30,12 +30,12 @@ def test_client_receives_streamed_frames(app: App) -> None:
 
 
 def test_gui_changes_reach_the_physics(app: App) -> None:
-    h = app.panel.handles
-    h["wind_speed"].value = 9.5
+    (cid,) = connect_browsers(app)  # the first browser controls the sky and flies kite 0
+    browser_sets(app, cid, "wind_speed", 9.5)
     assert wait_for(lambda: getattr(app.world.wind, "speed", None) == 9.5)
     assert app.world.snapshot().settings.wind_speed == 9.5
 
-    h["beta_f"].value = 1.7
+    browser_sets(app, cid, "beta_f", 1.7)
     assert wait_for(lambda: app.world.inputs.beta_f[0] == 1.7)
     assert wait_for(lambda: app.world.snapshot().settings.beta_f == 1.7)
     snap = app.world.snapshot()
@@ -43,11 +43,11 @@ def test_gui_changes_reach_the_physics(app: App) -> None:
         snap.feedback, 1.7 * app.world.state.hand_force[0], rtol=0.2, atol=0.5
     )
 
-    h["kite"].value = "yakko"
+    browser_sets(app, cid, "kite", "yakko")
     assert wait_for(lambda: app.world.snapshot().kite.name == "yakko")
     assert wait_for(lambda: app.scene.kite.name == "yakko")
 
-    h["line_length"].value = 40.0
+    browser_sets(app, cid, "line_length", 40.0)
     assert wait_for(lambda: app.world.snapshot().line_length > 31.0)
 
 
@@ -95,14 +95,13 @@ def test_classroom_first_controls_code_claims_and_hand_over() -> None:
     assert c.controller == 2
 
 
-def test_spectator_changes_are_undone(app: App) -> None:
-    class Event:
-        client = None
-        client_id = 99  # not the controller
-
-    app.classroom.join(98)  # the controller
-    h = app.panel.handles["wind_speed"]
-    cb = app.panel._setting("wind_speed")
-    h._impl.value = 12.0  # what a spectator's browser sent
-    cb(Event())
-    assert h.value == app.world.settings.wind_speed == 5.0
+def test_spectator_changes_are_undone_and_its_controls_are_greyed(app: App) -> None:
+    host, spectator = connect_browsers(app, 2)
+    assert app.classroom.controller == host
+    panel = app.panel._views[spectator]
+    assert wait_for(lambda: panel.h["wind_speed"].disabled and panel.h["pause"].disabled)
+    assert not app.panel._views[host].h["wind_speed"].disabled
+    browser_sets(app, spectator, "wind_speed", 12.0)  # a crafted message past the grey slider
+    assert panel.h["wind_speed"].value == app.world.settings.wind_speed == 5.0
+    # Its role is the first thing in its panel, and names the controller.
+    assert "Spectating" in panel.h["role"].content

@@ -1,0 +1,14 @@
+"""The control panels: what each browser sees and may change.
+
+- ``classroom``: who controls the sky, browsers' names.
+- ``browser``: one browser's panel (its own widgets; a spectator's greyed out).
+- ``panel``: every browser's panel for one world, the kite policy, paintings, hotkeys, cameras and
+  the measurement of what each browser draws.
+- ``format``: the read-outs, legends and plot axes as pure functions of a snapshot.
+"""
+
+from app.gui.browser import BrowserPanel, notify
+from app.gui.classroom import Classroom, clean_name
+from app.gui.panel import ControlPanel
+
+__all__ = ["BrowserPanel", "Classroom", "ControlPanel", "clean_name", "notify"]

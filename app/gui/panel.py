@@ -1,0 +1,417 @@
+"""The control panels of one shared world: a :class:`~app.gui.browser.BrowserPanel` per browser,
+the classroom policy for kites (take, remove, launch, give), paintings (shipped and uploaded), the
+hotkeys, the camera presets and the measurement of what each browser really draws.
+
+Callbacks never touch the physics state: they call :class:`app.world.World` methods, which queue
+the change for the next block boundary. A bad value or upload becomes a notification.
+
+What a browser draws: the server streams scene updates at its own rate (``App.fps``), but a slow
+browser (software WebGL on a school laptop) draws far fewer. Each browser runs a few lines of
+JavaScript that count its animation frames and keep the rate in its localStorage; a thread here
+reads it every ``VIEWER_POLL`` s, so the read-out shows both figures under their own names.
+"""
+
+from __future__ import annotations
+
+import threading
+from typing import Any
+
+import numpy as np
+import viser
+
+from app import scene as scene_mod
+from app.gui import format as fmt
+from app.gui.browser import REEL_STEP, BrowserPanel, notify
+from app.gui.classroom import Classroom
+from app.world import World
+
+VIEWER_POLL = 2.0
+"""s between readings of each browser's drawn frame rate."""
+FPS_KEY = "takoage.fps"
+NAME_KEY = "takoage.name"
+#: Counts requestAnimationFrame callbacks (one per drawn frame) over about a second and keeps the
+#: rate in localStorage under viser's key prefix, where ClientHandle.local_storage reads it.
+FPS_SCRIPT = """
+(function () {
+  if (window.__takoageFps) return;
+  window.__takoageFps = true;
+  var KEY = "takoage.fps", n = 0, t0 = performance.now();
+  function tick(t) {
+    n += 1;
+    if (t - t0 >= 1000) {
+      try { localStorage.setItem("viser-user:" + KEY, String(n * 1000 / (t - t0))); } catch (e) {}
+      n = 0; t0 = t;
+    }
+    requestAnimationFrame(tick);
+  }
+  requestAnimationFrame(tick);
+})();
+"""
+
+CAMERA_PRESETS = ("Overview", "Flyer's eye", "Side view", "Follow kite", "All kites")
+
+
+class ControlPanel:
+    """Every browser's panel for ``world`` on ``server``; ``classroom`` decides who controls the
+    sky; ``scene`` (app.scene.KiteScene) owns paintings, overlays and the hand markers.
+
+    Call :meth:`on_frame` from the publishing thread for every frame sent, :meth:`sync` a few
+    times a second and :meth:`refresh_plots` about twice a second; :meth:`stop` ends the viewer
+    thread.
+    """
+
+    camera_presets = CAMERA_PRESETS
+
+    def __init__(
+        self,
+        server: viser.ViserServer,
+        world: World,
+        classroom: Classroom,
+        scene: scene_mod.KiteScene,
+    ) -> None:
+        self.server = server
+        self.world = world
+        self.classroom = classroom
+        self.scene = scene
+        self._lock = threading.RLock()
+        self._views: dict[int, BrowserPanel] = {}
+        self._uploads: dict[str, np.ndarray] = {}
+        self._names: dict[int, str] = {}  # client id -> name kept in its browser
+        self._last_controller: int | None = None
+        self.sent_fps = 0.0  # scene updates per second the publisher sends (set by App)
+        #: (client id, kite index) of every refused hand drag (the last 100), for tests and logs.
+        from collections import deque
+
+        self.refused: deque[tuple[int | None, int]] = deque(maxlen=100)
+        gui = server.gui
+        gui.configure_theme(control_width="medium", dark_mode=False)
+
+        # Hotkeys (the command palette): tug and reel act on the asking browser's own kite.
+        for label, hot, fn in (
+            ("Quick tug", "T", lambda i, by: world.tug(i, by=by)),
+            ("Reel in 5 m", "I", lambda i, by: world.reel(-REEL_STEP, i, by=by)),
+            ("Let out 5 m", "O", lambda i, by: world.reel(REEL_STEP, i, by=by)),
+        ):
+            cmd = gui.add_command(label, hotkey=hot)  # type: ignore[arg-type]
+            cmd.on_trigger(self._steer(fn))
+        cmd = gui.add_command("Reset the kites", hotkey="R")  # type: ignore[arg-type]
+        cmd.on_trigger(self._host(lambda: world.reset()))
+
+        scene.on_hand_drag = self._hand_drag
+        self.initial_camera()
+        classroom.listeners.append(self.refresh_roles)
+        server.on_client_connect(self._connect)
+        server.on_client_disconnect(self._disconnect)
+        self._stop = threading.Event()
+        self._viewer_thread = threading.Thread(
+            target=self._poll_viewers, name="takoage-viewers", daemon=True
+        )
+        self._viewer_thread.start()
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._viewer_thread.join(VIEWER_POLL + 2.0)
+
+    # ------------------------------------------------------------------ guards
+
+    def _steer(self, fn: Any) -> Any:
+        """Run ``fn(kite_index, by)`` on the asking browser's own kite (the server: kite 0)."""
+
+        def cb(event: Any) -> None:
+            cid = event.client_id
+            index = 0 if cid is None else self.world.own_kite(cid)
+            if index is None:
+                notify(event.client, "No kite", "You fly no kite: take or launch one under Kites.")
+                return
+            try:
+                fn(index, cid)
+            except Exception as e:  # a refused or bad input must never crash a callback
+                notify(event.client, "Not applied", str(e), error=True)
+
+        return cb
+
+    def _host(self, fn: Any) -> Any:
+        def cb(event: Any) -> None:
+            if not self.classroom.may_control(event.client_id):
+                notify(event.client, "Spectating", "Only the browser in control may do that.")
+                return
+            try:
+                fn()
+            except Exception as e:
+                notify(event.client, "Not applied", str(e), error=True)
+
+        return cb
+
+    def _hand_drag(self, index: int, event: Any) -> None:
+        """A drag of kite ``index``'s hand marker: only its owner moves it (checked here and again
+        by World.set_hand)."""
+        cid = event.client_id
+        try:
+            self.world.set_hand(np.asarray(event.end_position, dtype=float), index, by=cid)
+        except PermissionError as e:
+            self.refused.append((cid, index))
+            if event.phase == "start":
+                notify(event.client, "Not your kite", str(e))
+        except ValueError as e:
+            notify(event.client, "Hand", str(e), error=True)
+
+    # ------------------------------------------------------------------ browsers
+
+    def _connect(self, client: Any) -> None:
+        panel = BrowserPanel(self, client)
+        with self._lock:
+            self._views[client.client_id] = panel
+        try:
+            client._websock_connection.queue_message(
+                viser._messages.RunJavascriptMessage(source=FPS_SCRIPT)
+            )
+        except Exception:  # an old viser without the message: the read-out says "measuring…"
+            pass
+        self.classroom.join(client.client_id)
+        panel.sync(force=True)
+
+    def _disconnect(self, client: Any) -> None:
+        with self._lock:
+            self._views.pop(client.client_id, None)
+            self._names.pop(client.client_id, None)
+        forget = getattr(self.scene, "forget_client", None)
+        if forget is not None:
+            forget(client.client_id)
+        self.world.release(client.client_id)
+        self.classroom.leave(client.client_id)
+
+    def panels(self) -> list[BrowserPanel]:
+        with self._lock:
+            return list(self._views.values())
+
+    def remember_name(self, panel: BrowserPanel, name: str) -> None:
+        """Keep a browser's name in its own localStorage, so a reload keeps it."""
+        with self._lock:
+            self._names[panel.cid] = name
+        try:
+            panel.client.local_storage.set_item(NAME_KEY, name)
+        except Exception:
+            pass
+
+    def _poll_viewers(self) -> None:
+        """Every VIEWER_POLL s: each browser's drawn frame rate (and once, the name it kept)."""
+        asked_name: set[int] = set()
+        while not self._stop.wait(VIEWER_POLL):
+            for panel in self.panels():
+                if self._stop.is_set():
+                    return
+                try:
+                    store = panel.client.local_storage
+                    v = store.get_item(FPS_KEY, timeout=1.0)
+                    panel.drawn_fps = None if v is None else float(v)
+                    if panel.cid not in asked_name:
+                        asked_name.add(panel.cid)
+                        name = store.get_item(NAME_KEY, timeout=1.0)
+                        if name:
+                            kept = self.classroom.set_name(panel.cid, name)
+                            panel._set("name", kept)
+                except Exception:  # gone, slow, or no localStorage: try again next time
+                    continue
+
+    # ------------------------------------------------------------------ paintings
+
+    def painting_names(self) -> list[str]:
+        """Shipped designs, then this session's uploads."""
+        with self._lock:
+            return [*scene_mod.design_names(), *self._uploads]
+
+    def painting(self, name: str) -> np.ndarray:
+        with self._lock:
+            if name in self._uploads:
+                return self._uploads[name]
+        return scene_mod.load_painting(name)
+
+    def add_painting(self, filename: str, rgb: np.ndarray) -> str:
+        """Keep an uploaded painting under a unique name (its file name); returns the name."""
+        base = str(filename).strip() or "upload"
+        with self._lock:
+            taken = set(scene_mod.design_names()) | set(self._uploads)
+            name, k = base, 2
+            while name in taken:
+                name = f"{base} ({k})"
+                k += 1
+            self._uploads[name] = np.ascontiguousarray(rgb, dtype=np.uint8)
+        return name
+
+    def design_of(self, kite_index: int) -> str | None:
+        """The painting name kite ``kite_index`` wears in the scene, or None."""
+        try:
+            for kid, index in dict(self.scene._index).items():
+                if index == kite_index:
+                    return str(self.scene.kites[kid].design)
+        except Exception:
+            pass
+        return None
+
+    def force_scale(self) -> float:
+        """m of arrow per N of force in the scene's force overlay."""
+        return float(getattr(scene_mod, "FORCE_SCALE", 0.1))
+
+    # ------------------------------------------------------------------ kite policy
+
+    def take(self, cid: int, index: int | None) -> str:
+        """Browser ``cid`` takes kite ``index`` if nobody flies it (the host may take any)."""
+        if index is None:
+            raise ValueError("pick a kite first")
+        if self.classroom.may_control(cid):
+            self.world.set_owner(index, cid)
+        else:
+            self.world.take_kite(index, cid)
+        return f"You fly kite {index}. Drag its hand marker; T tugs, I / O reel."
+
+    def remove(self, cid: int | None, index: int | None) -> str:
+        """The host removes any kite, a browser its own (never the last one)."""
+        if index is None:
+            raise ValueError("pick a kite first")
+        if not self.classroom.may_control(cid) and self.world.owner(index) != cid:
+            raise PermissionError(f"kite {index} is not yours to remove")
+        self.world.remove_kite(index)
+        return f"kite {index} is down"
+
+    def add(self, cid: int | None, preset: str, line_length: float) -> int:
+        """Launch a kite: the host launches a free one; another browser one it then flies (if it
+        flies none yet)."""
+        host = self.classroom.may_control(cid)
+        if not host and cid is not None and self.world.own_kite(cid) is not None:
+            raise PermissionError("you already fly a kite: remove it or let it go first")
+        owner = None if host else cid
+        return self.world.add_kite(preset, line_length=line_length, owner=owner)
+
+    def assign(self, cid: int | None, index: int | None, to: int | None) -> str:
+        """The host gives kite ``index`` to browser ``to`` (None frees it)."""
+        if index is None:
+            raise ValueError("pick a kite first")
+        if not self.classroom.may_control(cid):
+            raise PermissionError("only the host gives kites to browsers")
+        if to is not None and to not in self.classroom.clients():
+            raise ValueError(f"browser {to} is not connected")
+        self.world.set_owner(index, to)
+        return f"kite {index} goes to {self.classroom.name(to)}"
+
+    def kite_options(self) -> tuple[str, ...]:
+        out = []
+        for k in self.world.snapshot().kites:
+            who = "free" if k.owner is None else self.classroom.name(k.owner)
+            out.append(f"kite {k.index} · {k.kite.name} · {who}")
+        return tuple(out)
+
+    def refresh_roles(self) -> None:
+        """After a change of controller, browsers or names: owners, roles, lists, widgets."""
+        ctrl = self.classroom.controller
+        # Kite 0 is the controller's, as in the single-kite classroom, unless someone else was
+        # given it or the controller flies another kite.
+        try:
+            if (
+                ctrl is not None
+                and self.world.own_kite(ctrl) is None
+                and self.world.owner(0) in (None, self._last_controller)
+            ):
+                self.world.set_owner(0, ctrl)
+        except Exception:
+            pass
+        self._last_controller = ctrl
+        self.refresh_kite_lists()
+        for panel in self.panels():
+            try:
+                panel.refresh_role()
+                panel.sync(force=True)
+            except Exception:  # the browser may have just gone
+                pass
+
+    def refresh_kite_lists(self) -> None:
+        opts = self.kite_options()
+        browsers = ("nobody", *(self.classroom.name(c) for c in self.classroom.clients()))
+        for panel in self.panels():
+            try:
+                panel.refresh_kites(opts, browsers)
+            except Exception:
+                pass
+
+    # ------------------------------------------------------------------ cameras
+
+    def initial_camera(self) -> None:
+        """Every new browser starts from the overview of the launch."""
+        pos, look = self._preset("Overview")
+        ic = self.server.initial_camera
+        ic.up = (0.0, 0.0, 1.0)
+        ic.position = tuple(float(v) for v in pos)
+        ic.look_at = tuple(float(v) for v in look)
+
+    def _preset(self, mode: str, kite_index: int = 0) -> tuple[np.ndarray, np.ndarray]:
+        import math
+
+        snap = self.world.snapshot()
+        kv = snap.kites[min(kite_index, len(snap.kites) - 1)]
+        k, hand = kv.pos, kv.hand
+        a = math.radians(snap.settings.wind_dir_deg)
+        d = np.array([math.cos(a), math.sin(a), 0.0])
+        side = np.array([-d[1], d[0], 0.0])
+        if mode == "All kites":
+            hands = np.array([v.hand for v in snap.kites])
+            kites = np.array([v.pos for v in snap.kites])
+            return hands.mean(axis=0) - 6.0 * d + np.array([0.0, 0.0, 1.5]), kites.mean(axis=0)
+        if mode == "Flyer's eye":
+            return hand - 1.5 * d + np.array([0, 0, 0.5]), k
+        if mode == "Follow kite":
+            return k - 4.0 * d + 1.5 * side + np.array([0, 0, 0.5]), k
+        mid = 0.5 * (k + hand)
+        reach = float(np.linalg.norm(k - hand))
+        if mode == "Side view":
+            return mid + (0.9 * reach + 6.0) * side + np.array([0, 0, 2.0]), mid
+        return hand - 0.35 * reach * d + 0.3 * reach * side + np.array([0, 0, 3.0]), mid
+
+    def place_camera(self, panel: BrowserPanel, force: bool = False) -> None:
+        """Put ``panel``'s browser camera at its preset (follow-kite moves every frame)."""
+        mode = panel.camera_mode
+        if mode != "Follow kite" and not force and panel.placed:
+            return
+        index = self.world.own_kite(panel.cid) or 0
+        pos, look = self._preset(mode, index)
+        try:
+            cam = panel.client.camera
+            with panel.client.atomic():
+                cam.up_direction = (0.0, 0.0, 1.0)
+                cam.position = tuple(float(v) for v in pos)
+                cam.look_at = tuple(float(v) for v in look)
+            panel.placed = True
+        except Exception:  # the browser has not reported its camera yet, or has gone
+            panel.placed = False
+
+    # ------------------------------------------------------------------ periodic refresh
+
+    def on_frame(self, snap: Any) -> None:
+        """After each scene frame: every browser's read-outs (as fast as the scene) and camera."""
+        tables = {
+            k.index: fmt.kite_table(k, self.classroom.name(k.owner) if k.owner else "nobody")
+            for k in snap.kites
+        }
+        for panel in self.panels():
+            try:
+                panel.refresh_readouts(snap, tables, self.sent_fps)
+                self.place_camera(panel)
+            except Exception:  # the browser may have just gone
+                pass
+
+    def sync(self) -> None:
+        """The world's settings into every browser's widgets (a few times a second)."""
+        self.refresh_kite_lists()
+        for panel in self.panels():
+            try:
+                panel.sync()
+            except Exception:
+                pass
+
+    def refresh_plots(self) -> None:
+        series = fmt.history_series(self.world.history)
+        if series is None:
+            return
+        for panel in self.panels():
+            try:
+                panel.refresh_plots(series)
+            except Exception:
+                pass
