@@ -3,8 +3,9 @@ control panel and a publishing thread onto one viser server.
 
 Threads: viser's own (websocket event loop, callback pool); ``takoage-physics`` (app.world);
 ``takoage-publish``, which every 1/fps s takes the latest snapshot and streams it through the
-scene adapter, never from inside a physics step. Read-outs refresh at 4 Hz, plots at 2 Hz, the
-wind-arrow overlay at 2 Hz.
+scene adapter, never from inside a physics step, and then every browser's read-outs (as fast as
+the scene); widget values follow the world at 4 Hz, plots at 2 Hz, the wind-arrow overlay at 2 Hz.
+``takoage-viewers`` (app.gui.panel) reads each browser's drawn frame rate every 2 s.
 """
 
 from __future__ import annotations
@@ -124,6 +125,7 @@ class App:
         if self._thread is not None:
             self._thread.join(5.0)
             self._thread = None
+        self.panel.stop()
         self.world.stop()
         self.server.stop()
 
@@ -153,13 +155,13 @@ class App:
                 if snap.serial != serial:
                     serial = snap.serial
                     self.scene.update(snap)
-                    self.panel.follow_cameras()
+                    self.panel.on_frame(snap)
                     self.frames += 1
                     count += 1
                 if now - last_read > 0.25:
                     last_read = now
                     self._terrain()
-                    self.panel.refresh_readouts()
+                    self.panel.sync()
                 if now - last_plot > 0.5:
                     last_plot = now
                     self.panel.refresh_plots()
@@ -167,7 +169,7 @@ class App:
                     last_wind = now
                     self.scene.update_wind(self.world.wind, snap.t, snap.settings.wind_dir_deg)
                 if now - count_t >= 1.0:
-                    self.panel.frame_rate = count / (now - count_t)
+                    self.panel.sent_fps = count / (now - count_t)
                     count_t, count = now, 0
             except Exception as e:  # a renderer hiccup must not stop the stream
                 self._on_event("error", f"scene update failed: {e}")

@@ -247,6 +247,37 @@ def _to_rgb(im: Image.Image) -> Image.Image:
     return im.convert("RGB")
 
 
+#: What common non-image files start with, named for a player (not as Python bytes).
+_KNOWN_STARTS = (
+    (b"GIF8", "a GIF image"),
+    (b"RIFF", "a WebP image or another RIFF file"),
+    (b"BM", "a BMP image"),
+    (b"%PDF", "a PDF document"),
+    (b"PK\x03\x04", "a ZIP archive or an office document"),
+    (b"<svg", "an SVG drawing"),
+    (b"<?xml", "an XML or SVG file"),
+    (b"\x00\x00\x00", "a HEIC/MP4 or other media file"),
+)
+
+
+def _looks_like(data: bytes) -> str:
+    """What a refused upload seems to be, in words: "it looks like a PDF document", or for text
+    "it is text, beginning "this is a…"" (printable, at most 20 characters)."""
+    for magic, name in _KNOWN_STARTS:
+        if data.startswith(magic):
+            return f"it looks like {name}"
+    head = data[:64]
+    try:
+        text = head.decode("utf-8")
+    except UnicodeDecodeError:
+        return "it is not a file type takoage knows"
+    words = " ".join(text.split())
+    if words and all(c.isprintable() for c in words):
+        cut = words[:20] + ("…" if len(words) > 20 else "")
+        return f'it is text, beginning "{cut}"'
+    return "it is not a file type takoage knows"
+
+
 def decode_upload(data: bytes, filename: str = "") -> np.ndarray:
     """Check and decode a player's painting.
 
@@ -274,11 +305,9 @@ def decode_upload(data: bytes, filename: str = "") -> np.ndarray:
     elif data.startswith(_JPEG_MAGIC):
         fmt = "JPEG"
     else:
-        head = data[:16]
-        kind = "text" if all(32 <= c < 127 or c in (9, 10, 13) for c in head) else "binary data"
         raise TextureError(
-            f"{what} is the wrong type: not a PNG or JPEG image (it starts with {kind} "
-            f"{head[:8]!r}); only PNG and JPEG paintings are accepted"
+            f"{what} is the wrong type: not a PNG or JPEG image ({_looks_like(data)}). "
+            "Paintings must be PNG or JPEG files."
         )
     dims = _header_size(data)
     if dims is not None:

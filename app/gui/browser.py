@@ -445,8 +445,9 @@ class BrowserPanel:
         values: dict[str, Any] = {k: getattr(s, k) for k in SKY_KEYS}
         values["wind_dir_deg"] = (s.wind_dir_deg + 180.0) % 360.0 - 180.0
         values["pause"] = world.paused
-        if index is not None and index < len(snap.kites):
-            view = snap.kites[index]
+        shown = index if index is not None and index < len(snap.kites) else 0
+        if shown < len(snap.kites):  # a browser without a kite sees kite 0's (greyed out)
+            view = snap.kites[shown]
             ks = view.settings
             values.update({k: getattr(ks, k) for k in KITE_KEYS})
             a = math.radians(s.wind_dir_deg)
@@ -455,7 +456,7 @@ class BrowserPanel:
                 -HAND_ACROSS, min(HAND_ACROSS, -rel[0] * math.sin(a) + rel[1] * math.cos(a))
             )
             values["hand_height"] = float(view.hand[2])
-            design = self.owner.scene.design_of(index)
+            design = self.owner.design_of(shown)
             if design is not None:
                 values["painting"] = design
         if "kite" in values:

@@ -331,3 +331,15 @@ def test_upload_mangled_files_only_raise_texture_error() -> None:
         except tx.TextureError:
             continue
         assert out.ndim == 3 and out.shape[2] == 3 and out.dtype == np.uint8
+
+
+@pytest.mark.parametrize(
+    "junk",
+    [b"this is not an image", b"%PDF-1.7\n", b"GIF89a\x01\x00", b"\xff\x00\x13\x99\x00\x01", b"\xe9t\xe9"],
+)
+def test_a_refused_upload_is_described_in_words_not_python_bytes(junk: bytes) -> None:
+    with pytest.raises(tx.TextureError) as e:
+        tx.decode_upload(junk, "notes.png")
+    msg = str(e.value)
+    assert "b'" not in msg and 'b"' not in msg and "\\x" not in msg, msg
+    assert "'notes.png'" in msg and "PNG or JPEG" in msg
