@@ -45,8 +45,11 @@ def test_the_time_axis_is_seconds_and_the_value_axis_has_room() -> None:
     assert "second" in x["label"]
     assert y["size"] >= 60  # "30.718" needs ~55 px at uPlot's 12 px font; 50 cut it to "0.718"
     rows = [(float(t), 5.0, 10.0) for t in np.arange(100.0, 130.0, 0.1)]
-    t, tension, alt = fmt.history_series(rows)
+    series = fmt.history_series(rows)
+    assert series is not None
+    t, tension, alt = series
     assert t[-1] == 0.0 and t[0] == pytest.approx(-29.9)
+    assert tension[0] == 5.0 and alt[0] == 10.0
 
 
 def test_names_are_cleaned_and_unique() -> None:

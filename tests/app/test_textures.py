@@ -335,7 +335,7 @@ def test_upload_mangled_files_only_raise_texture_error() -> None:
 
 @pytest.mark.parametrize(
     "junk",
-    [b"this is not an image", b"%PDF-1.7\n", b"GIF89a\x01\x00", b"\xff\x00\x13\x99\x00\x01", b"\xe9t\xe9"],
+    [b"this is not an image", b"%PDF-1.7\n", b"GIF89a\x01", b"\xff\x00\x13\x99", b"\xe9t\xe9"],
 )
 def test_a_refused_upload_is_described_in_words_not_python_bytes(junk: bytes) -> None:
     with pytest.raises(tx.TextureError) as e:
