@@ -13,7 +13,9 @@ reads it every ``VIEWER_POLL`` s, so the read-out shows both figures under their
 
 from __future__ import annotations
 
+import base64
 import threading
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -29,12 +31,17 @@ VIEWER_POLL = 2.0
 """s between readings of each browser's drawn frame rate."""
 FPS_KEY = "takoage.fps"
 NAME_KEY = "takoage.name"
-#: Counts requestAnimationFrame callbacks (one per drawn frame) over about a second and keeps the
-#: rate in localStorage under viser's key prefix, where ClientHandle.local_storage reads it.
-FPS_SCRIPT = """
+FONT = Path(__file__).resolve().parents[2] / "assets" / "fonts" / "takoage-cjk.otf"
+"""The few CJK glyphs the page shows (凧揚げ in the title), for browsers without a CJK font."""
+
+#: Run once in each browser. (1) Counts requestAnimationFrame callbacks (one per drawn frame) over
+#: about a second and keeps the rate in localStorage under viser's key prefix, where
+#: ClientHandle.local_storage reads it. (2) Adds the shipped CJK glyphs as a font used only for
+#: their code points (unicode-range), in front of the page's own font stack.
+PAGE_SCRIPT = """
 (function () {
-  if (window.__takoageFps) return;
-  window.__takoageFps = true;
+  if (window.__takoage) return;
+  window.__takoage = true;
   var KEY = "takoage.fps", n = 0, t0 = performance.now();
   function tick(t) {
     n += 1;
@@ -45,8 +52,27 @@ FPS_SCRIPT = """
     requestAnimationFrame(tick);
   }
   requestAnimationFrame(tick);
+  var font = "FONT_DATA";
+  if (font) {
+    var style = document.createElement("style");
+    style.textContent = "@font-face { font-family: 'takoage-cjk'; src: url(data:font/otf;base64,"
+      + font + ") format('opentype'); unicode-range: U+3052, U+51E7, U+5974, U+63DA, U+89D2; }";
+    document.head.appendChild(style);
+    var body = document.body, stack = getComputedStyle(body).fontFamily;
+    body.style.fontFamily = "'takoage-cjk', " + stack;
+  }
 })();
 """
+
+
+def page_script() -> str:
+    """PAGE_SCRIPT with the shipped font inlined (none if the file is missing)."""
+    try:
+        data = base64.b64encode(FONT.read_bytes()).decode("ascii")
+    except OSError:
+        data = ""
+    return PAGE_SCRIPT.replace("FONT_DATA", data)
+
 
 CAMERA_PRESETS = ("Overview", "Flyer's eye", "Side view", "Follow kite", "All kites")
 
@@ -78,6 +104,7 @@ class ControlPanel:
         self._uploads: dict[str, np.ndarray] = {}
         self._names: dict[int, str] = {}  # client id -> name kept in its browser
         self._last_controller: int | None = None
+        self._script = page_script()
         self.sent_fps = 0.0  # scene updates per second the publisher sends (set by App)
         #: (client id, kite index) of every refused hand drag (the last 100), for tests and logs.
         from collections import deque
@@ -163,7 +190,7 @@ class ControlPanel:
             self._views[client.client_id] = panel
         try:
             client._websock_connection.queue_message(
-                viser._messages.RunJavascriptMessage(source=FPS_SCRIPT)
+                viser._messages.RunJavascriptMessage(source=self._script)
             )
         except Exception:  # an old viser without the message: the read-out says "measuring…"
             pass

@@ -143,3 +143,23 @@ def test_browsers_named_in_the_hand_over_list(app: App) -> None:
     browser_sets(app, host, "handover", "Ken")
     browser_sets(app, host, "give_control", None)
     assert app.classroom.controller == other
+
+
+def test_the_shipped_font_draws_the_title_kanji() -> None:
+    """凧揚げ showed as boxes where no CJK font is installed; the page now carries its glyphs."""
+    from PIL import ImageDraw, ImageFont
+
+    from app.gui import panel
+
+    assert "takoage-cjk" in panel.page_script() and "FONT_DATA" not in panel.page_script()
+    font = ImageFont.truetype(str(panel.FONT), 48)
+
+    def ink(ch: str) -> np.ndarray:
+        im = Image.new("L", (64, 64), 0)
+        ImageDraw.Draw(im).text((4, 4), ch, font=font, fill=255)
+        return np.asarray(im)
+
+    missing = ink("龍")  # not in the subset: the empty .notdef glyph
+    for ch in "凧揚げ":
+        glyph = ink(ch)
+        assert glyph.sum() > 20 * 255 and not np.array_equal(glyph, missing), ch
