@@ -186,7 +186,8 @@ class BrowserPanel:
                         viser.uplot.Series(label=label, stroke=colour, width=2),
                     ),
                     title=title,
-                    height=150,
+                    height=200,
+                    padding=(12, 16, 0, 0),  # room above the top tick's label
                     scales=fmt.plot_scales(),  # type: ignore[arg-type]
                     axes=fmt.plot_axes(label),  # type: ignore[arg-type]
                 )

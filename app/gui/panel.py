@@ -414,7 +414,7 @@ class ControlPanel:
     def on_frame(self, snap: Any) -> None:
         """After each scene frame: every browser's read-outs (as fast as the scene) and camera."""
         tables = {
-            k.index: fmt.kite_table(k, self.classroom.name(k.owner) if k.owner else "nobody")
+            k.index: fmt.kite_table(k, self.classroom.name(k.owner))
             for k in snap.kites
         }
         for panel in self.panels():

@@ -89,6 +89,7 @@ def test_readouts_follow_the_scene_and_name_both_frame_rates(app: App) -> None:
     first = panel.h["readout"].content
     assert "kite mass" in first and "sail area" in first and "bridle point" in first
     assert "angle of attack" in first and "height" in first
+    assert f"flown by {app.classroom.name(cid)}" in first  # client id 0 read as "nobody" once
     # Read-outs change at the scene's rate (~30 Hz), not 4 Hz: count changes over 1 s.
     seen = set()
     import time
