@@ -90,15 +90,15 @@ def test_readouts_follow_the_scene_and_name_both_frame_rates(app: App) -> None:
     assert "kite mass" in first and "sail area" in first and "bridle point" in first
     assert "angle of attack" in first and "height" in first
     assert f"flown by {app.classroom.name(cid)}" in first  # client id 0 read as "nobody" once
-    # Read-outs change at the scene's rate (~30 Hz), not 4 Hz: count changes over 1 s.
-    seen = set()
-    import time
-
-    end = time.monotonic() + 1.0
-    while time.monotonic() < end:
-        seen.add(panel.h["feedback_text"].content + panel.h["sky"].content)
-        time.sleep(0.005)
-    assert len(seen) >= 8
+    # Read-outs are refreshed with every scene frame the publisher sends (they were at 4 Hz).
+    calls = []
+    real = app.panel.on_frame
+    app.panel.on_frame = lambda snap: (calls.append(snap.serial), real(snap))[1]  # type: ignore[method-assign]
+    f0 = app.frames
+    assert wait_for(lambda: len(calls) >= 10, 10.0)
+    app.panel.on_frame = real  # type: ignore[method-assign]
+    assert abs((app.frames - f0) - len(calls)) <= 1
+    assert "altitude" in panel.h["readout"].content
 
 
 def test_an_upload_joins_every_painting_list_and_a_bad_one_is_named(app: App) -> None:
