@@ -18,6 +18,9 @@ from typing import Any
 
 from app.world import Settings, World
 
+EAGER_POLL = 0.004
+"""s between looks for a new snapshot inside that window."""
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The ``serve`` flags (see README)."""
@@ -92,6 +95,9 @@ class App:
         self.scene = scene.KiteScene(self.server, self.world.snapshot())
         self.panel = gui.ControlPanel(self.server, self.world, self.classroom, self.scene)
         self._stop = threading.Event()
+        self._nudged = threading.Event()
+        self._eager_serial: int | None = None  # publish the first snapshot from this serial on
+        self.panel.nudge = self.nudge
         self._thread: threading.Thread | None = None
         self.frames = 0
         self._last_terrain: tuple[str, int, float] | None = None
@@ -114,6 +120,10 @@ class App:
                 error=kind in ("reset", "error"),
             )
 
+    def nudge(self) -> None:
+        """A player's input arrived (a drag, a widget, a key): publish its effect at once."""
+        self._nudged.set()
+
     def start(self) -> App:
         self.world.start()
         self._thread = threading.Thread(target=self._publish, name="takoage-publish", daemon=True)
@@ -122,6 +132,7 @@ class App:
 
     def stop(self) -> None:
         self._stop.set()
+        self._nudged.set()
         if self._thread is not None:
             self._thread.join(5.0)
             self._thread = None
@@ -143,16 +154,32 @@ class App:
         self.scene.set_terrain(s.terrain, hf, s.wind_dir_deg)
 
     def _publish(self) -> None:
+        """Stream a frame every 1/fps s, and as soon as a player's input shows in a snapshot
+        (at most twice the frame rate), so the effect of an input goes out within about two
+        physics blocks instead of waiting for the next tick."""
         period = 1.0 / self.fps
         next_t = time.perf_counter()
         last_read = last_plot = last_wind = 0.0
         count_t, count = time.perf_counter(), 0
         serial = -1
+        last_frame = -1.0
         while not self._stop.is_set():
             now = time.perf_counter()
             try:
                 snap = self.world.snapshot()
-                if snap.serial != serial:
+                due = now >= next_t
+                eager = (
+                    self._eager_serial is not None
+                    and snap.serial >= self._eager_serial
+                    and now - last_frame >= 0.5 * period
+                )
+                if due:
+                    next_t = max(next_t + period, now - period)  # fell behind: skip, not burst
+                if (due or eager) and snap.serial != serial:
+                    if eager:
+                        self._eager_serial = None
+                        next_t = now + period  # the frame clock restarts from this frame
+                    last_frame = now
                     serial = snap.serial
                     self.scene.update(snap)
                     self.panel.on_frame(snap)
@@ -174,12 +201,15 @@ class App:
             except Exception as e:  # a renderer hiccup must not stop the stream
                 self._on_event("error", f"scene update failed: {e}")
                 time.sleep(0.2)
-            next_t += period
             delay = next_t - time.perf_counter()
-            if delay < -period:  # fell behind: skip frames rather than burst
-                next_t = time.perf_counter()
-                delay = 0.0
-            self._stop.wait(max(delay, 0.0))
+            if self._eager_serial is not None:
+                # A player just acted: look for the snapshot that shows it every EAGER_POLL s.
+                delay = min(delay, EAGER_POLL)
+            if self._nudged.wait(max(delay, 0.0)):
+                self._nudged.clear()
+                # A block may be running as the input arrives (its snapshot misses it): the
+                # second snapshot from now is the first that surely carries it.
+                self._eager_serial = self.world.snapshot().serial + 2
 
 
 def run(args: argparse.Namespace) -> int:

@@ -283,6 +283,7 @@ class BrowserPanel:
                 return
             try:
                 fn()
+                self.owner.nudge()
             except Exception as e:  # bad input must never crash a callback
                 notify(self.client, "Not applied", str(e), error=True)
                 self._touched.pop(key, None)
@@ -305,6 +306,7 @@ class BrowserPanel:
                 return
             try:
                 fn(index)
+                self.owner.nudge()
             except Exception as e:  # a refused or bad input must never crash a callback
                 notify(self.client, "Not applied", str(e), error=True)
                 self._touched.pop(key, None)

@@ -105,6 +105,8 @@ class ControlPanel:
         self._names: dict[int, str] = {}  # client id -> name kept in its browser
         self._last_controller: int | None = None
         self._script = page_script()
+        #: Called after every player input (set by app.server.App to publish its effect at once).
+        self.nudge: Any = lambda: None
         self.sent_fps = 0.0  # scene updates per second the publisher sends (set by App)
         #: (client id, kite index) of every refused hand drag (the last 100), for tests and logs.
         from collections import deque
@@ -152,6 +154,7 @@ class ControlPanel:
                 return
             try:
                 fn(index, cid)
+                self.nudge()
             except Exception as e:  # a refused or bad input must never crash a callback
                 notify(event.client, "Not applied", str(e), error=True)
 
@@ -175,6 +178,7 @@ class ControlPanel:
         cid = event.client_id
         try:
             self.world.set_hand(np.asarray(event.end_position, dtype=float), index, by=cid)
+            self.nudge()
         except PermissionError as e:
             self.refused.append((cid, index))
             if event.phase == "start":
@@ -413,10 +417,7 @@ class ControlPanel:
 
     def on_frame(self, snap: Any) -> None:
         """After each scene frame: every browser's read-outs (as fast as the scene) and camera."""
-        tables = {
-            k.index: fmt.kite_table(k, self.classroom.name(k.owner))
-            for k in snap.kites
-        }
+        tables = {k.index: fmt.kite_table(k, self.classroom.name(k.owner)) for k in snap.kites}
         for panel in self.panels():
             try:
                 panel.refresh_readouts(snap, tables, self.sent_fps)

@@ -31,7 +31,7 @@ def wait_for(cond: Callable[[], bool], timeout: float = 10.0) -> bool:
 
 def connect_browsers(app: App, n: int = 1, seconds: float = 60.0) -> list[int]:
     """Connect ``n`` headless websocket browsers (app.probe, each reporting a camera) for up to
-    ``seconds`` s (they end with the app); returns their client ids once each has its panel."""
+    ``seconds`` s (they end with the app); returns their client ids in the order they connected, once each has its panel."""
     import threading
 
     from app import probe
@@ -42,12 +42,13 @@ def connect_browsers(app: App, n: int = 1, seconds: float = 60.0) -> list[int]:
         except Exception:  # the app stopped first: the browser's tab closes with it
             pass
 
-    before = set(app.panel._views)
-    for _ in range(n):
+    ids: list[int] = []
+    for _ in range(n):  # one after another: the first to connect controls the sky
+        before = set(app.panel._views)
         threading.Thread(target=browse, daemon=True).start()
-    assert wait_for(lambda: len(set(app.panel._views) - before) >= n, 20.0)
-    new = [c for c in app.panel._views if c not in before]
-    return sorted(new)
+        assert wait_for(lambda: len(set(app.panel._views) - before) >= 1, 20.0)
+        ids.extend(c for c in app.panel._views if c not in before)
+    return ids
 
 
 def browser_sets(app: App, client_id: int, key: str, value: object) -> None:

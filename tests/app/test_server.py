@@ -33,7 +33,7 @@ def test_gui_changes_reach_the_physics(app: App) -> None:
     (cid,) = connect_browsers(app)  # the first browser controls the sky and flies kite 0
     browser_sets(app, cid, "wind_speed", 9.5)
     assert wait_for(lambda: getattr(app.world.wind, "speed", None) == 9.5)
-    assert app.world.snapshot().settings.wind_speed == 9.5
+    assert wait_for(lambda: app.world.snapshot().settings.wind_speed == 9.5)
 
     browser_sets(app, cid, "beta_f", 1.7)
     assert wait_for(lambda: app.world.inputs.beta_f[0] == 1.7)

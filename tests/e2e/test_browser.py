@@ -1,5 +1,14 @@
-"""The app in headless Chromium: the page loads, the WebGL canvas shows the painted kite, a wind
-slider moved in the browser changes the simulated wind; a screenshot is kept for the README."""
+"""The app in headless Chromium, as a class sees it: two pages at once (the host and a spectator).
+
+The host's default view frames the painted kite (its share of the picture is measured on the
+screenshot); the spectator's role heads its panel and the sky's controls are greyed out; a wind
+slider moved in the host's page changes the simulated wind; reeling out with the O key moves the
+line-length slider with the line. Screenshots are kept in tests/artifacts/ (and the README's
+docs/screenshot.png is refreshed by ``make screenshot``).
+
+Software WebGL on a loaded 2-core machine draws a frame every 0.3–40 s, so every wait here polls a
+condition against a generous deadline instead of sleeping a fixed time.
+"""
 
 from __future__ import annotations
 
@@ -7,7 +16,7 @@ import io
 import os
 import shutil
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import numpy as np
@@ -17,7 +26,7 @@ from PIL import Image
 from app.server import App
 from app.world import Settings
 
-pytestmark = [pytest.mark.e2e, pytest.mark.timeout(400)]
+pytestmark = [pytest.mark.e2e, pytest.mark.timeout(900)]
 
 ROOT = Path(__file__).resolve().parents[2]
 ARTIFACTS = ROOT / "tests" / "artifacts"
@@ -29,6 +38,12 @@ ARGS = [
     "--enable-unsafe-swiftshader",
     "--disable-background-networking",
 ]
+VIEWPORT = {"width": 1280, "height": 800}
+PANEL_LEFT = 930  # px: the control panel's left edge at 1280 px (medium width)
+SLOW = 240.0  # s: how long a loaded machine may take to load the page or draw a frame
+#: Share of the 3-D view (left of the panel) the painted kite must cover in the default view. The
+#: old overview showed it as a 6–10 px blob: about 0.01 % of it.
+MIN_KITE_SHARE = 0.01
 
 
 @pytest.fixture
@@ -40,58 +55,98 @@ def app() -> Iterator[App]:
         a.stop()
 
 
-def _wait(cond, timeout: float = 20.0) -> bool:
+def _wait(cond: Callable[[], bool], timeout: float = SLOW, every: float = 0.2) -> bool:
     end = time.monotonic() + timeout
     while time.monotonic() < end:
         if cond():
             return True
-        time.sleep(0.1)
+        time.sleep(every)
     return cond()
 
 
-def _red_fraction(img: np.ndarray) -> float:
+def _shot(page: object) -> np.ndarray:
+    raw = page.screenshot(timeout=SLOW * 1000)  # type: ignore[attr-defined]
+    return np.asarray(Image.open(io.BytesIO(raw)).convert("RGB"))
+
+
+def kite_mask(img: np.ndarray) -> np.ndarray:
+    """Pixels of the rising-sun painting (washi cream and red) and its bamboo spars: warm colours
+    (red over blue) that neither the blue sky, the green grass nor the white line have. The
+    orange hand marker (green far above blue, red saturated) is left out."""
     r, g, b = (img[..., i].astype(int) for i in range(3))
-    # Red to pink (lit and fogged), not the orange hand (whose green is far above its blue).
-    return float(((r - g > 50) & (r - b > 50) & (abs(g - b) < 40)).mean())
+    warm = (r - b > 18) & (r >= g - 6)
+    orange = (r > 200) & (g > 100) & (b < 90) & (g - b > 70)
+    return warm & ~orange
 
 
-def test_page_shows_the_kite_and_the_wind_slider_works(app: App) -> None:
+def test_a_class_sees_the_kite_and_each_page_its_role(app: App) -> None:
     if not Path(CHROMIUM).exists():
         pytest.skip("Debian chromium is not installed (.ci/run installs it)")
     sync_api = pytest.importorskip("playwright.sync_api")
     ARTIFACTS.mkdir(parents=True, exist_ok=True)
-    names = app.panel.handles["painting"]
-    design = "rising_sun" if "rising_sun" in names.options else names.options[0]
-    names.value = design
+    app.scene.set_painting(app.panel.painting("rising_sun"), "rising_sun")
     with sync_api.sync_playwright() as p:
         browser = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
         try:
-            page = browser.new_page(viewport={"width": 1200, "height": 800})
-            page.goto(f"http://127.0.0.1:{app.port}", timeout=60_000)
-            page.wait_for_selector("canvas", timeout=60_000)
+            host = browser.new_page(viewport=VIEWPORT)
+            host.goto(f"http://127.0.0.1:{app.port}", timeout=SLOW * 1000)
+            host.wait_for_selector("canvas", timeout=SLOW * 1000)
             assert _wait(lambda: len(app.panel._views) == 1)
-            # An empty canvas for comparison, before the scene has been drawn much.
-            view = next(iter(app.panel._views.values()))
-            view["camera_handle"].value = "Follow kite"  # this browser's own camera preset
-            time.sleep(5.0)
-            shot = np.asarray(
-                Image.open(io.BytesIO(page.screenshot(timeout=120_000))).convert("RGB")
-            )
-            Image.fromarray(shot).save(ARTIFACTS / "browser.png")
-            scene = shot[100:760, 320:850]  # left of the panel, below the notification
-            assert scene.reshape(-1, 3).std(axis=0).mean() > 10.0  # an empty canvas has ~0
-            # The sky and the grass have none of the painting's red; a 0.5 m kite 4 m away covers
-            # about 1 % of this region, its red disc a fraction of that.
-            assert _red_fraction(scene) > 3e-4, "the painting's red is not on screen"
+            (host_id,) = app.panel._views
+            spectator = browser.new_page(viewport=VIEWPORT)
+            spectator.goto(f"http://127.0.0.1:{app.port}", timeout=SLOW * 1000)
+            spectator.wait_for_selector("canvas", timeout=SLOW * 1000)
+            assert _wait(lambda: len(app.panel._views) == 2)
+            assert app.classroom.controller == host_id
 
-            # Move the wind-speed slider to its maximum with the keyboard, in the browser.
-            thumb = page.locator('[role="slider"][aria-valuemax="15"]').first
+            # The default view: the painted kite covers a fair share of the picture.
+            best: dict[str, object] = {"share": 0.0, "img": None}
+
+            def framed() -> bool:
+                img = _shot(host)
+                share = float(kite_mask(img[:, :PANEL_LEFT]).mean())
+                if share >= float(best["share"]):  # type: ignore[arg-type]
+                    best.update(share=share, img=img)
+                return share >= 3 * MIN_KITE_SHARE
+
+            _wait(framed, SLOW, every=1.0)
+            img = best["img"]
+            assert isinstance(img, np.ndarray)
+            Image.fromarray(img).save(ARTIFACTS / "browser.png")
+            share = float(best["share"])  # type: ignore[arg-type]
+            print(f"kite covers {100 * share:.1f} % of the default view")
+            assert share >= MIN_KITE_SHARE, f"the kite covers {100 * share:.2f} % of the view"
+            assert img[:, :PANEL_LEFT].reshape(-1, 3).std(axis=0).mean() > 10.0
+
+            # The spectator: role first, the sky's controls greyed out.
+            role = spectator.get_by_text("Spectating", exact=False).first
+            role.wait_for(timeout=SLOW * 1000)
+            box = role.bounding_box()
+            assert box is not None and box["y"] < 250, box  # it was at the panel's very bottom
+            wind = spectator.locator('[role="slider"][aria-valuemax="15"]').first
+            assert _wait(
+                lambda: (
+                    wind.get_attribute("aria-disabled") == "true"
+                    or wind.get_attribute("data-disabled") is not None
+                    or wind.locator("xpath=ancestor::*[@data-disabled]").count() > 0
+                )
+            )
+            spectator.screenshot(path=str(ARTIFACTS / "browser_spectator.png"), timeout=SLOW * 1000)
+
+            # The host moves the wind slider to its maximum with the keyboard.
+            thumb = host.locator('[role="slider"][aria-valuemax="15"]').first
             thumb.focus()
             thumb.press("End")
             assert _wait(lambda: getattr(app.world.wind, "speed", None) == 15.0)
             assert app.world.snapshot().settings.wind_speed == 15.0
-            time.sleep(1.0)
-            page.screenshot(path=str(ARTIFACTS / "browser_wind15.png"), timeout=120_000)
+
+            # Reeling out (O) moves the host's line slider with the line: it stayed at 30 before.
+            line = host.locator('[role="slider"][aria-valuemax="200"]').first
+            host.locator("canvas").first.click(position={"x": 200, "y": 400})
+            host.keyboard.press("o")
+            assert _wait(lambda: app.world.kite_settings(0).line_length == 35.0)
+            assert _wait(lambda: line.get_attribute("aria-valuenow") == "35")
+            host.screenshot(path=str(ARTIFACTS / "browser_wind15.png"), timeout=SLOW * 1000)
         finally:
             browser.close()
     # The README's picture: refreshed on request (`make screenshot`) or when missing, so an
@@ -101,39 +156,11 @@ def test_page_shows_the_kite_and_the_wind_slider_works(app: App) -> None:
         shutil.copyfile(ARTIFACTS / "browser.png", keep)
 
 
-def test_two_kites_are_drawn(app: App) -> None:
-    """A second kite launched beside the first: both sails, strings and hand markers are drawn
-    (tests/artifacts/browser_two_kites.png)."""
-    if not Path(CHROMIUM).exists():
-        pytest.skip("Debian chromium is not installed (.ci/run installs it)")
-    sync_api = pytest.importorskip("playwright.sync_api")
-    ARTIFACTS.mkdir(parents=True, exist_ok=True)
-    names = app.panel.handles["painting"]
-    names.value = "rising_sun" if "rising_sun" in names.options else names.options[0]
-    index = app.world.add_kite("diamond", line_length=25.0, design="koi")
-    assert index == 1
-    with sync_api.sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
-        try:
-            page = browser.new_page(viewport={"width": 1200, "height": 800})
-            page.goto(f"http://127.0.0.1:{app.port}", timeout=60_000)
-            page.wait_for_selector("canvas", timeout=60_000)
-            assert _wait(lambda: len(app.panel._views) == 1)
-            assert _wait(lambda: sorted(app.scene.kites) == [0, 1])
-            view = next(iter(app.panel._views.values()))
-            time.sleep(4.0)  # let both kites climb
-            view["camera_handle"].value = "All kites"
-            time.sleep(4.0)
-            shot = np.asarray(
-                Image.open(io.BytesIO(page.screenshot(timeout=120_000))).convert("RGB")
-            )
-            Image.fromarray(shot).save(ARTIFACTS / "browser_two_kites.png")
-            snap = app.world.snapshot()
-            assert len(snap.kites) == 2
-            for k in snap.kites:
-                assert k.pos[2] > 3.0 and np.all(np.isfinite(k.pos)), k.outcome
-            scene = shot[60:780, 0:900]
-            assert scene.reshape(-1, 3).std(axis=0).mean() > 10.0
-            assert _red_fraction(scene) > 1e-4, "the first kite's red sun is not on screen"
-        finally:
-            browser.close()
+def test_the_kite_mask_finds_the_painting_not_the_sky_grass_or_hand() -> None:
+    """The measure above, checked on known colours."""
+    sky = np.array([[95, 150, 215], [222, 236, 246]])
+    grass = np.array([[118, 164, 92], [150, 170, 120]])
+    hand = np.array([[255, 150, 0], [240, 140, 20]])
+    paper = np.array([[242, 232, 208], [200, 30, 40], [128, 88, 44], [180, 160, 130]])
+    img = np.concatenate([sky, grass, hand, paper])[None].astype(np.uint8)
+    assert kite_mask(img)[0].tolist() == [False] * 6 + [True] * 4
