@@ -31,7 +31,8 @@ def wait_for(cond: Callable[[], bool], timeout: float = 10.0) -> bool:
 
 def connect_browsers(app: App, n: int = 1, seconds: float = 60.0) -> list[int]:
     """Connect ``n`` headless websocket browsers (app.probe, each reporting a camera) for up to
-    ``seconds`` s (they end with the app); returns their client ids in the order they connected, once each has its panel."""
+    ``seconds`` s (they end with the app); returns their client ids in the order they connected,
+    once each has its panel."""
     import threading
 
     from app import probe
@@ -46,7 +47,7 @@ def connect_browsers(app: App, n: int = 1, seconds: float = 60.0) -> list[int]:
     for _ in range(n):  # one after another: the first to connect controls the sky
         before = set(app.panel._views)
         threading.Thread(target=browse, daemon=True).start()
-        assert wait_for(lambda: len(set(app.panel._views) - before) >= 1, 20.0)
+        assert wait_for(lambda b=before: len(set(app.panel._views) - b) >= 1, 20.0)
         ids.extend(c for c in app.panel._views if c not in before)
     return ids
 
