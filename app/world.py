@@ -26,10 +26,15 @@ hand target (3,) m and optionally a reel rate m/s once per block, and receives i
 per-step hand force at the physics rate (``physics.sim.Trace``). Only the kite's owner may move
 its marker, tug or reel it; a kite bound to another source ignores the marker.
 
-Outcomes: a kite that tumbles (``physics.sim.KITE_TUMBLED``: the physics freezes it, the others fly
-on) is announced once (``on_event("kite", "kite 2 tumbled: …")``) and relaunched
-``RELAUNCH_PAUSE`` simulated seconds later (or at once on Reset); a broken spar is announced once
-per launch.
+Outcomes: every kite has a flight state (``KiteView.flight``: flying, launching, crashed, stalled,
+overpowered or tumbled, from ``physics.states.classify``) and a cue, a short "why" for a teacher.
+A kite coming down on the ground (crashed) or tumbling is announced once each time, with its cue
+(``on_event("kite", "kite 2 crashed: Not enough wind: …")``). A kite on the ground flies off again
+when its lift and the line's pull allow (a tug helps); :meth:`World.relaunch` puts it back up at
+once. A tumbled kite (``physics.sim.KITE_TUMBLED``: the physics freezes it, the others fly on) is
+relaunched ``RELAUNCH_PAUSE`` simulated seconds later (or at once on Reset); a broken spar is
+announced once per launch. After any (re)launch the read-outs are the physics' forces for the
+launch state (``physics.sim.evaluate``), paused or not.
 
 Failure: the physics thread never dies silently. Any exception in its loop is reported to every
 viewer (``on_event("reset", …)``) and the sky is rebuilt from the last settings that worked.
@@ -41,6 +46,7 @@ committed.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import threading
 import time
@@ -51,7 +57,7 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-from physics import shapes, sim, tether, wind
+from physics import shapes, sim, states, tether, wind
 
 # Limits every setter clamps to (SI units). A value outside is clamped, never refused, so a GUI
 # at its extremes always gives the physics something it accepts (dt is the exception: a dt the
@@ -73,6 +79,7 @@ RUNAWAY_DISTANCE = 1.0e4  # m: a kite further than this from its flyer counts as
 MAX_KITES = 8  # kites in one sky (each costs physics time and a GLB per browser)
 LAUNCH_SPACING = 10.0  # m between flyers across the wind
 RELAUNCH_PAUSE = 3.0  # s simulated between a kite tumbling and its relaunch
+REARM_SECONDS = 1.0  # s simulated in the air before a kite's next crash is announced again
 APPLY_TIMEOUT = 10.0  # s a caller waits for the physics thread to add or remove a kite
 
 #: Settings that belong to one kite (KiteSettings); the rest of Settings is sky-wide.
@@ -164,8 +171,17 @@ class KiteView:
     aero_force, lift, string_pull (3,) N; alpha rad; airspeed m/s; bow m; area_ratio S/S₀;
     line_length m (current rest length); elevation_deg, azimuth_deg; wind_at_kite (3,) m/s.
     status: physics.sim.KITE_FLYING / KITE_TUMBLED; outcome: physics.sim.SimState.outcome in words;
-    spar_broken; spar_stress Pa; crashed; reach_max (bridle distance / rest length, max so far);
-    reach_clamps (steps the reach invariant had to be enforced).
+    spar_broken; spar_stress Pa; crashed: on the ground now; touchdowns: times it came down since
+    its launch; landed_at s: when it last did (NaN before any); reach_max (bridle distance / rest
+    length, max so far); reach_clamps (steps the reach invariant had to be enforced).
+    flight: its flight state, one of physics.states.STATES ("flying", "launching", "crashed",
+    "stalled", "overpowered", "tumbled"; thresholds in physics.states); cue: a short "why" for a
+    teacher ("" while it flies normally).
+
+    What a kite maker reads (on ``kite``, the flown physics.shapes.KiteParams): ``kite.mass`` kg
+    (sail and spars; each tail adds ``length × mass_per_length`` of ``kite.tails``), ``kite.area``
+    m² the sail area S₀, ``kite.span`` and ``kite.height`` m, ``kite.bridle`` (3,) m the bridle
+    (tow) point in the body frame; here ``alpha`` rad and ``hand`` (3,) m.
     """
 
     index: int
@@ -200,8 +216,12 @@ class KiteView:
     spar_broken: bool
     spar_stress: float
     crashed: bool
+    touchdowns: int
+    landed_at: float
     reach_max: float
     reach_clamps: int
+    flight: str
+    cue: str
 
 
 @dataclass(frozen=True)
@@ -216,7 +236,7 @@ class Snapshot:
 
     Kite 0's fields (the single-kite API, see KiteView): kite, kite_pos, kite_quat, kite_vel,
     hand, tension, feedback, aero_force, lift, string_pull, alpha, airspeed, bow, area_ratio,
-    line_length, elevation_deg, azimuth_deg, wind_at_kite, crashed.
+    line_length, elevation_deg, azimuth_deg, wind_at_kite, crashed, flight, cue.
     """
 
     t: float
@@ -253,6 +273,8 @@ class Snapshot:
     azimuth_deg = property(lambda self: self._k0().azimuth_deg)
     wind_at_kite = property(lambda self: self._k0().wind_at_kite)
     crashed = property(lambda self: self._k0().crashed)
+    flight = property(lambda self: self._k0().flight)
+    cue = property(lambda self: self._k0().cue)
 
 
 def elevation_azimuth(rel: np.ndarray, wind_dir_deg: float) -> tuple[float, float]:
@@ -397,6 +419,10 @@ class _Slot:
     tug: _Tug | None = None
     told: set[str] = field(default_factory=set)  # outcomes already announced this launch
     relaunch_at: float | None = None  # s simulated
+    launched_at: float = 0.0  # s simulated, its last (re)launch
+    flight: str = states.LAUNCHING  # its flight state at the last block (physics.states)
+    cue: str = ""
+    airborne_since: float | None = 0.0  # s simulated; None while it is down
 
     def steering(self) -> Any:
         return self.marker if self.source is None else self.source
@@ -407,10 +433,21 @@ def _kite_params(ks: KiteSettings) -> shapes.KiteParams:
     return k if ks.tails else dataclasses.replace(k, tails=())
 
 
+def _tails_removed(sl: _Slot) -> bool:
+    """Whether the kite was made with tails and flies without them."""
+    return not sl.settings.tails and bool(_has_tails(sl.settings.kite))
+
+
+@functools.lru_cache(maxsize=64)
+def _has_tails(preset: str) -> bool:
+    return bool(shapes.load(preset).tails)
+
+
 #: SimState fields with one row per kite, per chain and per node (carried over on a rebuild).
 _KITE_ROWS = (
     "kite_pos kite_vel kite_quat kite_omega line_length hand tension tension_peak hand_force "
-    "aero_force lift alpha airspeed area_ratio bow crashed kite_status status_time status_reason "
+    "aero_force lift alpha airspeed area_ratio bow crashed touchdowns landed_at ground_at "
+    "kite_status status_time status_reason "
     "spar_stress spar_broken spar_broke_at reach reach_max reach_clamps"
 ).split()
 _NODE_ROWS = ("node_pos", "node_vel", "node_mass", "node_area", "seg_rest")
@@ -570,29 +607,52 @@ class World:
         return terrain.make(s.terrain, dom.extent_xy)
 
     def _sim_params(
-        self, kites: list[shapes.KiteParams], slots: list[_Slot], s: Settings, ground: Any = None
+        self,
+        kites: list[shapes.KiteParams],
+        slots: list[_Slot],
+        s: Settings,
+        ground: Any = None,
+        lengths: dict[int, float] | None = None,
     ) -> sim.SimParams:
+        """lengths: slot id -> m, the line a kite is launched on (default: its target length)."""
         hf, heading = ground if ground is not None else (self.heightfield, self.terrain_heading)
+        at = {sl.id: sl.settings.line_length for sl in slots} | (lengths or {})
         return sim.SimParams(
             kites=tuple(kites),
-            line=sim.LineParams(length=slots[0].settings.line_length),
-            lines=tuple(sim.LineParams(length=sl.settings.line_length) for sl in slots),
+            line=sim.LineParams(length=at[slots[0].id]),
+            lines=tuple(sim.LineParams(length=at[sl.id]) for sl in slots),
             hands=tuple(sl.launch for sl in slots),
             terrain=hf,
             terrain_heading_deg=heading,
         )
 
-    def _relaunch(self, slots: list[_Slot], keep: dict[int, int], s: Settings) -> None:
+    def _relaunch(
+        self,
+        slots: list[_Slot],
+        keep: dict[int, int],
+        s: Settings,
+        lengths: dict[int, float] | None = None,
+        keep_clock: bool = False,
+    ) -> None:
         """Make ``slots`` the sky: new SimParams, kites ``keep`` (new index -> old index) carried
-        over from the current state, the others launched afresh. Nothing is committed unless the
-        physics accepts the parameters (check_dt)."""
+        over from the current state, the others launched afresh (on ``lengths[slot id]`` m of
+        line if given, else their target length) with the physics' forces of their launch state
+        (sim.evaluate), so a paused sky shows them too. The clock restarts at 0 when no kite is
+        kept, unless ``keep_clock``. Nothing is committed unless the physics accepts the
+        parameters (check_dt)."""
         ground = self._ground(s)
-        params = self._sim_params([sl.kite for sl in slots], slots, s, ground)
+        params = self._sim_params([sl.kite for sl in slots], slots, s, ground, lengths)
         sim.check_dt(params, s.dt)
         state = sim.initial_state(params, s.wind_dir_deg)
         old_inputs = getattr(self, "inputs", None)
-        if keep and getattr(self, "state", None) is not None:
-            carry_over(self.params, self.state, params, state, keep)
+        old = getattr(self, "state", None)
+        if keep and old is not None:
+            carry_over(self.params, old, params, state, keep)
+        elif keep_clock and old is not None:
+            state.t[:] = old.t
+        fresh = [b for b in range(len(slots)) if b not in keep]
+        if fresh:
+            sim.evaluate(params, state, self.wind, fresh)
         inputs = sim.Inputs.hold(state)
         for b, sl in enumerate(slots):
             inputs.beta_f[b] = sl.settings.beta_f
@@ -603,6 +663,9 @@ class World:
                 sl.tug = None
                 sl.told = set()
                 sl.relaunch_at = None
+                sl.launched_at = state.time
+                sl.flight, sl.cue = states.LAUNCHING, ""
+                sl.airborne_since = state.time
         with self._lock:
             self.heightfield, self.terrain_heading = ground
             self.params = params
@@ -611,7 +674,7 @@ class World:
             self._slots = slots
             self.kite = slots[0].kite
             self._settings = self._mirror(s, slots)
-        if not keep:
+        if not keep and not keep_clock:
             self.history.clear()
             self._next_history = 0.0
 
@@ -788,6 +851,26 @@ class World:
             self._may_steer(slot, kite_index, by)
             self._pending.tugs.add(slot.id)
         self._wake.set()
+
+    def relaunch(self, kite_index: int = 0, by: int | None = None) -> None:
+        """Put kite ``kite_index`` back up, as a flyer relaunches a kite that came down: at its
+        launch attitude, downwind of its flyer on a taut line of its current length, at rest
+        (the flyer's hand goes back home); the other kites fly on untouched. PermissionError if
+        ``by`` does not own the kite (as :meth:`tug`)."""
+        with self._lock:
+            slot = self._slot(kite_index)
+            self._may_steer(slot, kite_index, by)
+            sid = slot.id
+
+        def op() -> None:
+            k = next((i for i, sl in enumerate(self._slots) if sl.id == sid), None)
+            if k is None:
+                return  # removed meanwhile
+            self._relaunch_ids({sid}, {sid: float(self.state.line_length[k])})
+            self._on_event("kite", f"kite {k} relaunched")
+            self._publish_idle()
+
+        self._submit(op, wait=False)
 
     def reset(self, kite_index: int | None = None) -> None:
         """Relaunch every kite with the current settings (or only kite ``kite_index``)."""
@@ -1174,11 +1257,12 @@ class World:
         self.kite = self._slots[0].kite
         self._good = self._config()
 
-    def _relaunch_ids(self, ids: set[int]) -> None:
-        """Relaunch the kites with slot ids ``ids``; the others carry over."""
+    def _relaunch_ids(self, ids: set[int], lengths: dict[int, float] | None = None) -> None:
+        """Relaunch the kites with slot ids ``ids`` (on ``lengths[slot id]`` m of line if given);
+        the others carry over and the clock runs on."""
         slots = list(self._slots)
         keep = {i: i for i, sl in enumerate(slots) if sl.id not in ids}
-        self._relaunch(slots, keep, self._settings)
+        self._relaunch(slots, keep, self._settings, lengths, keep_clock=True)
 
     def _ground(self, s: Settings) -> tuple[Any, float]:
         """The heightfield under the current wind (the fluid's own, or built for ``s``) and its
@@ -1313,18 +1397,44 @@ class World:
         with self._lock:
             self._snapshot = snap
 
+    def _flight(self, k: int, sl: _Slot) -> tuple[str, str]:
+        """Kite ``k``'s flight state and cue now (physics.states.classify)."""
+        st = self.state
+        return states.classify(
+            self.params,
+            st,
+            k,
+            self._settings.wind_speed,
+            since_launch=st.time - sl.launched_at,
+            tails_removed=_tails_removed(sl),
+        )
+
     def _outcomes(self) -> None:
-        """Announce a tumble or a broken spar once per launch; relaunch a tumbled kite after
+        """Each kite's flight state; announce a kite coming down (crashed) or tumbling once each
+        time, with its cue, and a broken spar once per launch; relaunch a tumbled kite after
         RELAUNCH_PAUSE."""
         st = self.state
         due: set[int] = set()
         for k, sl in enumerate(self._slots):
+            flight, cue = self._flight(k, sl)
+            sl.flight, sl.cue = flight, cue
+            if flight != states.CRASHED:
+                if sl.airborne_since is None:
+                    sl.airborne_since = st.time
+            elif sl.airborne_since is not None:
+                # One message a crash: a kite bouncing or dragged along the grass comes down
+                # again and again; it is news again only after REARM_SECONDS in the air.
+                if st.time - sl.airborne_since >= REARM_SECONDS or "crash" not in sl.told:
+                    sl.told.add("crash")
+                    self._on_event("kite", f"kite {k} crashed: {cue}")
+                sl.airborne_since = None
             if st.tumbled(k) and "tumble" not in sl.told:
                 sl.told.add("tumble")
                 sl.relaunch_at = st.time + RELAUNCH_PAUSE
                 self._on_event(
                     "kite",
-                    f"kite {k} tumbled: {st.outcome(k)}; relaunching in {RELAUNCH_PAUSE:g} s",
+                    f"kite {k} tumbled at t = {st.status_time[k]:.2f} s: {cue}; relaunching in "
+                    f"{RELAUNCH_PAUSE:g} s",
                 )
             if st.spar_broken[k] and "spar" not in sl.told:
                 sl.told.add("spar")
@@ -1385,6 +1495,7 @@ class World:
         fb = sim.feedback(st, self.inputs)
         views = []
         for k, sl in enumerate(slots):
+            flight, cue = self._flight(k, sl)
             rel = st.kite_pos[k] - st.hand[k]
             el, az = elevation_azimuth(rel, s.wind_dir_deg)
             mine = [(c, ch) for c, ch in enumerate(chains) if ch.kite == k]
@@ -1432,8 +1543,12 @@ class World:
                     spar_broken=bool(st.spar_broken[k]),
                     spar_stress=float(st.spar_stress[k]),
                     crashed=bool(st.crashed[k]),
+                    touchdowns=int(st.touchdowns[k]),
+                    landed_at=float(st.landed_at[k]),
                     reach_max=float(st.reach_max[k]),
                     reach_clamps=int(st.reach_clamps[k]),
+                    flight=flight,
+                    cue=cue,
                 )
             )
         with self._lock:

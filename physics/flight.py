@@ -186,18 +186,18 @@ def fly(
             raw[:, 4:],
         ]
     )
-    summary = summarise(log, bool(st.crashed[0]))
+    summary = summarise(log, bool(st.touchdowns[0] > 0))
     summary.update(outcome(st, 0))
     summary["dt_s"] = dt
     return Flight(log, summary, st)
 
 
 def outcome(st: sim.SimState, k: int = 0) -> dict[str, float | bool | str]:
-    """What became of kite ``k``: ``status`` ("ok", "crashed", "spar broken", "tumbled" or
-    "invariant broken"), ``outcome`` in words, and the invariant figures: ``reach_max`` (largest
-    bridle-to-hand distance over the line's length; ≤ 1 + sim.STRETCH_BOUND), ``reach_clamps``
-    (steps where the reach had to be enforced; 0 in a sound flight), ``spar_stress_MPa`` (last),
-    ``spar_broken``, ``tumbled``.
+    """What became of kite ``k``: ``status`` ("ok", "crashed" — it came down on the ground at
+    least once —, "spar broken", "tumbled" or "invariant broken"), ``outcome`` in words, and the
+    invariant figures: ``reach_max`` (largest bridle-to-hand distance over the line's length;
+    ≤ 1 + sim.STRETCH_BOUND), ``reach_clamps`` (steps where the reach had to be enforced; 0 in a
+    sound flight), ``spar_stress_MPa`` (last), ``spar_broken``, ``tumbled``.
     """
     if st.tumbled(k):
         status = "tumbled"
@@ -205,7 +205,7 @@ def outcome(st: sim.SimState, k: int = 0) -> dict[str, float | bool | str]:
         status = "invariant broken"
     elif st.spar_broken[k]:
         status = "spar broken"
-    elif st.crashed[k]:
+    elif st.touchdowns[k] > 0:  # it came down at least once (it may have taken off again)
         status = "crashed"
     else:
         status = "ok"

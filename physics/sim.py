@@ -12,6 +12,8 @@ the body of the compiled loop (:func:`_advance`) is the paper's list of phases:
 6. move the joints of the string and tails with the kite;
 7. shorten the string and tails (fast projection); the string's pull on the kite is the
    projection's constraint impulse, so a taut line cannot stretch beyond its elastic strain;
+   the ground holds up what touches it (:mod:`physics.contact`: the kite as a rigid body at the
+   corners of its sail, the masses as points; no bounce, Coulomb friction);
 8. check the invariants: every kite within its line's reach, the spar's stress below its
    strength, the kite's speed and spin within what a kite on a line can reach.
 
@@ -34,7 +36,7 @@ from typing import Any, NamedTuple
 import numba as nb
 import numpy as np
 
-from physics import aero, kite, tether, wind
+from physics import aero, contact, kite, tether, wind
 from physics.shapes import KiteParams
 
 #: The reach invariant: no kite's bridle is ever farther from its hand than its line's rest
@@ -160,8 +162,9 @@ class SimParams:
     projection_tol: relative strain residual at which the projection stops.
     hand_height: m above the ground where the flyer holds the line.
     hand_spacing: m between flyers along the cross-wind axis when ``hands`` is empty.
-    ground_friction: 0–1, fraction of horizontal speed a mass on the ground loses per step
-        (a crude stand-in for grass; non-physical knob).
+    ground_mu: Coulomb friction coefficient of a kite, line or tail sliding on the ground
+        (physics.contact). 0.5 is an estimate for paper, bamboo and braided line on grass, not a
+        measurement (dry paper on paper is 0.2–0.4, on rough surfaces up to 0.6).
     terrain: the ground (physics.terrain.Heightfield); None is flat ground at z = 0. It should
         be the same heightfield the wind flows over (``wind_model.terrain()``).
     terrain_heading_deg: direction (deg from +X toward +Y) the terrain's own +x axis points in
@@ -179,7 +182,7 @@ class SimParams:
     projection_tol: float = 1e-6
     hand_height: float = 1.2
     hand_spacing: float = 10.0
-    ground_friction: float = 0.05
+    ground_mu: float = 0.5
     terrain: Any = None
     terrain_heading_deg: float = 0.0
 
@@ -209,8 +212,8 @@ class SimParams:
             raise ValueError(
                 f"projection_iterations must be an integer >= 1, got {self.projection_iterations}"
             )
-        if not (0 <= self.ground_friction <= 1):
-            raise ValueError(f"ground_friction must be within 0..1, got {self.ground_friction}")
+        if not (math.isfinite(self.ground_mu) and 0 <= self.ground_mu <= 2):
+            raise ValueError(f"ground_mu must be within 0..2, got {self.ground_mu}")
         aero.model_code(self.aero_model)
 
     def line_of(self, kite_index: int) -> LineParams:
@@ -233,7 +236,9 @@ class Model(NamedTuple):
     body; k_yaw_damping (K,) N m s/rad; k_bow_span (K,) m, k_bow_ei (K,) N m² (1e308 = rigid),
     k_bow_z (K,) m⁻¹ the bowing spar's h/(2I)·l/4 so that stress = k_bow_z × P (Pa per N),
     k_bow_strength (K,) Pa; k_strip0, k_strip1 (K,) the kite's rows of the strip table;
-    k_string (K,) its string's chain.
+    k_string (K,) its string's chain; k_contact0, k_contact1 (K,) the kite's rows of contact_pts
+    (P, 3) m body, the points where it can touch the ground (its sail's convex hull);
+    k_contact_reach (K,) m the farthest of them from the CG.
     Strips: s_rect (S, 4) m body; s_plane (S,) PLANE_PITCH / PLANE_ROLL.
     Chains: c_start (C,) first row; c_cap (C,) rows reserved; c_kind (C,) KIND_STRING / KIND_TAIL
     (for renderers); c_kite (C,) owner; c_end0, c_end1 (C,) END_*; c_attach (C, 3) m body point
@@ -243,7 +248,7 @@ class Model(NamedTuple):
     c_damping (C,) s = D/EA; c_len_min, c_len_max (C,) m reeling limits.
     Ground: ground_h (gx, gy) m heights; ground_meta (6,) x0, y0, dx, dy m, cos and sin of the
     terrain's heading; ground_top m the highest ground. Air: rho kg/m³, g m/s², model (aero
-    model code). Projection: iterations, tol. friction: ground friction per step.
+    model code). Projection: iterations, tol. mu: Coulomb friction on the ground.
     stretch_bound: the reach invariant's strain.
     """
 
@@ -259,6 +264,10 @@ class Model(NamedTuple):
     k_strip0: np.ndarray
     k_strip1: np.ndarray
     k_string: np.ndarray
+    k_contact0: np.ndarray
+    k_contact1: np.ndarray
+    k_contact_reach: np.ndarray
+    contact_pts: np.ndarray
     s_rect: np.ndarray
     s_plane: np.ndarray
     c_start: np.ndarray
@@ -288,7 +297,7 @@ class Model(NamedTuple):
     model: int
     iterations: int
     tol: float
-    friction: float
+    mu: float
     stretch_bound: float
 
 
@@ -319,6 +328,9 @@ class KernelState(NamedTuple):
     area_ratio: np.ndarray
     bow: np.ndarray
     crashed: np.ndarray
+    touchdowns: np.ndarray
+    landed_at: np.ndarray
+    ground_at: np.ndarray
     kite_status: np.ndarray
     status_time: np.ndarray
     status_reason: np.ndarray
@@ -354,6 +366,18 @@ def _bow_numbers(k: KiteParams) -> tuple[float, float, float, float]:
     i2 = s.second_moment
     # A simply supported beam under a central load P: M = P l / 4 at the centre; σ = M (h/2) / I.
     return s.length, s.youngs_modulus * i2, (s.length / 4.0) * (s.thickness / 2.0) / i2, s.strength
+
+
+def _contact_points(k: KiteParams) -> np.ndarray:
+    """(H, 2) m body: where kite ``k`` can touch the ground, the convex hull of its sail's
+    rectangles, its drawn outline and its spars' ends (the sail is flat: z = 0)."""
+    r = np.asarray(k.rectangles, dtype=float).reshape(-1, 4)
+    corners = np.concatenate([r[:, [0, 1]], r[:, [2, 1]], r[:, [2, 3]], r[:, [0, 3]]])
+    ends = [s.p0 for s in k.spars] + [s.p1 for s in k.spars]
+    pts = np.concatenate(
+        [corners, np.asarray(k.outline, dtype=float).reshape(-1, 2), np.reshape(ends, (-1, 2))]
+    )
+    return contact.hull_points(pts)
 
 
 def _pack(p: SimParams) -> Packed:
@@ -439,6 +463,9 @@ def _pack(p: SimParams) -> Packed:
             [p.terrain.extent[0], p.terrain.extent[2], dx, dy, math.cos(heading), math.sin(heading)]
         )
     bows = np.array([_bow_numbers(k) for k in kites], dtype=float).reshape(-1, 4)
+    hulls = [_contact_points(k) for k in kites]
+    c1 = list(np.cumsum([len(h) for h in hulls]))
+    c0 = [0, *c1[:-1]]
 
     def ints(v: list[Any]) -> np.ndarray:
         return np.array(v, dtype=np.int64)
@@ -459,6 +486,10 @@ def _pack(p: SimParams) -> Packed:
         k_strip0=ints(k_strip0),
         k_strip1=ints(k_strip1),
         k_string=ints(k_string),
+        k_contact0=ints(c0),
+        k_contact1=ints(c1),
+        k_contact_reach=floats([float(np.max(np.linalg.norm(h, axis=1))) for h in hulls]),
+        contact_pts=floats([[x, y, 0.0] for h in hulls for x, y in h]).reshape(-1, 3),
         s_rect=floats(s_rect).reshape(-1, 4),
         s_plane=ints(s_plane),
         c_start=ints(ch["start"]),
@@ -488,7 +519,7 @@ def _pack(p: SimParams) -> Packed:
         model=int(aero.model_code(p.aero_model)),
         iterations=int(p.projection_iterations),
         tol=float(p.projection_tol),
-        friction=float(p.ground_friction),
+        mu=float(p.ground_mu),
         stretch_bound=STRETCH_BOUND,
     )
     packed = Packed(model=model, n_nodes=m, dt_max=0.0)
@@ -625,7 +656,11 @@ class SimState:
     hand_force: (K, 3) N the string's pull on the hand (F_spring); chain_pull: (C, 3) N each
     chain's pull on its kite; aero_force: (K, 3) N lift + drag; lift: (K, 3) N; alpha: (K,) rad
     centreline angle of attack; airspeed: (K,) m/s; area_ratio: (K,) S/S₀; bow: (K,) m spar
-    centre deflection; crashed: (K,) bool, the kite has touched the ground.
+    centre deflection.
+    Ground: crashed: (K,) bool, the kite is on the ground now (it touched it in the last step);
+    touchdowns: (K,) int, how often it has come down since its launch (airborne → on the
+    ground); landed_at: (K,) s, when it last came down (NaN before any); ground_at: (K,) s, the
+    end of the last step in which it touched the ground (NaN before any).
     Invariants and outcomes: kite_status: (K,) int KITE_FLYING / KITE_TUMBLED (a tumbled kite is
     frozen where it stopped flying); status_time: (K,) s when it tumbled; status_reason: (K,) int
     (TUMBLE_REASONS); spar_stress: (K,) Pa bending stress of the bowing spar; spar_broken: (K,)
@@ -659,6 +694,9 @@ class SimState:
     area_ratio: np.ndarray
     bow: np.ndarray
     crashed: np.ndarray
+    touchdowns: np.ndarray
+    landed_at: np.ndarray
+    ground_at: np.ndarray
     kite_status: np.ndarray
     status_time: np.ndarray
     status_reason: np.ndarray
@@ -694,7 +732,13 @@ class SimState:
         if self.spar_broken[k]:
             parts.append(f"its spar broke at t = {self.spar_broke_at[k]:.2f} s")
         if self.crashed[k]:
-            parts.append("it touched the ground")
+            parts.append(f"it is on the ground (since t = {self.landed_at[k]:.2f} s)")
+        elif self.touchdowns[k]:
+            n = int(self.touchdowns[k])
+            parts.append(
+                f"it touched the ground {n} time{'s' if n > 1 else ''} "
+                f"(last at t = {self.landed_at[k]:.2f} s) and flies again"
+            )
         return "; ".join(parts) if parts else "flying"
 
 
@@ -831,6 +875,9 @@ def initial_state(
         area_ratio=np.ones(k_n),
         bow=np.zeros(k_n),
         crashed=np.zeros(k_n, dtype=np.bool_),
+        touchdowns=np.zeros(k_n, dtype=np.int64),
+        landed_at=np.full(k_n, np.nan),
+        ground_at=np.full(k_n, np.nan),
         kite_status=np.zeros(k_n, dtype=np.int64),
         status_time=np.zeros(k_n),
         status_reason=np.zeros(k_n, dtype=np.int64),
@@ -876,6 +923,13 @@ def ground_height(params: SimParams, x: float, y: float) -> float:
     """Ground height (m) under the world point (x, y) m."""
     md = params.packed.model
     return float(_ground(md.ground_h, md.ground_meta, x, y))
+
+
+def ground_normal(params: SimParams, x: float, y: float) -> np.ndarray:
+    """Unit normal (3,) out of the ground at the world point (x, y) m, as the ground contact
+    takes it (the bilinear map's slope; level past the map's edge)."""
+    md = params.packed.model
+    return np.array(_ground_normal(md.ground_h, md.ground_meta, float(x), float(y))[1:])
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -984,6 +1038,47 @@ def advance(
     return state
 
 
+def evaluate(
+    params: SimParams,
+    state: SimState,
+    wind_model: wind.Wind,
+    kites: Any = None,
+) -> SimState:
+    """The forces and read-outs of ``state`` as it stands, without advancing time (in place;
+    returns ``state``): the step's own phases for the wind at every strip, lift and drag with the
+    spar's bow and the tails' pull, then the pull a taut line must hold against them.
+
+    What the step reports as tension is the elastic line's spring-and-damper force, which is 0 in
+    a state that has not moved yet (a launch: at rest on a line exactly at its rest length); here
+    it is the constraint force of a rigid line on the kite at rest: the pull T ≥ 0 along the line
+    that keeps the bridle from accelerating outward (T = a_out / w_eff, a_out the bridle's outward
+    acceleration under the loads alone, w_eff its inverse mass along the line), which is what the
+    elastic line takes up within its first milliseconds. A slack line (the bridle nearer the hand
+    than the line's length) holds nothing. A tail at rest passes the weight and drag of its
+    masses to its attachment. The velocity terms of a moving kite (its centripetal pull) are left
+    out: this is for states at rest, such as a (re)launch.
+
+    kites: indices of the kites to evaluate (default: every flying kite); the others are untouched.
+    Mutates only those kites' read-outs: tension, tension_peak, hand_force, chain_pull (their
+    chains), aero_force, lift, alpha, airspeed, area_ratio, bow and spar_stress. Positions,
+    velocities, the clock and the outcomes are not changed (a spar loaded beyond its strength is
+    not flagged broken here; the next step does that).
+    """
+    k_n = len(params.kites)
+    which = np.zeros(k_n, dtype=np.bool_)
+    if kites is None:
+        which[:] = state.kite_status == KITE_FLYING
+    else:
+        for k in np.atleast_1d(np.asarray(kites, dtype=np.int64)):
+            if not 0 <= k < k_n:
+                raise ValueError(f"there is no kite {k} (the sky has {k_n})")
+            which[k] = state.kite_status[k] == KITE_FLYING
+    _check_state(state)
+    if which.any():
+        _evaluate(params.packed.model, wind_model.field(), state.kernel(), which)
+    return state
+
+
 def _check_state(state: SimState) -> None:
     names = ("kite_pos", "kite_vel", "kite_quat", "kite_omega", "node_pos", "node_vel", "hand")
     with np.errstate(over="ignore", invalid="ignore"):
@@ -1026,6 +1121,7 @@ def _advance(n_steps, dt, md, wf, hand_end, reel_rate, st, record, tr_t, tr_forc
     hand_vel = np.zeros((k_n, 3))
     reeled = np.zeros(k_n)
     flying = np.ones(k_n, dtype=np.bool_)
+    every = np.ones(k_n, dtype=np.bool_)
     # Speed beyond which a kite has tumbled, from the wind's mean speed.
     v_limit = SPEED_LIMIT_BASE + SPEED_LIMIT_PER_WIND * abs(wf.base[wind.B_SPEED])
     for ki in range(k_n):
@@ -1068,9 +1164,9 @@ def _advance(n_steps, dt, md, wf, hand_end, reel_rate, st, record, tr_t, tr_forc
             if flying[md.c_kite[c]]:
                 _shorten(md, st, c, dt, inv_m, x_start, lam, work, active)
         _finish_chains(md, st, x_start, dt, hand_vel, flying)
-        _ground_contact(md, st, flying)
+        _ground_contact(md, st, flying, t + dt)
         # 8. The invariants: reach, spar stress, a kite's speed and spin.
-        _readouts(md, st, wf, t)
+        _readouts(md, st, wf, t, every, True)
         st.t[0] = t + dt
         _invariants(md, st, 1)
         _check_flying(md, st, flying, v_limit, t + dt)
@@ -1081,6 +1177,106 @@ def _advance(n_steps, dt, md, wf, hand_end, reel_rate, st, record, tr_t, tr_forc
                 for a in range(3):
                     tr_force[it, ki, a] = st.hand_force[ki, a]
     # fmt: on
+
+
+#: Passes of (loads → line pull) in :func:`evaluate`: the bow, and so the loads, depend on the
+#: pull; the area ratio moves by < 1e-4 after the third pass at 15 m/s (a numerical choice).
+EVALUATE_PASSES = 3
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _evaluate(md, wf, st, which):
+    """:func:`evaluate`'s compiled part, for the kites in ``which`` (K,) bool."""
+    t = st.t[0]
+    m_n = st.node_pos.shape[0]
+    s_n = md.s_rect.shape[0]
+    node_wind = np.zeros((m_n, 3))
+    node_f = np.zeros((m_n, 3))
+    strip_wind = np.zeros((s_n, 3))
+    strip_pts = np.zeros((s_n, 3))
+    _sample_wind(md, st, wf, t, node_wind, strip_pts, strip_wind, which)
+    for c in range(md.c_start.shape[0]):
+        if not which[md.c_kite[c]] or md.c_end0[c] != END_KITE:
+            continue
+        s0 = md.c_start[c]
+        cnt = st.chain_count[c]
+        tether.node_forces(
+            st.node_pos,
+            st.node_vel,
+            node_wind,
+            st.node_mass,
+            st.node_area,
+            md.c_cd[c],
+            s0,
+            cnt,
+            md.c_drag[c],
+            md.rho,
+            md.g,
+            node_f,
+        )
+        for a in range(3):
+            st.chain_pull[c, a] = node_f[s0 : s0 + cnt, a].sum()
+    force = np.zeros(3)
+    moment = np.zeros(3)
+    for ki in range(st.kite_pos.shape[0]):
+        if not which[ki]:
+            continue
+        c = md.k_string[ki]
+        s0 = md.c_start[c]
+        top = s0 + st.chain_count[c] - 1
+        ux = uy = uz = 0.0
+        for _ in range(EVALUATE_PASSES):
+            # dt = 0: the yaw damping's instantaneous moment (ω_z is 0 at a launch anyway).
+            _kite_loads(md, st, ki, 0.0, strip_wind, force, moment)
+            pull, ux, uy, uz = _held_pull(md, st, ki, top, force, moment)
+            st.tension[ki] = pull
+        pull = st.tension[ki]
+        st.tension_peak[ki] = pull
+        st.chain_pull[c, 0] = -pull * ux
+        st.chain_pull[c, 1] = -pull * uy
+        st.chain_pull[c, 2] = -pull * uz
+        e = max(_seg_len(st.node_pos, s0), 1e-12)
+        for a in range(3):
+            st.hand_force[ki, a] = pull * (st.node_pos[s0 + 1, a] - st.node_pos[s0, a]) / e
+    _readouts(md, st, wf, t, which, False)
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def _held_pull(md, st, ki, top, force, moment):
+    """The pull (N) of a rigid, taut line on kite ``ki`` at rest under ``force`` (3,) N world
+    and ``moment`` (3,) N m body, and the line's outward unit vector at the bridle (toward the
+    kite): what keeps the bridle from accelerating away from the hand. 0 for a slack line."""
+    q = st.kite_quat[ki]
+    b = md.k_bridle[ki]
+    rw = np.empty(3)
+    kite.rotate(q, b[0], b[1], b[2], rw)
+    ux = st.kite_pos[ki, 0] + rw[0] - st.node_pos[top - 1, 0]
+    uy = st.kite_pos[ki, 1] + rw[1] - st.node_pos[top - 1, 1]
+    uz = st.kite_pos[ki, 2] + rw[2] - st.node_pos[top - 1, 2]
+    e = math.sqrt(ux * ux + uy * uy + uz * uz)
+    if e < 1e-12:
+        return 0.0, 0.0, 0.0, 0.0
+    ux /= e
+    uy /= e
+    uz /= e
+    dx = st.kite_pos[ki, 0] + rw[0] - st.hand[ki, 0]
+    dy = st.kite_pos[ki, 1] + rw[1] - st.hand[ki, 1]
+    dz = st.kite_pos[ki, 2] + rw[2] - st.hand[ki, 2]
+    if math.sqrt(dx * dx + dy * dy + dz * dz) < st.line_length[ki] * (1.0 - 1e-6):
+        return 0.0, ux, uy, uz  # slack: a line does not push, and holds nothing until taut
+    # The bridle's acceleration under the loads alone (at rest: no centripetal term).
+    ia = md.k_inv_inertia[ki]
+    w0 = ia[0, 0] * moment[0] + ia[0, 1] * moment[1] + ia[0, 2] * moment[2]
+    w1 = ia[1, 0] * moment[0] + ia[1, 1] * moment[1] + ia[1, 2] * moment[2]
+    w2 = ia[2, 0] * moment[0] + ia[2, 1] * moment[1] + ia[2, 2] * moment[2]
+    a0, a1, a2 = kite.rotate3(
+        q, w1 * b[2] - w2 * b[1], w2 * b[0] - w0 * b[2], w0 * b[1] - w1 * b[0]
+    )
+    m = md.k_mass[ki]
+    out = (force[0] / m + a0) * ux + (force[1] / m + a1) * uy + (force[2] / m + a2) * uz
+    if out <= 0.0:
+        return 0.0, ux, uy, uz
+    return out / kite.inverse_mass_at(q, b, ux, uy, uz, m, ia), ux, uy, uz
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
@@ -1447,45 +1643,136 @@ def _seg_len(pos, a):
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
-def _ground_contact(md, st, flying):
-    """Masses below the ground go back onto it; a kite whose CG comes within 0.3 m of the ground
-    (its lowest point is within half its size) has touched down and is held there."""
-    f = md.friction
+def _ground_normal(h, meta, x, y):
+    """Ground height (m) at world (x, y) m and the unit normal out of it there: the bilinear
+    map's own slope (the normal is (0, 0, 1) on flat ground and past the map's edge, where the
+    ground continues level), as :func:`_ground`."""
+    nx, ny = h.shape
+    c, s = meta[4], meta[5]
+    ux = (c * x + s * y - meta[0]) / meta[2]
+    uy = (-s * x + c * y - meta[1]) / meta[3]
+    fx = min(max(ux, 0.0), nx - 1.0)
+    fy = min(max(uy, 0.0), ny - 1.0)
+    i = min(int(fx), nx - 2)
+    j = min(int(fy), ny - 2)
+    tx = fx - i
+    ty = fy - j
+    h00, h10, h01, h11 = h[i, j], h[i + 1, j], h[i, j + 1], h[i + 1, j + 1]
+    z = h00 * (1 - tx) * (1 - ty) + h10 * tx * (1 - ty) + h01 * (1 - tx) * ty + h11 * tx * ty
+    # The slope in the map's frame (0 where the map is clamped), turned back into the world.
+    gx = ((h10 - h00) * (1 - ty) + (h11 - h01) * ty) / meta[2] if 0.0 < ux < nx - 1.0 else 0.0
+    gy = ((h01 - h00) * (1 - tx) + (h11 - h10) * tx) / meta[3] if 0.0 < uy < ny - 1.0 else 0.0
+    wx = c * gx - s * gy
+    wy = s * gx + c * gy
+    n = math.sqrt(wx * wx + wy * wy + 1.0)
+    return z, -wx / n, -wy / n, 1.0 / n
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def _ground_contact(md, st, flying, t):
+    """The ground holds up what lies on it (physics.contact): a string or tail mass below it goes
+    back onto it; a kite touches it at the corners of its sail's hull, is lifted out by its
+    deepest point and gets the ground's impulses there (no bounce, Coulomb friction), so it rests,
+    slides, tips or takes off as its loads decide. ``state.crashed`` says whether the kite touches
+    the ground at the end of this step (``t`` s); a touchdown is counted when it did not before.
+    Ends held by the hand or a kite move with them and are left alone."""
     for c in range(md.c_start.shape[0]):
         if not flying[md.c_kite[c]]:
             continue
         s0 = md.c_start[c]
-        for n in range(s0 + (1 if md.c_end0[c] == END_HAND else 0), s0 + st.chain_count[c]):
+        lo = s0 + (0 if md.c_end0[c] == END_FREE else 1)
+        hi = s0 + st.chain_count[c] - (0 if md.c_end1[c] == END_FREE else 1)
+        for n in range(lo, hi):
             if st.node_pos[n, 2] >= md.ground_top:
                 continue  # above the highest ground: no contact, no interpolation
-            ground = _ground(md.ground_h, md.ground_meta, st.node_pos[n, 0], st.node_pos[n, 1])
+            x, y = st.node_pos[n, 0], st.node_pos[n, 1]
+            ground, nx, ny, nz = _ground_normal(md.ground_h, md.ground_meta, x, y)
             if st.node_pos[n, 2] < ground:
-                st.node_pos[n, 2] = ground
-                if st.node_vel[n, 2] < 0.0:
-                    st.node_vel[n, 2] = 0.0
-                st.node_vel[n, 0] *= 1.0 - f
-                st.node_vel[n, 1] *= 1.0 - f
+                contact.node(st.node_pos, st.node_vel, n, ground, nx, ny, nz, md.mu)
+    tmp = np.empty(3)
     for ki in range(st.kite_pos.shape[0]):
         if not flying[ki]:
+            continue  # a tumbled kite is frozen as it was
+        was = st.crashed[ki]
+        st.crashed[ki] = False
+        if st.kite_pos[ki, 2] - md.k_contact_reach[ki] >= md.ground_top:
             continue
-        ground = _ground(md.ground_h, md.ground_meta, st.kite_pos[ki, 0], st.kite_pos[ki, 1])
-        if st.kite_pos[ki, 2] < ground + 0.3:
-            st.crashed[ki] = True
-            st.kite_pos[ki, 2] = ground + 0.3
-            if st.kite_vel[ki, 2] < 0.0:
-                st.kite_vel[ki, 2] = 0.0
+        q = st.kite_quat[ki]
+        a0, a1 = md.k_contact0[ki], md.k_contact1[ki]
+        touching = np.zeros(a1 - a0, dtype=np.bool_)
+        rise = 0.0
+        for j in range(a0, a1):
+            r = md.contact_pts[j]
+            kite.rotate(q, r[0], r[1], r[2], tmp)
+            z = st.kite_pos[ki, 2] + tmp[2]
+            if z >= md.ground_top:
+                continue
+            depth = (
+                _ground(
+                    md.ground_h,
+                    md.ground_meta,
+                    st.kite_pos[ki, 0] + tmp[0],
+                    st.kite_pos[ki, 1] + tmp[1],
+                )
+                - z
+            )
+            if depth > 0.0:
+                touching[j - a0] = True
+                rise = max(rise, depth)
+        count = 0
+        for i in range(a1 - a0):
+            if touching[i]:
+                count += 1
+        if count == 0:
+            continue
+        # Out of the ground by the deepest point (straight up; the velocity is not changed, so
+        # the correction adds no energy beyond undoing the step's sinking).
+        st.kite_pos[ki, 2] += rise
+        levers = np.empty((count, 3))
+        normals = np.empty((count, 3))
+        i = 0
+        for j in range(a0, a1):
+            if not touching[j - a0]:
+                continue
+            r = md.contact_pts[j]
+            kite.rotate(q, r[0], r[1], r[2], tmp)
             for a in range(3):
-                st.kite_vel[ki, a] *= 1.0 - f
-                st.kite_omega[ki, a] *= 1.0 - f
+                levers[i, a] = r[a]
+            _, normals[i, 0], normals[i, 1], normals[i, 2] = _ground_normal(
+                md.ground_h,
+                md.ground_meta,
+                st.kite_pos[ki, 0] + tmp[0],
+                st.kite_pos[ki, 1] + tmp[1],
+            )
+            i += 1
+        contact.body(
+            ki,
+            levers,
+            normals,
+            count,
+            md.mu,
+            md.k_mass[ki],
+            md.k_inv_inertia[ki],
+            st.kite_quat,
+            st.kite_vel,
+            st.kite_omega,
+        )
+        st.crashed[ki] = True
+        st.ground_at[ki] = t
+        if not was:
+            st.touchdowns[ki] += 1
+            st.landed_at[ki] = t
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
-def _readouts(md, st, wf, t):
+def _readouts(md, st, wf, t, which, judge):
     """Airspeed, centreline angle of attack and lift (the aerodynamic force normal to the flow)
-    at each kite's CG; the bowing spar's bending stress."""
+    at the CG of each kite in ``which`` (K,) bool; the bowing spar's bending stress, which breaks
+    it when ``judge``. A tumbled kite is frozen and feels no force, but its airspeed and α are
+    still those of the wind on it now."""
     tmp = np.empty(3)
     for ki in range(st.kite_pos.shape[0]):
-        if st.kite_status[ki] != KITE_FLYING:
+        if not which[ki]:
             continue
         wind.sample_field_point(
             wf, st.kite_pos[ki, 0], st.kite_pos[ki, 1], st.kite_pos[ki, 2], t, tmp
@@ -1494,14 +1781,17 @@ def _readouts(md, st, wf, t):
             tmp[a] -= st.kite_vel[ki, a]
         u0, u1, u2 = kite.rotate_inv3(st.kite_quat[ki], tmp[0], tmp[1], tmp[2])
         st.airspeed[ki] = math.sqrt(u0 * u0 + u1 * u1 + u2 * u2)
-        st.alpha[ki] = math.atan2(u2, -u1)
+        # In still air there is no angle of attack; read 0 rather than atan2(0, -0) = 180°.
+        st.alpha[ki] = math.atan2(u2, -u1) if st.airspeed[ki] > 1e-9 else 0.0
+        if st.kite_status[ki] != KITE_FLYING:
+            continue
         uu = tmp[0] ** 2 + tmp[1] ** 2 + tmp[2] ** 2
         fa = st.aero_force[ki]
         fu = fa[0] * tmp[0] + fa[1] * tmp[1] + fa[2] * tmp[2]
         for a in range(3):
             st.lift[ki, a] = fa[a] - (fu / uu * tmp[a] if uu > 1e-18 else 0.0)
         st.spar_stress[ki] = md.k_bow_z[ki] * st.tension[ki]
-        if not st.spar_broken[ki] and st.spar_stress[ki] > md.k_bow_strength[ki]:
+        if judge and not st.spar_broken[ki] and st.spar_stress[ki] > md.k_bow_strength[ki]:
             st.spar_broken[ki] = True
             st.spar_broke_at[ki] = t + 0.0
 
