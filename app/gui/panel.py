@@ -190,6 +190,7 @@ class ControlPanel:
 
     def _connect(self, client: Any) -> None:
         panel = BrowserPanel(self, client)
+        self.classroom.join(client.client_id)  # the first browser controls and flies kite 0
         with self._lock:
             self._views[client.client_id] = panel
         try:
@@ -198,8 +199,7 @@ class ControlPanel:
             )
         except Exception:  # an old viser without the message: the read-out says "measuring…"
             pass
-        self.classroom.join(client.client_id)
-        panel.sync(force=True)
+        self.refresh_roles()
 
     def _disconnect(self, client: Any) -> None:
         with self._lock:
