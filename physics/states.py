@@ -15,8 +15,8 @@
 
 With it comes a cue, a short "why" for a teacher ("" while flying or launching normally): not
 enough wind (below LIGHT_WIND_FACTOR × :func:`min_wind`: it comes first for a stalled or crashed
-kite), tails taken off a kite made with them, a broken spar, a kite standing on its nose or lying
-face down, a slack line.
+kite), tails taken off a kite made with them, a broken spar, a kite standing on its nose, lying
+face down or on its back, a slack line.
 
 Pure: numbers in, words out; no clocks, no printing. Thresholds are the named constants below.
 """
@@ -209,6 +209,8 @@ def _crash_cue(
             "It lies face down: the wind cannot get under its face; pull the line or walk back "
             "to stand it up, or relaunch"
         )
+    if back_up < -LYING:
+        return "It lies on its back: the wind presses it flat and a tug only drags it; relaunch it"
     if float(state.reach[k]) < SLACK_REACH:
         return "The line is slack: reel in or walk back so the wind can lift it off the grass"
     return "It is on the ground: tug the line to lift it into the wind, or relaunch"

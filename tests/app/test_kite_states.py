@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from app.world import Settings, World
-from physics import sim, states
+from physics import sim
 from tests.app.conftest import wait_for
 from tests.physics.test_ground import FACE_DOWN, _lying
 
@@ -35,7 +35,7 @@ def test_no_wind_crashes_with_a_cue_and_a_relaunch_flies_again() -> None:
     w = World(
         Settings(wind_speed=0.0, line_length=5.0), on_event=lambda k, m: events.append((k, m))
     )
-    assert _until(w, lambda v: v.flight == states.CRASHED, 6.0)
+    assert _until(w, lambda v: v.flight == "crashed", 6.0)
     v = w.snapshot().kites[0]
     assert v.touchdowns >= 1 and v.cue.startswith("Not enough wind: below ~")
     w.run_blocks(_blocks(w, 1.0))
@@ -46,14 +46,14 @@ def test_no_wind_crashes_with_a_cue_and_a_relaunch_flies_again() -> None:
     w.configure(wind_speed=5.0)
     w.run_blocks(_blocks(w, 1.0))
     t_down = w.snapshot().t
-    assert w.snapshot().kites[0].flight == states.CRASHED
+    assert w.snapshot().kites[0].flight == "crashed"
     w.relaunch()
     s = w.snapshot()
     v = s.kites[0]
-    assert v.flight == states.LAUNCHING and not v.crashed and v.touchdowns == 0
+    assert v.flight == "launching" and not v.crashed and v.touchdowns == 0
     assert s.t == pytest.approx(t_down)  # the clock runs on
     assert v.tension > 0 and v.line_length == pytest.approx(5.0)
-    assert _until(w, lambda v: v.flight == states.FLYING, 3.0)
+    assert _until(w, lambda v: v.flight == "flying", 3.0)
     v = w.snapshot().kites[0]
     assert v.pos[2] > 3.0 and not v.crashed and v.cue == ""
     assert ("kite", "kite 0 relaunched") in events
@@ -64,7 +64,7 @@ def test_a_tug_lifts_a_grounded_kite_when_the_wind_allows() -> None:
         w = World(Settings(wind_speed=speed, line_length=10.0))
         w.state = _lying(w.params, FACE_DOWN)  # flat on its face, nose to the flyer, line taut
         w.run_blocks(_blocks(w, 0.5))
-        assert w.snapshot().kites[0].flight == states.CRASHED
+        assert w.snapshot().kites[0].flight == "crashed"
         w.tug()
         top = 0.0
         for _ in range(_blocks(w, 2.0)):
@@ -72,15 +72,15 @@ def test_a_tug_lifts_a_grounded_kite_when_the_wind_allows() -> None:
             top = max(top, float(w.snapshot().kites[0].pos[2]))
         v = w.snapshot().kites[0]
         if flies:
-            assert top > 1.0 and v.flight != states.CRASHED and not v.crashed
+            assert top > 1.0 and v.flight != "crashed" and not v.crashed
         else:
-            assert top < 0.3 and v.flight == states.CRASHED
+            assert top < 0.3 and v.flight == "crashed"
 
 
 def test_tails_off_the_kaku_dako_comes_down_with_the_tails_cue() -> None:
     events: list[tuple[str, str]] = []
     w = World(Settings(tails=False, line_length=10.0), on_event=lambda k, m: events.append((k, m)))
-    down = (states.CRASHED, states.TUMBLED)
+    down = ("crashed", "tumbled")
     assert _until(w, lambda v: v.flight in down, 10.0), w.snapshot().kites[0].outcome
     cue = "A rectangular without tails dives: the tails damp its roll and yaw"
     assert w.snapshot().kites[0].cue == cue
@@ -110,7 +110,7 @@ def test_relaunch_is_the_owners_and_leaves_the_other_kites_alone() -> None:
     assert st.reach[i] == pytest.approx(1.0)
     assert w.kite_settings(i).line_length == 40.0  # the target stays
     v = w.snapshot().kites[i]
-    assert v.flight == states.LAUNCHING and v.tension > 0 and np.allclose(v.vel, 0.0)
+    assert v.flight == "launching" and v.tension > 0 and np.allclose(v.vel, 0.0)
 
 
 def test_reset_while_paused_shows_the_launch_forces() -> None:
@@ -127,7 +127,7 @@ def test_reset_while_paused_shows_the_launch_forces() -> None:
         assert v.tension > 2.0 and np.linalg.norm(v.hand_force) == pytest.approx(v.tension)
         assert v.airspeed == pytest.approx(5.0) and math.degrees(v.alpha) == pytest.approx(30.0)
         assert v.lift[2] > 0 and np.linalg.norm(v.aero_force) > v.lift[2]
-        assert np.linalg.norm(v.feedback) > 0 and v.flight == states.LAUNCHING
+        assert np.linalg.norm(v.feedback) > 0 and v.flight == "launching"
         w.add_kite("yakko")
         assert wait_for(lambda: len(w.snapshot().kites) == 2)
         assert w.snapshot().kites[1].tension > 0 and w.snapshot().kites[1].airspeed > 4.9
@@ -142,15 +142,17 @@ def test_too_much_wind_is_overpowered_and_no_wind_stalls() -> None:
         w.run_blocks(1)
         v = w.snapshot().kites[0]
         seen.add(v.flight)
-        if v.flight == states.OVERPOWERED:
+        if v.flight == "overpowered":
             assert v.cue.startswith("Too much wind: ")
-    assert states.OVERPOWERED in seen
+    assert "overpowered" in seen
     w = World(Settings(wind_speed=0.0))
-    assert _until(w, lambda v: v.flight == states.STALLED, 2.0)
+    assert _until(w, lambda v: v.flight == "stalled", 2.0)
     assert w.snapshot().kites[0].cue.startswith("Not enough wind")
 
 
 def test_a_kite_view_carries_what_a_kite_maker_reads() -> None:
+    from physics import states
+
     v = World(Settings()).snapshot().kites[0]
     assert v.kite.mass > 0 and v.kite.area > 0 and np.shape(v.kite.bridle) == (3,)
     assert np.shape(v.hand) == (3,) and math.isfinite(v.alpha)
