@@ -8,7 +8,7 @@ import importlib
 
 def run_all(quick: bool = False) -> dict:
     out: dict = {}
-    for name in ("bench_physics", "fluid_bench", "load_bench"):
+    for name in ("bench_physics", "fluid_bench", "load_bench", "latency_bench"):
         try:
             mod = importlib.import_module(f"bench.{name}")
         except ImportError as e:

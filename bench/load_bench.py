@@ -13,18 +13,15 @@ wall second as the server measures it (printed to stdout at stop).
 from __future__ import annotations
 
 import asyncio
-import os
-import socket
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import psutil
 
 from app import probe
+from bench import serving
 
-ROOT = Path(__file__).resolve().parent.parent
 SERVER = """
 import sys, time
 from app.server import App
@@ -45,12 +42,6 @@ try:
 finally:
     app.stop()
 """
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
 
 
 async def _clients(url: str, n: int, seconds: float) -> list[probe.ProbeStats]:
@@ -92,27 +83,8 @@ def measure(n_clients: int, seconds: float, proc: subprocess.Popen[str], url: st
 
 def run(quick: bool = False) -> dict:
     seconds = 5.0 if quick else 12.0
-    port = _free_port()
-    env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
-    proc = subprocess.Popen(
-        [sys.executable, "-c", SERVER, str(port)],
-        cwd=ROOT,
-        env=env,
-        stdin=subprocess.PIPE,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.DEVNULL,
-        text=True,
-    )
     out: dict = {}
-    try:
-        assert proc.stdout is not None
-        while True:  # the viser banner comes first
-            line = proc.stdout.readline()
-            if not line:
-                raise RuntimeError("the app server exited before it was ready")
-            if line.startswith("READY"):
-                break
-        url = f"ws://127.0.0.1:{port}"
+    with serving.server(SERVER) as (proc, url):
         idle = psutil.Process(proc.pid)
         idle.cpu_percent(None)
         time.sleep(2.0)
@@ -122,15 +94,6 @@ def run(quick: bool = False) -> dict:
             for k, v in r.items():
                 if k != "clients":
                     out[f"load_{n}_clients_{k}"] = v
-    finally:
-        try:
-            if proc.stdin is not None:
-                proc.stdin.write("STOP\n")
-                proc.stdin.flush()
-            proc.wait(10)
-        except Exception:
-            proc.kill()
-            proc.wait(5)
     return out
 
 

@@ -25,3 +25,57 @@ def test_bench_is_a_package_of_the_distribution():
 
 def test_the_cli_does_not_patch_sys_path():
     assert "sys.path" not in (ROOT / "app" / "cli.py").read_text()
+
+
+def test_the_latency_bench_is_run_by_takoage_bench(monkeypatch):
+    import sys
+    import types
+
+    import bench
+
+    for name in ("bench_physics", "fluid_bench", "load_bench", "latency_bench"):
+        stub = types.ModuleType(f"bench.{name}")
+        stub.run = lambda quick, name=name: {name: quick}
+        monkeypatch.setitem(sys.modules, f"bench.{name}", stub)
+    assert bench.run_all(quick=True)["latency_bench"] is True
+
+
+def test_the_latency_bench_measures_from_send_to_the_reflecting_message():
+    """The analysis on a made-up session: the first message that reflects each event counts, a
+    pause that lets a pose through is left out, an event nothing reflects is missed."""
+    import math
+
+    import numpy as np
+
+    from bench import latency_bench as lb
+
+    ctl, other = lb.Log(), lb.Log()
+    to = (1.0, 2.0, 1.5)
+    # A drag sent at 10.000 s: a stale /hand first, then the target (out 10.020, in 10.021).
+    ctl.hand += [(10.005, 10.004, 0.0, 0.0, 1.0), (10.021, 10.020, *to), (10.06, 10.059, *to)]
+    other.hand += [(10.031, 10.030, *to)]  # the last browser is served 10 ms later
+    # Pause at 20 s, resume at 20.5 s: the stream stops, the first pose after the resume is at
+    # 20.530 (out 20.529); the read-out says "paused" at 20.2.
+    for g in (ctl, other):
+        g.kite += [(19.99, 19.989), (20.01, 20.009), (20.53, 20.529)]
+        g.readout += [(20.2, 20.199, True)]
+    # A second pause whose stream has not stopped 50 ms before the resume: no clean resume.
+    ctl.kite += [(30.45, 30.449), (30.6, 30.599)]
+    s = lb.Session(
+        drags=[(10.0, to), (40.0, (9.0, 9.0, 9.0))],
+        pauses=[(20.0, 20.5), (30.0, 30.5)],
+        controller=ctl,
+        spectators=[other],
+    )
+    lat = lb.latencies(s)
+    assert lat["drag"]["out"][0] == np.float64(10.020) - 10.0
+    assert lat["drag"]["recv"][0] == np.float64(10.021) - 10.0
+    assert lat["drag"]["all_out"][0] == np.float64(10.030) - 10.0
+    assert math.isnan(lat["drag"]["out"][1])  # nothing ever reached (9, 9, 9)
+    assert list(lat["resume"]["out"]) == [np.float64(20.529) - 20.5]
+    assert int(lat["resume"]["skipped"][0]) == 1
+    assert list(lat["readout"]["out"]) == [np.float64(20.199) - 20.0]
+    rng = np.random.default_rng(0)
+    drag = lb.structural("drag", 10_000, rng)
+    assert 0.0 <= drag.min() and drag.max() <= lb.BLOCK_S + 1 / lb.FPS
+    assert lb.structural("resume", 100, rng).min() >= lb.BLOCK_S
