@@ -113,21 +113,14 @@ def test_help_for_every_subcommand():
         assert r.returncode == 0 and "usage" in r.stdout
 
 
-def test_fly_over_the_fluid_wind_and_terrain():
-    r = run(
-        "fly",
-        "--wind-model",
-        "fluid",
-        "--terrain",
-        "slope",
-        "--grid",
-        "16",
-        "--seconds",
-        "5",
-        "--json",
-    )
-    assert r.returncode == 0, r.stderr
-    s = json.loads(r.stdout)
+def test_fly_over_the_fluid_wind_and_terrain(capsys):
+    # In this process (the entry point is run by the other tests): a subprocess would load every
+    # compiled kernel again, which took longer than the flight.
+    args = ["fly", "--wind-model", "fluid", "--terrain", "slope", "--grid", "16", "--seconds", "5"]
+    code = cli.main([*args, "--json"])
+    out = capsys.readouterr()
+    assert code == 0, out.err
+    s = json.loads(out.out)
     assert s["wind_model"] == "fluid" and s["altitude_m_final"] > 10
 
 

@@ -209,6 +209,11 @@ def test_an_exception_inside_the_physics_leaves_the_thread_alive(
         w.stop()
 
 
+class _Leave(Exception):
+    """Raised from a probe's script to end its watch when the test is done (app.probe.watch
+    otherwise runs for its whole ``seconds``)."""
+
+
 def test_browsers_steer_only_their_own_kite(app: App) -> None:
     """Two websocket clients that report a camera (so viser counts them as browsers): the first
     (the controller) flies kite 0, the second launches kite 1; each one's drags of the other's hand
@@ -216,23 +221,28 @@ def test_browsers_steer_only_their_own_kite(app: App) -> None:
     url = f"ws://127.0.0.1:{app.port}"
     batches: dict[str, list[list[tuple[float, dict[str, Any]]]]] = {"a": [], "b": []}
     lock = threading.Lock()
+    done = threading.Event()
 
     def script(who: str) -> Any:
         def poll() -> list[tuple[float, dict[str, Any]]]:
+            if done.is_set():
+                raise _Leave
             with lock:
                 return batches[who].pop(0) if batches[who] else []
 
         return poll
 
+    def browse(who: str) -> None:
+        # 60 s only bounds a slow machine: each browser leaves as soon as the test is done.
+        try:
+            probe.watch_sync(url, 60.0, viewer=True, script=script(who))
+        except _Leave:
+            pass
+
     def drag(name: str, to: tuple[float, float, float]) -> list[tuple[float, dict[str, Any]]]:
         return [(0.0, probe.drag_message(name, ph, to)) for ph in ("start", "update", "end")]
 
-    watchers = [
-        threading.Thread(
-            target=probe.watch_sync, args=(url, 25.0), kwargs={"viewer": True, "script": script(w)}
-        )
-        for w in ("a", "b")
-    ]
+    watchers = [threading.Thread(target=browse, args=(w,)) for w in ("a", "b")]
     watchers[0].start()
     assert wait_for(lambda: len(app.panel._views) == 1)
     watchers[1].start()
@@ -265,5 +275,6 @@ def test_browsers_steer_only_their_own_kite(app: App) -> None:
         app.panel.remove(b, 0)
     app.panel.remove(b, 1)
     assert wait_for(lambda: sorted(app.scene.kites) == [0])
+    done.set()
     for t in watchers:
-        t.join(40.0)
+        t.join(10.0)

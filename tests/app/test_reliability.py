@@ -3,13 +3,18 @@ disconnecting many browsers leaves nothing behind."""
 
 from __future__ import annotations
 
+import asyncio
 import gc
 import math
+import time
 from typing import Any
 
+import msgspec
 import numpy as np
 import psutil
 import pytest
+import viser
+import websockets
 
 from app import probe, world
 from app.server import App
@@ -84,6 +89,28 @@ def test_every_kite_and_tails_toggle_flies() -> None:
             assert _finite(w.snapshot()), (name, tails)
 
 
+async def _within(cond: Any, what: str, timeout: float = 30.0) -> None:
+    end = time.monotonic() + timeout
+    while not cond():
+        if time.monotonic() > end:
+            raise TimeoutError(f"{what} within {timeout:g} s")
+        await asyncio.sleep(0.005)
+
+
+async def _visit(url: str, a: App) -> None:
+    """One browser's visit: connect, report a camera (from then on viser counts it as a client and
+    the panel gives it its own folders and a classroom seat), leave once it is seated; back when
+    the server has let it go."""
+    proto = websockets.Subprotocol(f"viser-v{viser.__version__}")
+    async with websockets.connect(url, subprotocols=[proto], max_size=64 * 2**20) as ws:
+        await ws.send(msgspec.msgpack.encode(probe.camera_message()))
+        await _within(lambda: len(a.classroom.clients()) == 1, "a browser seated")
+    await _within(
+        lambda: not (a.classroom.clients() or a.panel._views or a.server.get_clients()),
+        "a browser let go",
+    )
+
+
 def test_50_connect_disconnect_cycles_leave_no_memory_behind() -> None:
     a = App(Settings(), port=0).start()
     try:
@@ -94,18 +121,16 @@ def test_50_connect_disconnect_cycles_leave_no_memory_behind() -> None:
         # then it levels off (measured: +0.3-0.8 MB for each further 50). A leak keeps growing;
         # warm-up does not.
         for _ in range(50):
-            probe.watch_sync(url, 0.2, warmup=0.0)
+            asyncio.run(_visit(url, a))
         gc.collect()
         rss0 = proc.memory_info().rss
         for _ in range(50):
-            probe.watch_sync(url, 0.2, warmup=0.0)
+            asyncio.run(_visit(url, a))
         # Disconnect teardown runs on viser's loop; give it a moment before counting (up to 10 s
         # on a loaded machine; the loop exits as soon as the last client is gone).
         for _ in range(200):
             if not a.server.get_clients() and not a.panel._views:
                 break
-            import time
-
             time.sleep(0.05)
         gc.collect()
         growth = proc.memory_info().rss - rss0

@@ -12,16 +12,41 @@ import pytest
 from physics import flight, shapes, sim, tether, wind
 
 PRESETS = ["rectangular", "diamond", "yakko"]
+GUST_AT = 40.0
+"""s: the side gust starts when the level flight the stability tests read ends."""
 
 
 def _params(name="rectangular", **kw):
     return sim.SimParams(kites=(shapes.load(name),), **kw)
 
 
+def _until(f, t_end):
+    """The first ``t_end`` s of flight ``f``, with its summary as if it had ended there (a crash
+    later on counts: the state's flag is the flight's end's)."""
+    log = f.log[f.column("t") <= t_end + 1e-9]
+    return flight.Flight(log, flight.summarise(log, f.summary["crashed"]), f.state)
+
+
+def _joined(a, b):
+    """Flight ``a`` continued by flight ``b`` (flown from ``a``'s end state) as one flight."""
+    log = np.vstack([a.log, b.log])
+    return flight.Flight(log, flight.summarise(log, b.summary["crashed"]), b.state)
+
+
 @pytest.fixture(scope="module", params=PRESETS)
-def level_flight(request):
+def gusty_flight(request):
+    """40 s in level 5 m/s wind, a 1 s side gust of 2 m/s, 10 s to recover: one flight for the
+    level-flight tests (its first 40 s, which the gust cannot reach) and the gust test."""
     p = _params(request.param)
-    return request.param, flight.fly(p, wind.AnalyticWind(5.0), flight.FlightPlan(seconds=40.0))
+    w = wind.AnalyticWind(5.0)
+    w.set_pulse(np.array([0.0, 2.0, 0.0]), GUST_AT, GUST_AT + 1.0)
+    return request.param, flight.fly(p, w, flight.FlightPlan(seconds=GUST_AT + 11.0))
+
+
+@pytest.fixture
+def level_flight(gusty_flight):
+    name, f = gusty_flight
+    return name, _until(f, GUST_AT)
 
 
 def _window(f, t0, t1):
@@ -51,28 +76,24 @@ def test_symmetric_kite_stays_in_the_symmetry_plane(level_flight):
     assert np.abs(f.column("yaw_deg")).max() < 0.1
 
 
-@pytest.mark.parametrize("name", PRESETS)
-def test_recovers_from_a_side_gust(name):
-    p = _params(name)
-    w = wind.AnalyticWind(5.0)
-    w.set_pulse(np.array([0.0, 2.0, 0.0]), 30.0, 31.0)
-    f = flight.fly(p, w, flight.FlightPlan(seconds=41.0))
+def test_recovers_from_a_side_gust(gusty_flight):
+    name, f = gusty_flight
     az = f.column("azimuth_deg")
-    before = az[_window(f, 29.0, 30.0)].mean()
+    before = az[_window(f, GUST_AT - 1.0, GUST_AT)].mean()
     # The gust must have pushed the kite sideways for the test to mean anything.
-    assert np.abs(az[_window(f, 30.0, 41.0)] - before).max() > 2.0
+    assert np.abs(az[_window(f, GUST_AT, GUST_AT + 11.0)] - before).max() > 2.0
     assert abs(az[-1] - before) < 3.0, f"{name} azimuth {az[-1]:.2f}° vs {before:.2f}° before"
     assert not f.summary["crashed"]
 
 
 def test_a_tug_makes_the_kite_climb():
     p = _params()
-    plain = flight.fly(p, wind.AnalyticWind(3.0), flight.FlightPlan(seconds=30.0))
-    tug = flight.fly(
-        p,
-        wind.AnalyticWind(3.0),
-        flight.FlightPlan(seconds=30.0, pull_speed=1.0, pull_start=20.0, pull_duration=2.5),
-    )
+    w = wind.AnalyticWind(3.0)
+    # Both flights are the same until the tug at 20 s: that part is flown once.
+    calm = flight.fly(p, w, flight.FlightPlan(seconds=20.0))
+    plain = _joined(calm, flight.fly(p, w, flight.FlightPlan(seconds=10.0), calm.state.copy()))
+    pull = flight.FlightPlan(seconds=10.0, pull_speed=1.0, pull_start=0.0, pull_duration=2.5)
+    tug = _joined(calm, flight.fly(p, w, pull, calm.state.copy()))
     gain = tug.summary["altitude_m_max"] - plain.summary["altitude_m_max"]
     assert gain >= 0.5, f"climb from the tug was only {gain:.2f} m"
     # While the hand pulls, the line pulls harder.

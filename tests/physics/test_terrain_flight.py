@@ -4,7 +4,8 @@ Both flights: the rectangular preset on a 30 m line in the same 5 m/s log-law in
 fluid grid with the settings the app and CLI fly with (``fluid.play_params``: MacCormack
 advection, which keeps the small time-dependent eddies the terrain sheds; the plain
 semi-Lagrangian step diffuses them away and leaves a steady field in which the kite hangs still),
-60 s, the steadiness figures over the last third.
+40 s, the steadiness figures over the last third (26.7-40 s: the launch has died away over flat
+ground, and the terrain's eddies have grown well past the bars below; at 60 s they only grow).
 """
 
 import math
@@ -16,6 +17,7 @@ from physics import flight, shapes, sim, wind
 from physics.wind import fluid
 
 FIGURES = ("elevation_deg_std", "roll_deg_rms", "pitch_deg_rms")
+SECONDS = 40.0
 
 
 def _fly(terrain: str) -> dict:
@@ -23,9 +25,9 @@ def _fly(terrain: str) -> dict:
     the kite's mean position over the last third (where the summary's figures come from)."""
     fw = wind.make("fluid", speed=5.0, terrain=terrain, grid=16, line_length=30.0)
     p = sim.SimParams(kites=(shapes.load("rectangular"),), terrain=wind.terrain_of(fw))
-    f = flight.fly(p, fw, flight.FlightPlan(seconds=60.0))
+    f = flight.fly(p, fw, flight.FlightPlan(seconds=SECONDS))
     t = f.column("t")
-    last = t >= 40.0
+    last = t >= SECONDS * 2 / 3
     pos = np.array([[f.column(c)[last].mean() for c in ("x", "y", "z")]])
     u = fw.sample(pos, float(t[-1]))[0]
     return {**f.summary, "upflow_deg": math.degrees(math.atan2(u[2], math.hypot(u[0], u[1])))}
@@ -37,7 +39,8 @@ def flat():
 
 
 def test_level_flow_over_flat_ground_is_steady(flat):
-    # Uniform-in-x inflow over flat ground is a steady field: the kite hangs still to round-off.
+    # Uniform-in-x inflow over flat ground is a steady field: the kite settles to hang still
+    # (measured 3e-5° in all over 26.7-40 s, 5e-8° over 40-60 s: the launch dying away).
     assert not flat["crashed"]
     assert sum(flat[k] for k in FIGURES) < 1e-3
 
@@ -46,13 +49,14 @@ def test_level_flow_over_flat_ground_is_steady(flat):
 def test_terrain_makes_the_kite_fly_less_steadily(flat, terrain, margin_deg):
     rough = _fly(terrain)
     assert not rough["crashed"]
-    # Measured (this grid, deterministic run): slope ≈ 0.015° elevation std, 0.03° roll and 0.01°
-    # pitch RMS (0.056° together: small, the ramp sheds only weak eddies), hill (the kite sits in
-    # its wake) ≈ 7.4° and 0.3°/7.2°; flat 1.7e-4° (round-off in a steady field). The paper's claim
-    # is qualitative — less steady than over flat ground — and the eddies' strength on a 16³ grid
-    # is no number the physics predicts, so the slope's bar is "unmistakably unsteady": 0.005°, 30x
-    # flat's round-off (and 11x below the measurement, so a change of advection or kernel that
-    # keeps the eddies does not trip it). The hill's wake is a gross effect: 1° against 15°.
+    # Measured (this grid, deterministic run, 26.7-40 s): slope ≈ 0.0026° elevation std, 0.014°
+    # roll and 0.0034° pitch RMS (0.020° together: small, the ramp sheds only weak eddies; 0.060°
+    # over 40-60 s of a 60 s flight), hill (the kite sits in its wake) ≈ 1.4° and 0.03°/1.4° (2.8°;
+    # 15° over 40-60 s); flat 3e-5°. The paper's claim is qualitative — less steady than over flat
+    # ground — and the eddies' strength on a 16³ grid is no number the physics predicts, so the
+    # slope's bar is "unmistakably unsteady": 0.005°, 160x flat (and 4x below the measurement, so
+    # a change of advection or kernel that keeps the eddies does not trip it). The hill's wake is
+    # a gross effect: 1° against 2.8°.
     total = sum(rough[k] for k in FIGURES)
     assert total > margin_deg
     assert total > 50 * sum(flat[k] for k in FIGURES)

@@ -8,8 +8,11 @@ import pytest
 from physics import tether
 
 
-def _hang(span=30.0, sag=1.0, mu=2e-3, n_seg=100, steps=30000, dt=1e-3, g=9.81):
-    """Settle a line pinned at both ends (no air) and read its tensions from the projection."""
+def _hang(span=30.0, sag=1.0, mu=2e-3, n_seg=100, steps=12000, dt=1e-3, g=9.81):
+    """Settle a line pinned at both ends (no air) and read its tensions from the projection.
+
+    12 s is settled: measured, every figure the test reads (H, its spread along the line, the end
+    tensions, the sag) is the same to 1e-5 relative as after 30 s."""
     _, _, arc = tether.catenary(span, sag, mu * g)
     n = n_seg + 1
     rest = arc / n_seg
