@@ -197,3 +197,18 @@ def test_evaluate_gives_the_launch_forces_without_moving_anything():
     calm = sim.evaluate(p, sim.initial_state(p), wind.AnalyticWind(0.0))
     assert calm.tension[0] == 0.0 and calm.airspeed[0] == 0.0 and calm.alpha[0] == 0.0
     assert np.allclose(calm.aero_force[0], 0.0) and np.allclose(calm.hand_force[0], 0.0)
+
+
+def test_a_tumbled_kite_reads_the_wind_it_is_in_now_not_its_last_flight():
+    p = _params(30.0)
+    st = sim.initial_state(p)
+    sim.advance(p, st, sim.Inputs.hold(st), DT, wind.AnalyticWind(5.0), 500)
+    st.kite_vel[0] = [500.0, 0.0, 0.0]  # beyond any kite on a line: the step flags and freezes it
+    sim.advance(p, st, sim.Inputs.hold(st), DT, wind.AnalyticWind(5.0), 1)
+    assert st.tumbled(0)
+    sim.advance(p, st, sim.Inputs.hold(st), DT, wind.AnalyticWind(9.0), BLOCK)
+    # Frozen, it feels no force; what it reads is the 9 m/s wind on it at rest, now.
+    assert st.airspeed[0] == pytest.approx(9.0) and st.tension[0] == 0.0
+    assert np.allclose(st.aero_force[0], 0.0) and np.allclose(st.lift[0], 0.0)
+    u = kite.quat_to_matrix(st.kite_quat[0]).T @ [9.0, 0.0, 0.0]
+    assert st.alpha[0] == pytest.approx(math.atan2(u[2], -u[1]))
