@@ -136,9 +136,9 @@ class Log:
                 text = (m.get("updates") or m.get("props") or {}).get("_markdown")
                 if not isinstance(text, str):
                     continue
-                if "| physics |" in text:  # the main read-out (app.gui.refresh_readouts)
+                if "| physics |" in text:  # the sky read-out (app.gui.format.sky_table)
                     self.readout.append((recv, out, "paused" in text))
-                elif "You are flying" in text:  # this browser's role line
+                elif "You control the sky" in text:  # this browser's role line (app.gui.browser)
                     self.flying = True
             elif kind == "ReplayDoneMessage":
                 self.replayed = True

@@ -477,6 +477,8 @@ class BrowserPanel:
                     v = min(max(v, float(lo)), float(hi))
             if h.value != v:
                 self._set(key, v)
+        # The sky's figures (rates, clock) change every frame but are read at a glance: 4 Hz.
+        self._show("sky", "content", fmt.sky_table(snap, self.owner.sent_fps, self.drawn_fps))
         for key in HOST_ONLY:
             self._show(key, "disabled", not host)
         self._show("gust_intensity", "disabled", not host or not gusts_available())
@@ -508,8 +510,8 @@ class BrowserPanel:
         self._show("role", "content", role)
         self._show("handover", "options", others)
 
-    def refresh_readouts(self, snap: Any, tables: dict[int, str], sent_fps: float) -> None:
-        """Read-outs (called at the scene's rate): this browser's kite (or kite 0), the sky."""
+    def refresh_readouts(self, snap: Any, tables: dict[int, str]) -> None:
+        """The kite's read-outs (called with every scene frame): this browser's kite (or kite 0)."""
         index = self.owner.world.own_kite(self.cid)
         shown = index if index is not None and index < len(snap.kites) else 0
         view = snap.kites[shown]
@@ -519,7 +521,6 @@ class BrowserPanel:
         state = fmt.flight_line(view) if index is not None else "You fly no kite."
         self._show("state", "content", f"kite {shown}: {state}" if index is not None else state)
         self._show("readout", "content", tables[shown])
-        self._show("sky", "content", fmt.sky_table(snap, sent_fps, self.drawn_fps))
 
     def refresh_plots(self, series: tuple[np.ndarray, np.ndarray, np.ndarray]) -> None:
         t, tension, alt = series

@@ -420,7 +420,7 @@ class ControlPanel:
         tables = {k.index: fmt.kite_table(k, self.classroom.name(k.owner)) for k in snap.kites}
         for panel in self.panels():
             try:
-                panel.refresh_readouts(snap, tables, self.sent_fps)
+                panel.refresh_readouts(snap, tables)
                 self.place_camera(panel)
             except Exception:  # the browser may have just gone
                 pass
