@@ -1285,6 +1285,8 @@ class World:
         try:
             sim.advance(self.params, st, self.inputs, s.dt, self.wind, n, trace=trace)
             self.wind.advance(t0, span)
+            for note in self.wind.notices():  # the wind tells each kind once: pass it on once
+                self._on_event("info", note)
             far = np.linalg.norm(st.kite_pos - st.hand, axis=1)
             if not np.all(np.isfinite(far)) or float(far.max()) > RUNAWAY_DISTANCE:
                 raise sim.SimulationDiverged(f"a kite ran away to {far.max():.3g} m from its flyer")

@@ -66,6 +66,10 @@ class AnalyticWind:
         """Nothing to do: the analytic wind does not evolve."""
         return None
 
+    def notices(self) -> list[str]:
+        """None ever: a formula has nothing to report."""
+        return []
+
     def terrain(self) -> None:
         """Open flat ground: no heightfield."""
         return None

@@ -93,6 +93,12 @@ class Wind(Protocol):
         """Move the wind from time ``t`` to ``t + dt`` (s). Analytic winds do nothing."""
         ...
 
+    def notices(self) -> list[str]:
+        """Human-readable notices about the model's own numerics since the last call, each kind
+        once in the model's life (a fluid's CFL substeps or runaway reset); [] for most calls and
+        always for analytic winds. For the caller to show once, instead of warnings."""
+        ...
+
     def field(self) -> WindField:
         """The arrays :func:`sample_into` needs; valid until the next ``advance``/``retune``."""
         ...

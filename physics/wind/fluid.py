@@ -26,14 +26,18 @@ to the pressure solver's tolerance: ``solver="exact"`` (sparse LU, factorised on
 leaves |∇·u| at round-off; ``solver="sor"`` (red-black SOR warm-started from the last step, for
 play) stops at ``tol``·U/h or ``max_iter`` sweeps.
 
-This module is pure: numbers in, numbers out. It warns (``warnings.warn``) when the CFL number
-exceeds ``FluidParams.cfl_max``; it never prints, sleeps or reads a clock.
+Stability: the advection is unconditionally stable (semi-Lagrangian; MacCormack limited by
+reverting to it) and the projection is exact up to the solver's tolerance; what made the flow run
+away was the boundaries' treatment in the advection (see :func:`_sample_to`). On top,
+:class:`FluidWind` keeps every step within ``cfl_max`` by substeps and resets a flow that passes
+a guard; what it did is recorded in the state and told once through :meth:`FluidWind.notices`.
+
+This module is pure: numbers in, numbers out. It never warns, prints, sleeps or reads a clock.
 """
 
 from __future__ import annotations
 
 import math
-import warnings
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -173,16 +177,22 @@ class FluidParams:
     viscosity: m²/s, kinematic viscosity of an implicit diffusion phase. Default 0: air's 1.5e-5
         is negligible at metre cells and the semi-Lagrangian step's numerical diffusion dominates;
         a larger value is an eddy-viscosity knob, not air.
-    advection: ``"semi_lagrangian"`` (Stam 1999) or ``"maccormack"`` (Selle et al. 2008, limited,
-        less numerical diffusion, about 3× the advection cost).
+    advection: ``"semi_lagrangian"`` (Stam 1999) or ``"maccormack"`` (Selle et al. 2008, less
+        numerical diffusion, about 3× the advection cost; reverts to semi-Lagrangian where it
+        would overshoot the values it interpolates).
     solver: ``"sor"`` (red-black SOR warm-started from the last step, for play) or ``"exact"``
         (sparse LU factorised once per grid; divergence at round-off, for tests and summaries).
     tol: dimensionless, SOR stops when max|∇·u| ≤ tol·speed/h_min (checked every ``check_every``
         sweeps). max_iter: SOR sweeps per projection at most (bounds the cost of a play step).
     omega: SOR over-relaxation in (0, 2); None picks 2/(1 + sin(π/n_max)) for the grid.
     diffuse_iter: Jacobi sweeps of the diffusion phase.
-    cfl_max: warn when max|u_d|·dt/h_d exceeds this (semi-Lagrangian stays stable past 1, but
-        back-traces then jump over terrain cells).
+    cfl_max: :class:`FluidWind` splits a fluid step into substeps so that max|u_d|·dt/h_d stays
+        within this (semi-Lagrangian advection stays stable past 1, but back-traces then jump
+        over terrain cells).
+    guard_factor: a safety net, not physics: :class:`FluidWind` resets the flow to its spun-up
+        state (and turns to semi-Lagrangian advection) if any velocity component exceeds this
+        times the inflow's top speed (at least 1 m/s). No terrain here speeds the flow up by more
+        than 1.3×; a runaway passes 3× within seconds of leaving the physical range.
     """
 
     speed: float = 5.0
@@ -199,6 +209,7 @@ class FluidParams:
     check_every: int = 5
     diffuse_iter: int = 10
     cfl_max: float = 1.0
+    guard_factor: float = 3.0
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.speed) and self.speed >= 0):
@@ -222,6 +233,10 @@ class FluidParams:
             )
         if self.omega is not None and not 0 < self.omega < 2:
             raise ValueError(f"SOR omega must be in (0, 2), got {self.omega}")
+        if not (self.cfl_max > 0 and self.guard_factor > 1):
+            raise ValueError(
+                f"need cfl_max > 0 and guard_factor > 1, got {self.cfl_max}, {self.guard_factor}"
+            )
 
 
 @dataclass(frozen=True)
@@ -325,8 +340,11 @@ class FluidState:
     p: (nx+2, ny+2, nz+2) m²/s, pressure·dt/ρ with ghosts (warm start of the next solve).
     t: s, fluid time. steps: fluid steps taken.
     residual: 1/s, max |∇·u| after the last projection. iterations: SOR sweeps it took (0: exact).
-    cfl: the last step's CFL number max|u_d|·dt/h_d.
+    cfl: the last step's CFL number max|u_d|·dt/h_d. cfl_peak: the largest of any step.
     p_dt: s, the dt ``p`` was solved for (p scales with dt; rescaled when dt changes).
+    split_steps: fluid steps :class:`FluidWind` split into substeps to keep the CFL number within
+        ``cfl_max``; substeps_max: the most substeps one of them took (1: none split).
+    runaways: times :class:`FluidWind` found the flow past its guard and reset it.
     """
 
     u: np.ndarray
@@ -338,7 +356,11 @@ class FluidState:
     residual: float = 0.0
     iterations: int = 0
     cfl: float = 0.0
+    cfl_peak: float = 0.0
     p_dt: float = 0.0
+    split_steps: int = 0
+    substeps_max: int = 1
+    runaways: int = 0
     scratch: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
 
 
@@ -391,10 +413,29 @@ def _trilerp(q, fx, fy, fz):
 
 
 @nb.njit(inline="always", **_JIT)
-def _sample_to(q, fx, fy, fz, out, lo, hi, bounds, i, j, k):
-    """out[i, j, k] = trilinear q at index coordinates (fx, fy, fz); limiter bounds if asked."""
+def _sample_to(q, fx, fy, fz, out, lo, hi, bounds, inflow, forward, i, j, k):
+    """out[i, j, k] = trilinear q at index coordinates (fx, fy, fz); limiter bounds if asked.
+
+    Along x the clamped interpolation would copy the edge value for a back-trace that leaves the
+    grid. Two edges need the air beyond them instead, or the edge cells keep whatever the
+    projection leaves in them, never washed out, and the flow runs away (about 100 s at 16³ over
+    the hill, with MacCormack's low dissipation):
+
+    - upstream, with ``inflow`` (q is v or w, cell-centred in x): the inflow face at fx = −0.5
+      carries no cross-flow, so the value blends toward 0 there (u's own inflow face is q[0]);
+    - downstream, past the last index (a trace lands there only where the flow runs back in
+      through the outflow face): the air re-entering comes from rest, blending toward 0 one
+      cell out. This is a backflow condition, a modelling choice: with a copied edge a backflow
+      feeds itself, since the outflow's p = 0 does not resist it.
+    """
     val, ii, jj, kk = _trilerp(q, fx, fy, fz)
-    out[i, j, k] = val
+    top = q.shape[0] - 1.0
+    keep = 1.0
+    if inflow and fx < 0.0:
+        keep = max(1.0 + 2.0 * fx, 0.0)
+    elif forward and fx > top:
+        keep = max(1.0 - (fx - top), 0.0)
+    out[i, j, k] = val * keep
     if bounds:
         m0 = q[ii, jj, kk]
         m1 = m0
@@ -404,6 +445,9 @@ def _sample_to(q, fx, fy, fz, out, lo, hi, bounds, i, j, k):
                     s = q[ii + di, jj + dj, kk + dk]
                     m0 = min(m0, s)
                     m1 = max(m1, s)
+        if keep < 1.0:
+            m0 = min(m0, 0.0)
+            m1 = max(m1, 0.0)
         lo[i, j, k] = m0
         hi[i, j, k] = m1
 
@@ -411,11 +455,13 @@ def _sample_to(q, fx, fy, fz, out, lo, hi, bounds, i, j, k):
 # Semi-Lagrangian advection of a face field q (staggered like u, v or w) by the velocity (u, v, w):
 # one kernel per staggering so the inner loop has no axis branch. sx, sy, sz = dt/h_d (s/m).
 # Non-free faces copy q. With ``bounds``, the min/max of the 8 samples go to lo/hi (MacCormack's
-# limiter). Each returns the CFL number max |vel_d|·|dt|/h_d over its free faces.
+# limiter). Each returns the CFL number max |vel_d|·|dt|/h_d over its free faces. Past the y and
+# z edges the clamped interpolation copies the edge (zero gradient: free slip on walls, lid and
+# floor); along x see _sample_to (inflow and backflow conditions).
 
 
 @nb.njit(**_JIT)
-def _advect_x(q, u, v, w, free, sx, sy, sz, out, lo, hi, bounds):
+def _advect_x(q, u, v, w, free, sx, sy, sz, out, lo, hi, bounds, forward):
     mx, my, mz = q.shape
     nx = v.shape[0]
     cfl = 0.0
@@ -431,12 +477,12 @@ def _advect_x(q, u, v, w, free, sx, sy, sz, out, lo, hi, bounds):
                 dy = sy * 0.25 * (v[i0, j, k] + v[i0, j + 1, k] + v[i1, j, k] + v[i1, j + 1, k])
                 dz = sz * 0.25 * (w[i0, j, k] + w[i0, j, k + 1] + w[i1, j, k] + w[i1, j, k + 1])
                 cfl = max(cfl, abs(dx), abs(dy), abs(dz))
-                _sample_to(q, i - dx, j - dy, k - dz, out, lo, hi, bounds, i, j, k)
+                _sample_to(q, i - dx, j - dy, k - dz, out, lo, hi, bounds, False, forward, i, j, k)
     return cfl
 
 
 @nb.njit(**_JIT)
-def _advect_y(q, u, v, w, free, sx, sy, sz, out, lo, hi, bounds):
+def _advect_y(q, u, v, w, free, sx, sy, sz, out, lo, hi, bounds, forward):
     mx, my, mz = q.shape
     ny = u.shape[1]
     cfl = 0.0
@@ -452,12 +498,12 @@ def _advect_y(q, u, v, w, free, sx, sy, sz, out, lo, hi, bounds):
                 dy = sy * v[i, j, k]
                 dz = sz * 0.25 * (w[i, j0, k] + w[i, j0, k + 1] + w[i, j1, k] + w[i, j1, k + 1])
                 cfl = max(cfl, abs(dx), abs(dy), abs(dz))
-                _sample_to(q, i - dx, j - dy, k - dz, out, lo, hi, bounds, i, j, k)
+                _sample_to(q, i - dx, j - dy, k - dz, out, lo, hi, bounds, True, forward, i, j, k)
     return cfl
 
 
 @nb.njit(**_JIT)
-def _advect_z(q, u, v, w, free, sx, sy, sz, out, lo, hi, bounds):
+def _advect_z(q, u, v, w, free, sx, sy, sz, out, lo, hi, bounds, forward):
     mx, my, mz = q.shape
     nz = u.shape[2]
     cfl = 0.0
@@ -473,7 +519,7 @@ def _advect_z(q, u, v, w, free, sx, sy, sz, out, lo, hi, bounds):
                 dy = sy * 0.25 * (v[i, j, k0] + v[i, j + 1, k0] + v[i, j, k1] + v[i, j + 1, k1])
                 dz = sz * w[i, j, k]
                 cfl = max(cfl, abs(dx), abs(dy), abs(dz))
-                _sample_to(q, i - dx, j - dy, k - dz, out, lo, hi, bounds, i, j, k)
+                _sample_to(q, i - dx, j - dy, k - dz, out, lo, hi, bounds, True, forward, i, j, k)
     return cfl
 
 
@@ -482,6 +528,10 @@ _ADVECT = (_advect_x, _advect_y, _advect_z)
 
 @nb.njit(**_JIT)
 def _maccormack_combine(q, fwd, bwd, lo, hi, free, out):
+    """MacCormack's corrected value where it lies within the forward trace's 8 samples, else the
+    semi-Lagrangian value ``fwd`` (Selle et al.'s revert rule). Clamping onto the range instead
+    flattens every overshoot into a plateau at the extreme, which adds a little energy each step;
+    at 100 fluid steps a second over the hill that alone ran the flow away within minutes."""
     mx, my, mz = q.shape
     for i in range(mx):
         for j in range(my):
@@ -490,7 +540,7 @@ def _maccormack_combine(q, fwd, bwd, lo, hi, free, out):
                     out[i, j, k] = q[i, j, k]
                     continue
                 x = fwd[i, j, k] + 0.5 * (q[i, j, k] - bwd[i, j, k])
-                out[i, j, k] = min(max(x, lo[i, j, k]), hi[i, j, k])
+                out[i, j, k] = fwd[i, j, k] if (x < lo[i, j, k] or x > hi[i, j, k]) else x
 
 
 @nb.njit(**_JIT)
@@ -626,6 +676,26 @@ def _to_nodes(u, v, w, out):
                 out[i, j, k, 2] = 0.5 * (w[i, j, k] + w[i, j, k + 1])
 
 
+# No fastmath here: the guard must see NaN and inf.
+@nb.njit(cache=True, error_model="numpy", nogil=True)
+def _absmax(q):
+    """max |q| (inf if any element is not finite)."""
+    m = 0.0
+    for x in q.ravel():
+        if not math.isfinite(x):
+            return math.inf
+        m = max(m, abs(x))
+    return m
+
+
+@nb.njit(cache=True, error_model="numpy", nogil=True)
+def _speeds(u, v, w, hx, hy, hz):
+    """(max_d max|u_d|/h_d 1/s, max_d max|u_d| m/s) over all faces, inf if any is not finite:
+    dt times the first is the CFL number of a step of dt."""
+    mu, mv, mw = _absmax(u), _absmax(v), _absmax(w)
+    return max(mu / hx, mv / hy, mw / hz), max(mu, mv, mw)
+
+
 # ---------------------------------------------------------------------------------------------
 # Phases
 
@@ -650,7 +720,7 @@ def advect(params: FluidParams, grid: Grid, state: FluidState, dt: float) -> flo
         dummy = state.scratch.setdefault("dummy", np.zeros((1, 1, 1)))
         for a in range(3):
             kern = _ADVECT[a]
-            c = kern(fields[a], *fields, frees[a], sx, sy, sz, outs[a], dummy, dummy, False)
+            c = kern(fields[a], *fields, frees[a], sx, sy, sz, outs[a], dummy, dummy, False, True)
             cfl = max(cfl, c)
     else:
         for a in range(3):
@@ -659,8 +729,8 @@ def advect(params: FluidParams, grid: Grid, state: FluidState, dt: float) -> flo
             lo, hi = _buf(state, f"lo{a}", q), _buf(state, f"hi{a}", q)
             bwd = _buf(state, f"bwd{a}", q)
             fwd = _buf(state, f"fwd{a}", q)
-            c = kern(q, *fields, frees[a], sx, sy, sz, fwd, lo, hi, True)
-            kern(fwd, *fields, frees[a], -sx, -sy, -sz, bwd, lo, hi, False)
+            c = kern(q, *fields, frees[a], sx, sy, sz, fwd, lo, hi, True, True)
+            kern(fwd, *fields, frees[a], -sx, -sy, -sz, bwd, lo, hi, False, False)
             _maccormack_combine(q, fwd, bwd, lo, hi, frees[a], outs[a])
             cfl = max(cfl, c)
     # Swap buffers rather than copy: the old arrays become next step's scratch.
@@ -788,17 +858,13 @@ def project(params: FluidParams, grid: Grid, state: FluidState, solver: str | No
 def step(params: FluidParams, grid: Grid, state: FluidState, dt: float) -> FluidState:
     """Advance the fluid by ``dt`` s: advect, diffuse, project. Mutates and returns ``state``.
 
-    Warns (UserWarning) when the CFL number exceeds ``params.cfl_max``.
+    Records the step's CFL number in ``state.cfl`` (and ``state.cfl_peak``); it does not limit
+    it: :class:`FluidWind` picks steps within ``params.cfl_max``.
     """
     if not (math.isfinite(dt) and dt > 0):
         raise ValueError(f"fluid dt must be finite and > 0 s, got {dt}")
     state.cfl = advect(params, grid, state, dt)
-    if state.cfl > params.cfl_max:
-        warnings.warn(
-            f"fluid CFL number {state.cfl:.3g} exceeds {params.cfl_max:g} (dt = {dt:g} s, "
-            f"cells {grid.domain.spacing} m): lower fluid_dt",
-            stacklevel=2,
-        )
+    state.cfl_peak = max(state.cfl_peak, state.cfl)
     diffuse(params, grid, state, dt)
     if state.p_dt > 0 and state.p_dt != dt:
         state.p *= dt / state.p_dt  # p ≈ dt·pressure/ρ: keep the warm start a good guess
@@ -847,6 +913,13 @@ class FluidWind:
     two snapshots (``grid0`` at ``t0``, ``grid1`` at ``t1``) and :func:`physics.wind.sample_into`
     blends them linearly in time, so the wind a mass sees is continuous in t between fluid steps.
 
+    Stability in use, whatever the caller's step pattern: every fluid step is split into as many
+    substeps as keep its CFL number within ``params.cfl_max`` (from the flow's current top
+    speed), and after every step a guard checks the flow against ``params.guard_factor`` times the
+    inflow's top speed; past it (or not finite) the flow is reset to the spun-up one, which is
+    divergence-free. Neither happens in a healthy flow at the play settings; each is recorded in
+    :attr:`state` and told once through :meth:`notices`.
+
     params, domain, heightfield: the set-up. t0: s, the start time.
     line_length_m: if given, checked to fit (see :func:`check_line_fits`) with the hand at
         (0, 0, ``heightfield.hand_height``).
@@ -854,6 +927,10 @@ class FluidWind:
         are laid out in their own frame, +x downwind, turned by this angle about the world z axis
         through the origin; :attr:`heading_deg` tells the simulation and the renderer.
     """
+
+    # Substeps per fluid step at most; the guard keeps the need far below (at 3× the inflow's
+    # speed a 64³ step of 50 ms at 15 m/s needs 6). Past it the step runs over cfl_max.
+    MAX_SUBSTEPS = 32
 
     def __init__(
         self,
@@ -876,6 +953,71 @@ class FluidWind:
         self._g0 = node_velocities(self.grid, self.state)
         self._g1 = self._g0.copy()
         self._meta = grid_meta(self.grid, t0, t0)
+        # m/s: the guard's bound (speed 0 still allows the projection's round-off).
+        self._guard = params.guard_factor * max(float(np.abs(self.grid.u_in).max()), 1.0)
+        self._keep_steady()
+        self._said: set[str] = set()
+        self._news: list[str] = []
+
+    def _keep_steady(self) -> None:
+        """Remember the current (divergence-free) flow as the one a runaway returns to."""
+        s = self.state
+        self._steady = (s.u.copy(), s.v.copy(), s.w.copy())
+        self._rate = _speeds(s.u, s.v, s.w, *self.grid.domain.spacing)[0]
+
+    def _notice(self, kind: str, message: str) -> None:
+        if kind not in self._said:
+            self._said.add(kind)
+            self._news.append(message)
+
+    def notices(self) -> list[str]:
+        """Human-readable notices raised since the last call, each kind once in this wind's life:
+        ``cfl`` (a fluid step needed substeps to stay within ``cfl_max``) and ``runaway`` (the
+        guard reset the flow)."""
+        news, self._news = self._news, []
+        return news
+
+    def _fluid_step(self, dt: float) -> None:
+        """One fluid step of ``dt`` s, split into substeps within ``cfl_max``, then the guard."""
+        s, p = self.state, self.params
+        need = dt * self._rate / p.cfl_max
+        n = max(1, math.ceil(need - 1e-9)) if need < self.MAX_SUBSTEPS else self.MAX_SUBSTEPS
+        if n > 1:
+            s.split_steps += 1
+            s.substeps_max = max(s.substeps_max, n)
+            self._notice(
+                "cfl",
+                f"fluid CFL number {dt * self._rate:.3g} over {p.cfl_max:g} at fluid_dt = {dt:g} s "
+                f"on {min(self.grid.domain.spacing):.3g} m cells: the fluid now takes substeps "
+                f"({n} here) to stay within it",
+            )
+        for _ in range(n):
+            step(p, self.grid, s, dt / n)
+        rate, top = _speeds(s.u, s.v, s.w, *self.grid.domain.spacing)
+        if not top <= self._guard:
+            self._runaway(top)
+            rate = _speeds(s.u, s.v, s.w, *self.grid.domain.spacing)[0]
+        self._rate = rate
+
+    def _runaway(self, top: float) -> None:
+        """Put the spun-up flow back (the fluid's clock runs on) and fall back to the more
+        dissipative semi-Lagrangian advection, so the same runaway is not grown again."""
+        s = self.state
+        for q, keep in zip((s.u, s.v, s.w), self._steady, strict=True):
+            q[...] = keep
+        s.p[...] = 0.0
+        s.p_dt = 0.0
+        s.iterations = 0
+        s.runaways += 1
+        was = self.params.advection
+        self.params = replace(self.params, advection="semi_lagrangian")
+        self._notice(
+            "runaway",
+            f"the fluid wind ran away (a velocity of {top:.3g} m/s, over the guard of "
+            f"{self._guard:.3g} m/s = {self.params.guard_factor:g}× the inflow): reset to its "
+            f"spun-up flow"
+            + (", now with semi-Lagrangian advection" if was != "semi_lagrangian" else ""),
+        )
 
     def _snapshot_reset(self) -> None:
         node_velocities(self.grid, self.state, self._g1)
@@ -886,8 +1028,9 @@ class FluidWind:
         """Run the fluid for ``seconds`` s of pre-history toward its steady state.
 
         dt: s per spin-up step; None takes the larger of ``fluid_dt`` and a CFL-0.5 step (the
-        transient is thrown away, only the end state matters). The clock is left where it was and
-        both snapshots are set to the spun-up field.
+        transient is thrown away, only the end state matters). Steps are split like play steps if
+        the flow turns out faster than that guess. The clock is left where it was, both snapshots
+        are set to the spun-up field, and it becomes the flow a runaway is reset to.
         """
         if not (math.isfinite(seconds) and seconds >= 0):
             raise ValueError(f"spin-up time must be finite and >= 0 s, got {seconds}")
@@ -897,12 +1040,15 @@ class FluidWind:
             dt = max(self.params.fluid_dt, 0.5 * min(self.grid.domain.spacing) / umax)
         n = math.ceil(seconds / dt - 1e-9)
         for _ in range(n):
-            step(self.params, self.grid, self.state, dt)
+            self._fluid_step(dt)
         self.state.t = t_keep
         self._snapshot_reset()
+        self._keep_steady()
 
     def advance(self, t: float, dt: float) -> None:
-        """Step the fluid (at ``fluid_dt``) until its time reaches ``t + dt`` s."""
+        """Step the fluid (at ``fluid_dt``, in CFL-bounded substeps) until its time reaches
+        ``t + dt`` s. A clock more than two fluid steps off (a reset, a seek) is taken over, with
+        the current flow, instead of replayed or waited for."""
         target = t + dt
         fdt = self.params.fluid_dt
         if self.state.t < t - 2 * fdt or self.state.t > target + 2 * fdt:
@@ -912,7 +1058,8 @@ class FluidWind:
             self._snapshot_reset()
         while self.state.t < target - 1e-12:
             t_prev = self.state.t
-            step(self.params, self.grid, self.state, fdt)
+            self._fluid_step(fdt)
+            self.state.t = t_prev + fdt  # not the substeps' float sum: the clock stays on its grid
             self._g0, self._g1 = self._g1, self._g0
             node_velocities(self.grid, self.state, self._g1)
             self._meta = grid_meta(self.grid, t_prev, self.state.t)
@@ -962,11 +1109,12 @@ class FluidWind:
 def play_params(grid: int | tuple[int, int, int] = 16) -> FluidParams:
     """Fluid settings for flying (the app and ``takoage fly``) on a grid of ``grid`` cells.
 
-    - advection: MacCormack up to 16³ (0.38 ms a step here, affordable at 100 Hz), which keeps the
-      small eddies a slope or hill sheds (the paper's Fig. 12(b) unsteadiness); plain
-      semi-Lagrangian above, where MacCormack would cost 3.6 ms (32³) and 30 ms (64³) a step.
+    - advection: MacCormack up to 16³ (0.38 ms a step here, affordable at 100 Hz), the least
+      numerical diffusion; plain semi-Lagrangian above, where MacCormack would cost 3.6 ms (32³)
+      and 30 ms (64³) a step.
     - fluid_dt: 10 ms up to 32³; 50 ms at 64³ (16.5 ms a step: at 10 ms the fluid alone would
-      need 1.6 cores; 50 ms keeps the CFL number at 7 m/s near 0.7 on 0.53 m cells).
+      need 1.6 cores; 50 ms keeps the CFL number at 7 m/s near 0.7 on 0.53 m cells; in stronger
+      wind :class:`FluidWind` splits the step into substeps).
     """
     n = max(_cells(grid))
     return FluidParams(

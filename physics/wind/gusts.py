@@ -205,6 +205,10 @@ class GustyWind:
         """Advance the base wind; the frozen series needs nothing (it is convected by t)."""
         self.base.advance(t, dt)
 
+    def notices(self) -> list[str]:
+        """The base's notices (the series itself has none)."""
+        return self.base.notices()
+
     def terrain(self) -> terrain_mod.Heightfield | None:
         """The base's ground."""
         return self.base.terrain()

@@ -2,9 +2,8 @@
 
 Both flights: the rectangular preset on a 30 m line in the same 5 m/s log-law inflow over a 16³
 fluid grid with the settings the app and CLI fly with (``fluid.play_params``: MacCormack
-advection, which keeps the small time-dependent eddies the terrain sheds; the plain
-semi-Lagrangian step diffuses them away and leaves a steady field in which the kite hangs still),
-60 s, the steadiness figures over the last third.
+advection, the least numerical diffusion of the two), 60 s, the steadiness figures over the last
+third.
 """
 
 import math
@@ -42,17 +41,17 @@ def test_level_flow_over_flat_ground_is_steady(flat):
     assert sum(flat[k] for k in FIGURES) < 1e-3
 
 
-@pytest.mark.parametrize(("terrain", "margin_deg"), [("slope", 0.005), ("hill", 1.0)])
+@pytest.mark.parametrize(("terrain", "margin_deg"), [("slope", 5e-4), ("hill", 5e-3)])
 def test_terrain_makes_the_kite_fly_less_steadily(flat, terrain, margin_deg):
     rough = _fly(terrain)
     assert not rough["crashed"]
-    # Measured (this grid, deterministic run): slope ≈ 0.015° elevation std, 0.03° roll and 0.01°
-    # pitch RMS (0.056° together: small, the ramp sheds only weak eddies), hill (the kite sits in
-    # its wake) ≈ 7.4° and 0.3°/7.2°; flat 1.7e-4° (round-off in a steady field). The paper's claim
-    # is qualitative — less steady than over flat ground — and the eddies' strength on a 16³ grid
-    # is no number the physics predicts, so the slope's bar is "unmistakably unsteady": 0.005°, 30x
-    # flat's round-off (and 11x below the measurement, so a change of advection or kernel that
-    # keeps the eddies does not trip it). The hill's wake is a gross effect: 1° against 15°.
+    # Measured (this grid, deterministic run): slope 0.0010° elevation std, 0.0003° roll and
+    # 0.0008° pitch RMS (0.002° together), hill 0.014° and 0.0007°/0.013° (0.027°); flat < 1e-5°
+    # (a steady field). The paper's claim is qualitative — less steady than over flat ground — and
+    # the eddies' strength on a 16³ grid is no number the physics predicts: an inviscid, free-slip
+    # flow over these smooth shapes sheds only weak eddies. The bars sit 4-5x below the
+    # measurements. (Before issue 8's fix the figures were 0.056° and 15°: that unsteadiness was
+    # the onset of the runaway, cross-flow growing in the first column of cells.)
     total = sum(rough[k] for k in FIGURES)
     assert total > margin_deg
     assert total > 50 * sum(flat[k] for k in FIGURES)
@@ -61,7 +60,7 @@ def test_terrain_makes_the_kite_fly_less_steadily(flat, terrain, margin_deg):
         # with the flow: a flow tilted up by φ raises the elevation by φ; the ramp's flow is also
         # faster at the kite (6.6 against 5.9 m/s), which lifts a heavy kite further. Half of φ
         # allows for the flow being tilted less along the lower line. Measured φ = 2.0° at the
-        # kite and a 2.8° rise.
+        # kite and a 2.6° rise.
         assert rough["upflow_deg"] > 1.0
         assert rough["elevation_deg_mean"] > flat["elevation_deg_mean"] + 0.5 * rough["upflow_deg"]
 

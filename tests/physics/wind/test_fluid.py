@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import copy
 import math
+import re
 import warnings
 from dataclasses import replace
 
@@ -370,13 +371,48 @@ def test_clock_reset_carries_the_flow_over():
     assert np.abs(fw.field().grid0 - before).max() < 0.05 * U  # same flow, new clock
 
 
-def test_cfl_warning_names_the_number():
+def test_a_step_records_its_cfl_number_and_never_warns():
     p, g, s = _setup("flat", 8, solver="sor")
-    with pytest.warns(UserWarning, match=r"CFL number \d"):
-        fluid.step(p, g, s, 2.0)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
+        fluid.step(p, g, s, 2.0)  # 6 m/s over 2 s on 4-5 m cells: CFL about 3
+        big = s.cfl
         fluid.step(p, g, s, 0.01)
+    assert big > 1 and s.cfl < 0.1 and s.cfl_peak == big
+
+
+def test_fluid_wind_substeps_within_cfl_max_and_says_so_once():
+    d = fluid.domain_for_line(LINE, 8)
+    params = fluid.FluidParams(speed=U, fluid_dt=2.0)  # a fluid step three times too long
+    fw = fluid.FluidWind(params, d, terrain.make("flat", d.extent_xy))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for n in range(3):
+            fw.advance(2.0 * n, 2.0)
+    s = fw.state
+    assert s.cfl_peak <= params.cfl_max + 1e-9 and s.substeps_max == 3 and s.split_steps == 3
+    assert s.t == pytest.approx(6.0) and fw.field().grid_meta[wind.G_T1] == pytest.approx(6.0)
+    news = fw.notices()
+    assert len(news) == 1 and re.search(r"CFL number [\d.]+ over 1 at fluid_dt = 2 s", news[0])
+    fw.advance(6.0, 2.0)
+    assert fw.notices() == []  # each kind once
+
+
+def test_a_runaway_is_reset_to_the_spun_up_flow_and_told_once():
+    d = fluid.domain_for_line(LINE, 8)
+    params = fluid.FluidParams(speed=U, advection="maccormack")
+    fw = fluid.FluidWind(params, d, terrain.make("hill", d.extent_xy))
+    fw.spin_up(5.0)
+    steady = fw.state.u.copy()
+    fw.state.u[5, 3, 3] = np.nan  # what an overflow leaves
+    fw.state.v[4, 4, 4] = 1e3
+    fw.advance(0.0, 0.01)
+    s = fw.state
+    assert s.runaways == 1 and np.all(np.isfinite(s.u)) and np.abs(s.u - steady).max() < 0.05 * U
+    assert fw.params.advection == "semi_lagrangian"
+    assert _rel_div(fw.grid, s) < 2e-3  # the spun-up flow is a projected one
+    (news,) = fw.notices()
+    assert "ran away" in news and "semi-Lagrangian" in news
 
 
 @pytest.mark.parametrize("cells", [7, 129, (16, 16, 4), (200, 16, 16)])

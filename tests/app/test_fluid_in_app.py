@@ -1,0 +1,121 @@
+"""Acceptance for issue 8: the served world's fluid wind never runs away, on a loaded machine.
+
+The bug: in the app, terrain "hill" then wind model "fluid" at 5 m/s, the wind blew up (airspeed
+20-72 m/s at the kite, tension 200-700 N) and the terminal filled with hundreds of CFL warnings.
+Here the world is the app's own (:class:`app.world.World`), driven block by block while a
+CPU-burning subprocess competes for the cores, with the GUI's orders: the sky starts with the
+uniform wind over the terrain and the fluid is chosen after (the issue's order), or, for the
+hill, starts with the fluid over flat ground, then the terrain is chosen and the wind speed
+changed while that fluid is still being built. The world's builder thread builds the fluid, so
+the handover lands on a block the load decides. Then 60 s of simulated time are flown.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import time
+import warnings
+from collections.abc import Iterator
+
+import numpy as np
+import pytest
+
+from app.world import Settings, World, terrain_names
+
+# N, the steady pull of the default kite (rectangular, 30 m line) at 5 m/s: measured over flat
+# ground in the fluid wind, mean of the flight's last 30 s: 6.9 N. Pull scales with U².
+PULL_5 = 7.0
+FLIGHT_S = 60.0  # s simulated per terrain
+BUILD_TIMEOUT_S = 300.0  # s wall for the builder thread under load (and a cold numba cache)
+
+
+@pytest.fixture
+def cpu_load() -> Iterator[subprocess.Popen]:
+    """A busy-looping subprocess for the test's length (killed by its own pid)."""
+    p = subprocess.Popen([sys.executable, "-c", "while True: pass"])
+    try:
+        yield p
+    finally:
+        p.kill()
+        p.wait(10)
+
+
+def _fluid_notices(events: list[tuple[str, str]]) -> list[str]:
+    return [m for k, m in events if k == "info" and ("fluid CFL" in m or "ran away" in m)]
+
+
+@pytest.mark.parametrize("terrain", terrain_names())
+def test_served_fluid_stays_bounded_over_every_terrain_under_load(terrain, cpu_load):
+    events: list[tuple[str, str]] = []
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        speed = 5.0
+        if terrain == "hill":
+            w = World(Settings(wind_model="fluid"), on_event=lambda k, m: events.append((k, m)))
+            w.configure(terrain=terrain)
+            w.run_blocks(3)
+            speed = 6.0  # while the hill's fluid spins up: rebuilt, and only that one kept
+            w.configure(wind_speed=speed)
+        else:
+            w = World(Settings(terrain=terrain), on_event=lambda k, m: events.append((k, m)))
+            w.configure(wind_model="fluid")
+        end = time.monotonic() + BUILD_TIMEOUT_S
+        while not any(m == "fluid wind ready" for _, m in events):
+            assert time.monotonic() < end, f"the fluid was not built in time: {events}"
+            w.run_blocks(1)  # the kite flies on the wind it has meanwhile
+        assert w.settings.wind_model == "fluid" and w.wind.mean_speed == speed
+        assert w.wind.terrain().name == terrain  # type: ignore[union-attr]
+        top_in = float(np.abs(w.wind.grid.u_in).max())  # type: ignore[attr-defined]
+        t_end = w.snapshot().t + FLIGHT_S
+        air, tension, wind_k = 0.0, 0.0, 0.0
+        while (snap := w.snapshot()).t < t_end:
+            w.run_blocks(1)
+            k = snap.kites[0]
+            air = max(air, k.airspeed)
+            tension = max(tension, k.tension)
+            wind_k = max(wind_k, float(np.linalg.norm(k.wind_at_kite)))
+    assert cpu_load.poll() is None  # the load ran all along
+    # The wind at the kite: the inflow's fastest (at the lid) times the terrain's speed-up, at
+    # most ~1.2 here (measured: slope 1.07 of the lid speed at the kite); 1.5 allows for eddies.
+    assert wind_k <= 1.5 * top_in
+    # Airspeed: that wind plus the kite's own motion, which on a line in a steady wind stays
+    # below the wind speed (measured 9.2 m/s at most, slope). The blow-up gave 20-72 m/s.
+    assert air <= 2.0 * top_in
+    # Tension: the pull grows with airspeed², so twice the airspeed is four times the steady
+    # pull (measured at most 15.6 N, slope). The blow-up gave 200-700 N.
+    assert tension <= 4.0 * PULL_5 * (speed / 5.0) ** 2
+    assert not [e for e in events if e[0] in ("reset", "error")]
+    assert w.snapshot().resets == 0 and w.wind.notices() == []
+    # Nothing in the terminal; a fluid notice, if any, was told once (none are due here).
+    assert not caught, [str(c.message) for c in caught]
+    assert len(_fluid_notices(events)) <= 1
+
+
+def test_threaded_world_under_load_hands_the_fluid_contiguous_time(cpu_load):
+    """The thread paces simulated time to the wall clock and drops a debt of over 0.25 s rather
+    than catch up; the fluid must still see one contiguous clock (the debt is wall time, not
+    simulated time), so a loaded machine changes how fast the sky runs, not what the fluid does."""
+    w = World(Settings(wind_model="fluid", terrain="hill", speed=2.0))
+    calls: list[tuple[float, float]] = []
+    fluid_advance = w.wind.advance
+
+    def advance(t: float, dt: float) -> None:
+        calls.append((t, dt))
+        fluid_advance(t, dt)
+
+    w.wind.advance = advance  # type: ignore[method-assign]
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        w.start()
+        try:
+            time.sleep(4.0)
+        finally:
+            w.stop()
+    assert len(calls) > 50
+    t = np.array([c[0] for c in calls])
+    dt = np.array([c[1] for c in calls])
+    np.testing.assert_allclose(t[1:], t[:-1] + dt[:-1], atol=1e-9)
+    k = w.snapshot().kites[0]
+    assert k.airspeed < 12.0 and k.tension < 4.0 * PULL_5
+    assert not caught, [str(c.message) for c in caught]
