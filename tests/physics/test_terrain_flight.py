@@ -2,10 +2,8 @@
 
 Both flights: the rectangular preset on a 30 m line in the same 5 m/s log-law inflow over a 16³
 fluid grid with the settings the app and CLI fly with (``fluid.play_params``: MacCormack
-advection, which keeps the small time-dependent eddies the terrain sheds; the plain
-semi-Lagrangian step diffuses them away and leaves a steady field in which the kite hangs still),
-40 s, the steadiness figures over the last third (26.7-40 s: the launch has died away over flat
-ground, and the terrain's eddies have grown well past the bars below; at 60 s they only grow).
+advection, the least numerical diffusion of the two), 60 s, the steadiness figures over the last
+third.
 """
 
 import math
@@ -17,7 +15,6 @@ from physics import flight, shapes, sim, wind
 from physics.wind import fluid
 
 FIGURES = ("elevation_deg_std", "roll_deg_rms", "pitch_deg_rms")
-SECONDS = 40.0
 
 
 def _fly(terrain: str) -> dict:
@@ -25,9 +22,9 @@ def _fly(terrain: str) -> dict:
     the kite's mean position over the last third (where the summary's figures come from)."""
     fw = wind.make("fluid", speed=5.0, terrain=terrain, grid=16, line_length=30.0)
     p = sim.SimParams(kites=(shapes.load("rectangular"),), terrain=wind.terrain_of(fw))
-    f = flight.fly(p, fw, flight.FlightPlan(seconds=SECONDS))
+    f = flight.fly(p, fw, flight.FlightPlan(seconds=60.0))
     t = f.column("t")
-    last = t >= SECONDS * 2 / 3
+    last = t >= 40.0
     pos = np.array([[f.column(c)[last].mean() for c in ("x", "y", "z")]])
     u = fw.sample(pos, float(t[-1]))[0]
     return {**f.summary, "upflow_deg": math.degrees(math.atan2(u[2], math.hypot(u[0], u[1])))}
@@ -39,24 +36,22 @@ def flat():
 
 
 def test_level_flow_over_flat_ground_is_steady(flat):
-    # Uniform-in-x inflow over flat ground is a steady field: the kite settles to hang still
-    # (measured 3e-5° in all over 26.7-40 s, 5e-8° over 40-60 s: the launch dying away).
+    # Uniform-in-x inflow over flat ground is a steady field: the kite hangs still to round-off.
     assert not flat["crashed"]
     assert sum(flat[k] for k in FIGURES) < 1e-3
 
 
-@pytest.mark.parametrize(("terrain", "margin_deg"), [("slope", 0.005), ("hill", 1.0)])
+@pytest.mark.parametrize(("terrain", "margin_deg"), [("slope", 5e-4), ("hill", 5e-3)])
 def test_terrain_makes_the_kite_fly_less_steadily(flat, terrain, margin_deg):
     rough = _fly(terrain)
     assert not rough["crashed"]
-    # Measured (this grid, deterministic run, 26.7-40 s): slope ≈ 0.0026° elevation std, 0.014°
-    # roll and 0.0034° pitch RMS (0.020° together: small, the ramp sheds only weak eddies; 0.060°
-    # over 40-60 s of a 60 s flight), hill (the kite sits in its wake) ≈ 1.4° and 0.03°/1.4° (2.8°;
-    # 15° over 40-60 s); flat 3e-5°. The paper's claim is qualitative — less steady than over flat
-    # ground — and the eddies' strength on a 16³ grid is no number the physics predicts, so the
-    # slope's bar is "unmistakably unsteady": 0.005°, 160x flat (and 4x below the measurement, so
-    # a change of advection or kernel that keeps the eddies does not trip it). The hill's wake is
-    # a gross effect: 1° against 2.8°.
+    # Measured (this grid, deterministic run): slope 0.0010° elevation std, 0.0003° roll and
+    # 0.0008° pitch RMS (0.002° together), hill 0.014° and 0.0007°/0.013° (0.027°); flat < 1e-5°
+    # (a steady field). The paper's claim is qualitative — less steady than over flat ground — and
+    # the eddies' strength on a 16³ grid is no number the physics predicts: an inviscid, free-slip
+    # flow over these smooth shapes sheds only weak eddies. The bars sit 4-5x below the
+    # measurements. (Before issue 8's fix the figures were 0.056° and 15°: that unsteadiness was
+    # the onset of the runaway, cross-flow growing in the first column of cells.)
     total = sum(rough[k] for k in FIGURES)
     assert total > margin_deg
     assert total > 50 * sum(flat[k] for k in FIGURES)
@@ -65,7 +60,7 @@ def test_terrain_makes_the_kite_fly_less_steadily(flat, terrain, margin_deg):
         # with the flow: a flow tilted up by φ raises the elevation by φ; the ramp's flow is also
         # faster at the kite (6.6 against 5.9 m/s), which lifts a heavy kite further. Half of φ
         # allows for the flow being tilted less along the lower line. Measured φ = 2.0° at the
-        # kite and a 2.8° rise.
+        # kite and a 2.6° rise.
         assert rough["upflow_deg"] > 1.0
         assert rough["elevation_deg_mean"] > flat["elevation_deg_mean"] + 0.5 * rough["upflow_deg"]
 
