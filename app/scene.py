@@ -17,22 +17,29 @@ kite frame's pose and the sail node's scale (a few hundred bytes), and the paint
 only when the player picks another one. The bow is therefore continuous, not quantised.
 
 Scene tree (names; kite slot id 0 keeps the plain names, a further kite n adds ``_n``):
-  /ground             terrain mesh (or a flat plane)      /grid   5 m grid on flat ground
+  /ground             a flat field to the horizon, joined by a skirt to /terrain, the terrain
+                      mesh (none on flat ground)          /grid   5 m grid on flat ground
   /kite[_n]           frame: pose = CG position, body→world quaternion, streamed every frame
   /kite[_n]/sail      textured GLB of the unit bow (each kite its own painting), scale
                       (ratio, 1, max(d0, ε)) streamed (the spars are painted into its texture)
   /kite[_n]/strips_*  pitch and roll strips (overlay; given the sail's scale while shown)
-  /string[_n], /tails[_n]   line segments from that kite's chain nodes (physics.sim.chains)
+  /string[_n]         line segments from that kite's string nodes (physics.sim.chains)
+  /tails[_n]          paper streamers: one double-sided ribbon mesh of the tails' real width
+                      along the tail nodes, its vertices streamed
   /hand[_n]           the kite's hand marker (draggable; the server refuses a non-owner's drag),
-                      /hand[_n]/label "kite i · browser c"
-  /overlay/forces[_n] lift, drag, gravity and string-tension arrows at the CG (overlay)
+                      /hand[_n]/halo a larger translucent grab target (touch), /hand[_n]/label
+                      "kite i · browser c"
+  /overlay/forces[_n] lift, drag, weight and line-pull arrows at the CG, named at their tips
+                      (overlay; :data:`FORCE_LEGEND`, :func:`force_scale_text`)
   /overlay/wind       wind arrows on the vertical slice through the launch point (overlay)
+  /mine/...           the same overlays in one browser's own scene (``set_overlays(client_id=)``)
 """
 
 from __future__ import annotations
 
 import io
 import math
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -51,8 +58,20 @@ MIN_BOW_SCALE = 1e-4
 """m: the sail node's z scale never goes to zero (a singular scale would break its normals)."""
 STRING_RENDER_SEGMENTS = 32
 """Rendered segments of the string (the physics has 100; 32 show the sag at a third the bytes)."""
-FORCE_SCALE = 0.1
-"""m per N of the force arrows (a visual-only scale)."""
+FORCE_REFERENCE_N = 10.0
+"""N drawn by a force arrow as long as the kite's diagonal (a visual-only scale: the cameras
+frame the kite by its size, so the arrows read the same for every kite)."""
+HORIZON_M = 5000.0
+"""m: half-size of the flat field around the terrain (fogged long before its edge)."""
+SKIRT_Z = -1.0
+"""m: the terrain's edge skirt reaches down to this height, below the field at z = 0."""
+CAMERA_FAR_M = 2.0 * HORIZON_M
+"""m: far clipping distance asked of the browsers' cameras (viser's 1000 m would show sky under
+the field seen from a high kite)."""
+HALO_RADIUS = 0.7
+"""m: radius of the hand marker's translucent grab halo (a finger-sized target on a tablet)."""
+TAIL_COLOUR = (200, 40, 50)
+"""Streamer colour when a painting has no clear accent colour (washi red)."""
 
 _PAPER = (242, 232, 208)
 
@@ -276,16 +295,194 @@ def chain_segments(snap: Snapshot, kind: int, max_segments: int | None = None) -
     return np.concatenate(out) if out else np.zeros((1, 2, 3), np.float32)
 
 
-def tail_segments(view: KiteView) -> np.ndarray:
-    """Every tail node of one kite as line segments (N, 2, 3) float32 m (one dummy if none)."""
-    out = [segments(t) for t in view.tails]
-    out = [o for o in out if len(o)]
-    return np.concatenate(out) if out else np.zeros((1, 2, 3), np.float32)
+def ribbon_sides(nodes: np.ndarray, ref: np.ndarray) -> np.ndarray:
+    """(n, 3) unit width directions of a paper streamer along ``nodes`` (n, 3) m: perpendicular
+    to the tail and horizontal (tangent × +Z), so the ribbon twists as the tail swings; where the
+    tail hangs straight down the previous direction carries on, and the sign never flips along
+    the tail. ref (3,): the direction the first one leans toward (the kite's span)."""
+    n = len(nodes)
+    t = np.empty_like(nodes, dtype=float)
+    t[1:-1] = nodes[2:] - nodes[:-2]
+    t[0] = nodes[1] - nodes[0]
+    t[-1] = nodes[-1] - nodes[-2]
+    t /= np.maximum(np.linalg.norm(t, axis=1, keepdims=True), 1e-12)
+    side = np.cross(t, [0.0, 0.0, 1.0])
+    norm = np.linalg.norm(side, axis=1)
+    out = np.empty_like(side)
+    prev = np.asarray(ref, dtype=float)
+    for j in range(n):
+        s = side[j] / norm[j] if norm[j] > 0.2 else prev - (prev @ t[j]) * t[j]
+        s /= max(float(np.linalg.norm(s)), 1e-12)
+        if s @ prev < 0:
+            s = -s
+        out[j] = s
+        prev = s
+    return out
+
+
+def tail_ribbons(view: KiteView) -> tuple[np.ndarray, np.ndarray]:
+    """The kite's tails as paper ribbons of their real width (``shapes.Tail.width``): vertices
+    (2·N, 3) float32 m (the two edges at every tail node) and faces (2·(N − tails), 3) uint32;
+    one degenerate triangle when there are no tails."""
+    span = kite_mod.quat_to_matrix(np.asarray(view.quat, dtype=float))[:, 0]
+    verts, faces = [], []
+    base = 0
+    for i, nodes in enumerate(view.tails):
+        nodes = np.asarray(nodes, dtype=float)
+        if len(nodes) < 2:
+            continue
+        w = view.kite.tails[i].width if i < len(view.kite.tails) else 0.04
+        side = ribbon_sides(nodes, span)
+        edges = np.stack([nodes - 0.5 * w * side, nodes + 0.5 * w * side], axis=1).reshape(-1, 3)
+        verts.append(edges)
+        j = np.arange(len(nodes) - 1)
+        a, b, c, d = base + 2 * j, base + 2 * j + 1, base + 2 * j + 2, base + 2 * j + 3
+        faces.append(np.concatenate([np.stack([a, b, d], 1), np.stack([a, d, c], 1)]))
+        base += len(edges)
+    if not verts:
+        return np.zeros((3, 3), np.float32), np.array([[0, 1, 2]], np.uint32)
+    return (
+        np.concatenate(verts).astype(np.float32),
+        np.concatenate(faces).astype(np.uint32),
+    )
+
+
+def accent_colour(rgb: np.ndarray) -> tuple[int, int, int]:
+    """The painting's most common strong colour (RGB), for its paper streamers; the washi red
+    :data:`TAIL_COLOUR` when the painting has none. rgb (H, W, 3) uint8."""
+    a = np.asarray(rgb, dtype=np.float64).reshape(-1, 3)[::7] / 255.0
+    hi, lo = a.max(axis=1), a.min(axis=1)
+    strong = ((hi - lo) / np.maximum(hi, 1e-6) > 0.45) & (hi > 0.35)
+    if strong.sum() < 0.02 * len(a):
+        return TAIL_COLOUR
+    c = a[strong]
+    r, g, b = c[:, 0], c[:, 1], c[:, 2]
+    hue = np.arctan2(np.sqrt(3.0) * (g - b), 2 * r - g - b)  # angle on the colour wheel
+    bins = np.floor((hue + np.pi) / (2 * np.pi) * 12).astype(int) % 12
+    # Vivid and bright colours win over large dull areas (a red sun over ochre rays).
+    sat = ((hi - lo) / np.maximum(hi, 1e-6))[strong]
+    top = np.bincount(bins, weights=(sat**2 * hi[strong]) ** 4, minlength=12).argmax()
+    med = np.median(c[bins == top], axis=0)
+    return (int(med[0] * 255), int(med[1] * 255), int(med[2] * 255))
+
+
+# ----------------------------------------------------------------------------- the ground
+
+
+Mesh = tuple[np.ndarray, np.ndarray]
+
+
+def _field(
+    inner: tuple[float, float, float, float], horizon: float, hole: bool
+) -> tuple[np.ndarray, np.ndarray]:
+    """A level field at z = 0 over the square ±horizon m as a grid whose cells grow ×1.5 away
+    from the rectangle ``inner`` (x0, x1, y0, y1) m, which is left out when ``hole``. Modest
+    cells, not two huge triangles: the browser shades huge slivers seen at a grazing angle in
+    wedges (measured with Chromium's software renderer). V (N, 3), F (M, 3)."""
+
+    def axis(a0: float, a1: float) -> np.ndarray:
+        step = (a1 - a0) / 8
+        lo, hi, d = [], [], step
+        x = a1
+        while x < horizon:
+            d *= 1.5
+            x = min(x + d, horizon)
+            hi.append(x)
+        x, d = a0, step
+        while x > -horizon:
+            d *= 1.5
+            x = max(x - d, -horizon)
+            lo.append(x)
+        return np.concatenate([lo[::-1], np.linspace(a0, a1, 9), hi])
+
+    x0, x1, y0, y1 = inner
+    xs, ys = axis(x0, x1), axis(y0, y1)
+    gx, gy = np.meshgrid(xs, ys, indexing="ij")
+    v = np.stack([gx.ravel(), gy.ravel(), np.zeros(gx.size)], axis=1)
+    ny = len(ys)
+    i, j = np.meshgrid(np.arange(len(xs) - 1), np.arange(ny - 1), indexing="ij")
+    i, j = i.ravel(), j.ravel()
+    if hole:
+        mid_x, mid_y = 0.5 * (xs[i] + xs[i + 1]), 0.5 * (ys[j] + ys[j + 1])
+        keep = ~((x0 < mid_x) & (mid_x < x1) & (y0 < mid_y) & (mid_y < y1))
+        i, j = i[keep], j[keep]
+    a = i * ny + j
+    b, c, d = a + ny, a + ny + 1, a + 1
+    return v, np.concatenate([np.stack([a, b, c], 1), np.stack([a, c, d], 1)])
+
+
+def ground_mesh(
+    heightfield: Any = None, heading_deg: float = 0.0, horizon: float = HORIZON_M
+) -> tuple[Mesh | None, Mesh]:
+    """The ground, world frame, as (terrain, field) meshes of V (N, 3) float32 m and F (M, 3)
+    uint32: the terrain (``physics.terrain.mesh``; None when ``heightfield`` is None), and a level
+    field at z = 0 out to ``horizon`` m from the origin, with the terrain's footprint cut out
+    and a skirt from the terrain's edge down to :data:`SKIRT_Z` (so from the side there is
+    never sky under the ground). The map's +x points ``heading_deg`` from world +X toward +Y.
+    Two meshes: the field and skirt are drawn flat-shaded, the terrain smooth."""
+    if heightfield is None:
+        v, f = _field((-100.0, 100.0, -100.0, 100.0), horizon, hole=False)
+        return None, (v.astype(np.float32), f.astype(np.uint32))
+    from physics import terrain
+
+    v, f = terrain.mesh(heightfield)
+    nx, ny = heightfield.shape
+    # The edge of the map as a loop of vertex indices (vertex i·ny + j is sample [i, j]).
+    loop = np.concatenate(
+        [
+            np.arange(nx) * ny,  # j = 0
+            (nx - 1) * ny + np.arange(1, ny),  # i = nx − 1
+            np.arange(nx - 2, -1, -1) * ny + (ny - 1),  # j = ny − 1
+            np.arange(ny - 2, 0, -1),  # i = 0
+        ]
+    )
+    n = len(loop)
+    x0, x1, y0, y1 = heightfield.extent
+    h = max(horizon, 2.0 * max(abs(x0), abs(x1), abs(y0), abs(y1)))
+    field_v, field_f = _field((x0, x1, y0, y1), h, hole=True)
+    # The skirt: from the map's edge down past the field, vertex for vertex along the edge.
+    top = v[loop]
+    foot = top.copy()
+    foot[:, 2] = SKIRT_Z
+    k = np.arange(n)
+    k2 = (k + 1) % n
+    m = len(field_v)
+    skirt_f = np.concatenate(
+        [np.stack([m + k, m + n + k, m + n + k2], 1), np.stack([m + k, m + n + k2, m + k2], 1)]
+    )
+    fv = np.concatenate([field_v, top, foot])
+    ff = np.concatenate([field_f, skirt_f])
+    c, s = math.cos(math.radians(heading_deg)), math.sin(math.radians(heading_deg))
+
+    def turned(p: np.ndarray) -> np.ndarray:
+        return np.column_stack([c * p[:, 0] - s * p[:, 1], s * p[:, 0] + c * p[:, 1], p[:, 2]])
+
+    return (
+        (turned(v).astype(np.float32), f.astype(np.uint32)),
+        (turned(fv).astype(np.float32), ff.astype(np.uint32)),
+    )
+
+
+# ----------------------------------------------------------------------------- forces
+
+
+def force_scale(kite: shapes.KiteParams) -> float:
+    """m per N of the force arrows: the kite's diagonal per :data:`FORCE_REFERENCE_N`."""
+    x0, y0, x1, y1 = outline_bbox(kite)
+    return math.hypot(x1 - x0, y1 - y0) / FORCE_REFERENCE_N
+
+
+def force_scale_text(kite: shapes.KiteParams) -> str:
+    """The arrows' scale in words, for a legend (e.g. "arrow as long as the kite = 10 N")."""
+    return (
+        f"arrow as long as the kite ({force_scale(kite) * FORCE_REFERENCE_N:.2f} m) = "
+        f"{FORCE_REFERENCE_N:g} N"
+    )
 
 
 def force_arrows(view: KiteView | Snapshot, gravity: float = 9.81) -> np.ndarray:
-    """Arrows (4, 2, 3) m at the CG of one kite: lift, drag, gravity, string tension, FORCE_SCALE
-    m/N (a KiteView, or a Snapshot for its kite 0)."""
+    """Arrows (4, 2, 3) m at the CG of one kite, in :data:`FORCE_LEGEND` order: lift, drag,
+    weight, line pull, :func:`force_scale` m/N (a KiteView, or a Snapshot for its kite 0)."""
     if isinstance(view, Snapshot):
         gravity = view.params.gravity
         view = view.kites[0]
@@ -293,10 +490,23 @@ def force_arrows(view: KiteView | Snapshot, gravity: float = 9.81) -> np.ndarray
     drag = view.aero_force - view.lift
     vecs = [view.lift, drag, np.array([0.0, 0.0, -g]), view.string_pull]
     p = view.pos
-    return np.array([[p, p + FORCE_SCALE * v] for v in vecs], dtype=np.float32)
+    k = force_scale(view.kite)
+    return np.array([[p, p + k * v] for v in vecs], dtype=np.float32)
 
 
 FORCE_COLOURS = np.array([[40, 120, 230], [230, 140, 30], [90, 90, 90], [200, 30, 160]], np.uint8)
+#: (name, colour "#rrggbb", meaning) of each force arrow, in the order of :func:`force_arrows`.
+FORCE_LEGEND: tuple[tuple[str, str, str], ...] = tuple(
+    (name, "#{:02x}{:02x}{:02x}".format(*(int(v) for v in FORCE_COLOURS[i])), meaning)
+    for i, (name, meaning) in enumerate(
+        (
+            ("lift", "aerodynamic force across the airflow (holds the kite up)"),
+            ("drag", "aerodynamic force along the airflow (pushes it downwind)"),
+            ("weight", "gravity on the kite's mass"),
+            ("line", "the string's pull at the bridle (toward the flyer)"),
+        )
+    )
+)
 
 #: Hand-marker colours by kite slot id (kite 0 orange as before; the rest told apart by colour).
 HAND_COLOURS = (
@@ -333,9 +543,67 @@ def _sky(height: int = 256) -> np.ndarray:
 # ----------------------------------------------------------------------------- the adapter
 
 
+def _force_nodes(sc: Any, name: str, view: KiteView, gravity: float, visible: bool) -> Any:
+    """Force arrows of one kite at ``name`` in scene ``sc`` (the shared scene or one browser's),
+    sized with the kite (the cameras frame it by its size), each named by a label at its tip."""
+    size = math.hypot(view.kite.span, view.kite.height)
+    arrows = force_arrows(view, gravity)
+    handle = sc.add_arrows(
+        name,
+        arrows,
+        FORCE_COLOURS,
+        shaft_radius=0.012 * size,
+        head_radius=0.035 * size,
+        head_length=0.09 * size,
+        visible=visible,
+    )
+    labels = [
+        sc.add_label(
+            f"{name}/{legend[0]}",
+            legend[0],
+            position=tuple(float(v) for v in arrows[i, 1]),
+            anchor="bottom-center",
+            font_screen_scale=0.8,
+        )
+        for i, legend in enumerate(FORCE_LEGEND)
+    ]
+    return handle, labels
+
+
+def _update_forces(nodes: tuple[Any, list[Any]], view: KiteView, gravity: float) -> None:
+    arrows = force_arrows(view, gravity)
+    nodes[0].points = arrows
+    for i, label in enumerate(nodes[1]):
+        label.position = tuple(float(v) for v in arrows[i, 1])
+
+
+def _strip_nodes(sc: Any, frame: str, prefix: str, kite: shapes.KiteParams, visible: bool) -> list:
+    pitch, roll = strip_outlines(kite)
+    return [
+        sc.add_line_segments(
+            f"{frame}/{prefix}{name}",
+            segs,
+            colour,
+            thickness=2.0,
+            thickness_units="screen",
+            visible=visible,
+        )
+        for name, segs, colour in (("pitch", pitch, (0, 90, 255)), ("roll", roll, (0, 180, 90)))
+    ]
+
+
+def _remove(handles: Any) -> None:
+    for h in handles:
+        try:
+            h.remove()
+        except Exception:  # already gone (a replaced node, a departed browser)
+            pass
+
+
 class KiteNodes:
     """The scene nodes of one kite (slot id ``kite_id``): its frame, sail GLB, strips, string,
-    tails, hand marker (with a label) and force arrows. Made and driven by :class:`KiteScene`."""
+    paper-streamer tails, hand marker (with a grab halo and a label) and force arrows. Made and
+    driven by :class:`KiteScene`."""
 
     def __init__(
         self, owner: KiteScene, view: KiteView, rgb: np.ndarray, design: str, gravity: float
@@ -349,11 +617,15 @@ class KiteNodes:
         self._rgb = rgb
         self.gravity = gravity
         self._last_scale: tuple[float, float, float] | None = None  # last bow scale sent
+        self.scale: tuple[float, float, float] = (1.0, 1.0, MIN_BOW_SCALE)  # the sail's now
         self._label_text = ""
         self.glb_bytes = 0
         self.frame = sc.add_frame(self.names["frame"], show_axes=False)
         self.sail: Any = None
         self.strips: list[Any] = []
+        self.tails: Any = None
+        self._tail_faces: np.ndarray | None = None
+        self._tail_verts: np.ndarray | None = None
         self._build_sail()
         self.string = sc.add_line_segments(
             self.names["string"],
@@ -362,31 +634,40 @@ class KiteNodes:
             thickness=2.0,
             thickness_units="screen",
         )
-        self.tails = sc.add_line_segments(
-            self.names["tails"],
-            tail_segments(view),
-            (40, 80, 170),
-            thickness=4.0,
-            thickness_units="screen",
-        )
         colour = HAND_COLOURS[view.id % len(HAND_COLOURS)]
+        self.hand_position = np.asarray(view.hand, dtype=float).copy()
         self.hand = sc.add_icosphere(
             self.names["hand"], radius=0.25, color=colour, position=tuple(view.hand)
         )
+        # A finger-sized, translucent grab target around the marker (tablets): dragging it moves
+        # the hand by the pointer's motion, not to the grab point on the halo's surface.
+        self.halo = sc.add_icosphere(
+            f"{self.names['hand']}/halo",
+            radius=HALO_RADIUS,
+            color=colour,
+            opacity=0.28,
+            cast_shadow=False,
+            receive_shadow=False,
+        )
         self.label = sc.add_label(
-            f"{self.names['hand']}/label", "", position=(0.0, 0.0, 0.6), anchor="bottom-center"
+            f"{self.names['hand']}/label", "", position=(0.0, 0.0, 0.8), anchor="bottom-center"
         )
         self.hand.on_drag(lambda event: owner._dragged(self.id, event))
-        self.forces = sc.add_arrows(
-            self.names["forces"],
-            force_arrows(view, gravity),
-            FORCE_COLOURS,
-            shaft_radius=0.02,
-            head_radius=0.06,
-            head_length=0.15,
-            visible=owner.show_forces,
-        )
+        self.halo.on_drag(lambda event: owner._dragged(self.id, self._by_motion(event)))
+        self.forces = _force_nodes(sc, self.names["forces"], view, gravity, owner.show_forces)
         self.update(view)
+
+    def _by_motion(self, event: Any) -> Any:
+        """A drag of the halo as a drag of the hand by the pointer's motion: viser keeps the
+        grab point (``start_position``) moving with the node, so end − start is the offset."""
+        import dataclasses
+
+        try:
+            moved = np.asarray(event.end_position, float) - np.asarray(event.start_position, float)
+            to = tuple(float(v) for v in self.hand_position + moved)
+            return dataclasses.replace(event, end_position=to)
+        except Exception:
+            return event
 
     def _build_sail(self) -> None:
         sc = self.scene.server.scene
@@ -395,37 +676,61 @@ class KiteNodes:
         self.glb_bytes = len(glb)
         self.sail = sc.add_glb(f"{self.names['frame']}/sail", glb, scale=(1.0, 1.0, MIN_BOW_SCALE))
         self._last_scale = None  # a new sail starts unbowed: send the next bow
-        pitch, roll = strip_outlines(self.kite)
         # Scene children do not inherit the sail node's scale: the strips get it themselves.
-        self.strips = [
-            sc.add_line_segments(
-                f"{self.names['frame']}/strips_{name}",
-                segs,
-                colour,
-                thickness=2.0,
-                thickness_units="screen",
-                visible=self.scene.show_strips,
-            )
-            for name, segs, colour in (
-                ("pitch", pitch, (0, 90, 255)),
-                ("roll", roll, (0, 180, 90)),
-            )
-        ]
+        self.strips = _strip_nodes(
+            sc, self.names["frame"], "strips_", self.kite, self.scene.show_strips
+        )
+        if self.tails is not None:  # a new painting: the streamers take its colour
+            self.tails.color = accent_colour(self._rgb)
 
     def set_painting(self, rgb: np.ndarray, name: str) -> None:
         self._rgb = rgb
         self.design = name
         self._build_sail()
 
+    def _update_tails(self, view: KiteView) -> None:
+        verts, faces = tail_ribbons(view)
+        sc = self.scene.server.scene
+        if self.tails is None or self._tail_faces is None or faces.shape != self._tail_faces.shape:
+            # New tails (or another kite): a new mesh; afterwards only its vertices stream.
+            self.tails = sc.add_mesh_simple(
+                self.names["tails"],
+                verts,
+                faces,
+                color=accent_colour(self._rgb),
+                side="double",
+                flat_shading=False,
+                cast_shadow=False,
+                receive_shadow=False,
+            )
+            self._tail_faces, self._tail_verts = faces, verts
+        elif self._tail_verts is None or np.abs(verts - self._tail_verts).max() > 1e-3:
+            # Skip the frame when no edge moved a millimetre (a kite hanging still).
+            self.tails.vertices = verts
+            self._tail_verts = verts
+        visible = bool(view.tails)
+        if self.tails.visible != visible:
+            self.tails.visible = visible
+
     def update(self, view: KiteView) -> None:
         """Stream one frame of this kite: pose and bow, string, tails, hand (label on change)."""
         if view.kite is not self.kite:
             self.kite = view.kite
+            _remove(self.strips)
             self._build_sail()
+            _remove([self.forces[0]])
+            self.forces = _force_nodes(
+                self.scene.server.scene,
+                self.names["forces"],
+                view,
+                self.gravity,
+                self.scene.show_forces,
+            )
         sx, sz = bow_scale(self.kite, view.tension)
         self.frame.position = tuple(float(v) for v in view.pos)
         self.frame.wxyz = tuple(float(v) for v in view.quat)
         scale = (sx, 1.0, max(sz, MIN_BOW_SCALE))
+        self.scale = scale
         # The bow moves slowly; re-send it only when it changed visibly (0.5 mm of bow or 0.1 % of
         # span), which saves one message per frame per browser most of the time.
         last = self._last_scale
@@ -436,9 +741,8 @@ class KiteNodes:
             for h in self.strips:
                 h.scale = scale
         self.string.points = segments(view.string, STRING_RENDER_SEGMENTS)
-        if view.tails:
-            self.tails.points = tail_segments(view)
-        self.tails.visible = bool(view.tails)
+        self._update_tails(view)
+        self.hand_position = np.asarray(view.hand, dtype=float).copy()
         self.hand.position = tuple(float(v) for v in view.hand)
         who = "free" if view.owner is None else f"browser {view.owner}"
         text = f"kite {view.index} · {who}"
@@ -448,14 +752,24 @@ class KiteNodes:
             self.label.text = text
             self._label_text = text
         if self.scene.show_forces:
-            self.forces.points = force_arrows(view, self.gravity)
+            _update_forces(self.forces, view, self.gravity)
 
     def remove(self) -> None:
-        for h in (self.frame, self.string, self.tails, self.hand, self.forces):
-            try:
-                h.remove()
-            except Exception:
-                pass
+        _remove([self.frame, self.string, self.tails, self.hand, self.forces[0]])
+
+
+@dataclass
+class _Mine:
+    """One browser's own overlays (``KiteScene.set_overlays(client_id=...)``): the flags and the
+    nodes made in that browser's scene, per kite slot id."""
+
+    scene: Any
+    forces: bool = False
+    wind: bool = False
+    strips: bool = False
+    force_nodes: dict[int, tuple[Any, list[Any]]] = field(default_factory=dict)
+    strip_nodes: dict[int, tuple[shapes.KiteParams, list[Any]]] = field(default_factory=dict)
+    wind_arrows: Any = None
 
 
 class KiteScene:
@@ -485,6 +799,10 @@ class KiteScene:
         self.show_strips = False
         self.on_hand_drag: Any = None
         self._index: dict[int, int] = {}  # slot id -> index in the last snapshot
+        self._mine: dict[int, _Mine] = {}  # client id -> that browser's own overlays
+        self._last: Snapshot | None = None
+        # Far enough that the field reaches the horizon even from a 200 m line's kite.
+        server.initial_camera.far = CAMERA_FAR_M
         sc = server.scene
         sc.set_up_direction("+z")
         sc.set_background_image(_sky(), format="png")
@@ -498,11 +816,13 @@ class KiteScene:
             "/sun", color=(255, 248, 235), intensity=0.8, position=(-40.0, -20.0, 60.0)
         )
         self.ground: Any = None
+        self.terrain: Any = None
         self.grid: Any = None
         self.set_terrain("flat", None)
         self.kites: dict[int, KiteNodes] = {}
         self.wind_arrows: Any = None
         self._wind_t = -1.0
+        server.on_client_disconnect(lambda client: self.forget_client(client.client_id))
         self.update(snap)
 
     # -------------------------------------------------------------- kites
@@ -552,27 +872,23 @@ class KiteScene:
             fn(index, event)
 
     def set_terrain(self, name: str, heightfield: Any, heading_deg: float = 0.0) -> None:
-        """Draw ``heightfield`` (physics.terrain.Heightfield) or, if None, a flat field; the map's
-        own +x axis points ``heading_deg`` from world +X toward +Y (the wind direction)."""
+        """Draw ``heightfield`` (physics.terrain.Heightfield) with a skirt inside a flat field to
+        the horizon or, if None, only the field (:func:`ground_mesh`); the map's own +x axis
+        points ``heading_deg`` from world +X toward +Y (the wind direction)."""
         sc = self.server.scene
         with self._lock:
-            if heightfield is None:
-                v = np.array([[-200, -200, 0], [400, -200, 0], [400, 200, 0], [-200, 200, 0.0]])
-                f = np.array([[0, 1, 2], [0, 2, 3]])
-            else:
-                from physics import terrain
-
-                v, f = terrain.mesh(heightfield)
-                c, s = math.cos(math.radians(heading_deg)), math.sin(math.radians(heading_deg))
-                v = np.column_stack([c * v[:, 0] - s * v[:, 1], s * v[:, 0] + c * v[:, 1], v[:, 2]])
+            ground, field = ground_mesh(heightfield, heading_deg)
+            grass = (118, 164, 92)
             self.ground = sc.add_mesh_simple(
-                "/ground",
-                v.astype(np.float32),
-                f.astype(np.uint32),
-                color=(118, 164, 92),
-                flat_shading=False,
-                position=(0.0, 0.0, -0.01),
+                "/ground", *field, color=grass, flat_shading=True, side="double"
             )
+            if self.terrain is not None:
+                self.terrain.remove()
+                self.terrain = None
+            if ground is not None:
+                self.terrain = sc.add_mesh_simple(
+                    "/terrain", *ground, color=grass, flat_shading=False, position=(0, 0, -0.01)
+                )
             self.grid = sc.add_grid(
                 "/grid",
                 width=200.0,
@@ -588,13 +904,26 @@ class KiteScene:
     # -------------------------------------------------------------- overlays
 
     def set_overlays(
-        self, forces: bool | None = None, wind: bool | None = None, strips: bool | None = None
+        self,
+        forces: bool | None = None,
+        wind: bool | None = None,
+        strips: bool | None = None,
+        client_id: int | None = None,
     ) -> None:
+        """Show or hide the force arrows, the wind arrows and the strips (None: unchanged).
+
+        client_id None: the shared overlays, seen by every browser. A browser's client id: that
+        browser's own overlays, made in its own scene (viser ``ClientHandle.scene``) and
+        streamed only to it while on; it sees an overlay when either is on. A browser that has
+        gone is ignored (:meth:`forget_client` drops its state)."""
         with self._lock:
+            if client_id is not None:
+                self._set_mine(client_id, forces, wind, strips)
+                return
             if forces is not None:
                 self.show_forces = forces
                 for k in self.kites.values():
-                    k.forces.visible = forces
+                    k.forces[0].visible = forces
             if strips is not None:
                 self.show_strips = strips
                 for k in self.kites.values():
@@ -606,36 +935,121 @@ class KiteScene:
                     self.wind_arrows.visible = wind
                 self._wind_t = -1.0
 
-    def update_wind(self, wind_model: Any, t: float, direction_deg: float) -> None:
-        """Refresh the wind arrows (a 9 × 6 slice through the launch point along the wind)."""
-        if not self.show_wind:
+    def _set_mine(
+        self, cid: int, forces: bool | None, wind: bool | None, strips: bool | None
+    ) -> None:
+        client = self.server.get_clients().get(cid)
+        if client is None:
+            self.forget_client(cid)
             return
+        mine = self._mine.get(cid)
+        if mine is None:
+            mine = self._mine[cid] = _Mine(client.scene)
+        if forces is not None:
+            mine.forces = forces
+            if not forces:
+                _remove(h for h, _ in mine.force_nodes.values())
+                mine.force_nodes.clear()
+        if strips is not None:
+            mine.strips = strips
+            if not strips:
+                _remove(h for _, hs in mine.strip_nodes.values() for h in hs)
+                mine.strip_nodes.clear()
+        if wind is not None:
+            mine.wind = wind
+            if not wind and mine.wind_arrows is not None:
+                _remove([mine.wind_arrows])
+                mine.wind_arrows = None
+        if self._last is not None:
+            self._update_mine(self._last)
+
+    def _update_mine(self, snap: Snapshot) -> None:
+        """Stream every browser's own force arrows and strips (the lock is held)."""
+        ids = {v.id for v in snap.kites}
+        for mine in self._mine.values():
+            for store in (mine.force_nodes, mine.strip_nodes):
+                for kid in [k for k in store if k not in ids]:
+                    item = store.pop(kid)
+                    _remove([item[0]] if store is mine.force_nodes else item[1])
+            for view in snap.kites:
+                if mine.forces:
+                    nodes = mine.force_nodes.get(view.id)
+                    if nodes is None:
+                        name = "/mine" + node_names(view.id)["forces"][len("/overlay") :]
+                        g = snap.params.gravity
+                        mine.force_nodes[view.id] = _force_nodes(mine.scene, name, view, g, True)
+                    else:
+                        _update_forces(nodes, view, snap.params.gravity)
+                if mine.strips:
+                    kn = self.kites.get(view.id)
+                    got = mine.strip_nodes.get(view.id)
+                    if got is None or got[0] is not view.kite:
+                        if got is not None:
+                            _remove(got[1])
+                        frame = node_names(view.id)["frame"]
+                        hs = _strip_nodes(mine.scene, frame, "my_strips_", view.kite, True)
+                        got = mine.strip_nodes[view.id] = (view.kite, hs)
+                    if kn is not None:
+                        for h in got[1]:
+                            h.scale = kn.scale
+
+    def forget_client(self, client_id: int) -> None:
+        """Drop a browser's own overlays (on disconnect; removing nodes of a gone browser is
+        harmless)."""
+        with self._lock:
+            mine = self._mine.pop(client_id, None)
+            if mine is None:
+                return
+            _remove(h for h, _ in mine.force_nodes.values())
+            _remove(h for _, hs in mine.strip_nodes.values() for h in hs)
+            if mine.wind_arrows is not None:
+                _remove([mine.wind_arrows])
+
+    def update_wind(self, wind_model: Any, t: float, direction_deg: float) -> None:
+        """Refresh the wind arrows: a 9 × 6 slice along the wind through the launch point, out
+        to beyond the first kite and up to above it (at least 48 m by 32 m)."""
+        with self._lock:
+            wanted = [m for m in self._mine.values() if m.wind]
+            last = self._last
+        if not (self.show_wind or wanted):
+            return
+        reach, top = 48.0, 32.0
+        if last is not None and last.kites:
+            k = last.kites[0]
+            reach = max(reach, 1.15 * float(np.hypot(*(k.pos[:2] - k.launch[:2]))))
+            top = max(top, 1.15 * float(k.pos[2]))
         d = np.array([math.cos(math.radians(direction_deg)), math.sin(math.radians(direction_deg))])
-        s, z = np.meshgrid(np.linspace(0, 48, 9), np.linspace(2, 32, 6), indexing="ij")
+        s, z = np.meshgrid(np.linspace(0, reach, 9), np.linspace(2, top, 6), indexing="ij")
         pts = np.stack([s.ravel() * d[0], s.ravel() * d[1], z.ravel()], axis=1)
+        if last is not None and last.kites:
+            pts[:, :2] += last.kites[0].launch[:2]
         try:
             v = np.asarray(wind_model.sample(pts, t), dtype=float)
         except Exception:
             return
         arrows = np.stack([pts, pts + 0.6 * v], axis=1).astype(np.float32)
+
+        def draw(sc: Any, name: str, old: Any) -> Any:
+            if old is not None:
+                old.points = arrows
+                return old
+            return sc.add_arrows(
+                name, arrows, (70, 110, 250), shaft_radius=0.05, head_radius=0.15, head_length=0.4
+            )
+
         with self._lock:
-            if self.wind_arrows is None:
-                self.wind_arrows = self.server.scene.add_arrows(
-                    "/overlay/wind",
-                    arrows,
-                    (70, 110, 250),
-                    shaft_radius=0.05,
-                    head_radius=0.15,
-                    head_length=0.4,
-                )
-            else:
-                self.wind_arrows.points = arrows
+            if self.show_wind:
+                self.wind_arrows = draw(self.server.scene, "/overlay/wind", self.wind_arrows)
+            for mine in wanted:
+                if mine.wind:
+                    mine.wind_arrows = draw(mine.scene, "/mine/wind", mine.wind_arrows)
 
     # -------------------------------------------------------------- per frame
 
     def update(self, snap: Snapshot) -> None:
         """Stream one frame: every kite's pose and bow, string, tails and hand; nodes of a new
-        kite are made (its GLB sent once), those of a removed kite removed."""
+        kite are made (its GLB sent once), those of a removed kite removed; then the browsers'
+        own overlays."""
         with self._lock:
             seen = set()
             for view in snap.kites:
@@ -650,17 +1064,6 @@ class KiteScene:
                 self.kites.pop(kid).remove()
                 self._own_painting.pop(kid, None)
             self._index = {v.id: v.index for v in snap.kites}
-
-
-def _look_quat(direction: np.ndarray) -> tuple[float, float, float, float]:
-    """(w, x, y, z) turning +z onto ``direction`` (3,) (for a directional light)."""
-    d = direction / np.linalg.norm(direction)
-    z = np.array([0.0, 0.0, 1.0])
-    axis = np.cross(z, d)
-    s = float(np.linalg.norm(axis))
-    c = float(np.dot(z, d))
-    if s < 1e-9:
-        return (1.0, 0.0, 0.0, 0.0) if c > 0 else (0.0, 1.0, 0.0, 0.0)
-    ang = math.atan2(s, c)
-    a = axis / s * math.sin(ang / 2)
-    return (math.cos(ang / 2), float(a[0]), float(a[1]), float(a[2]))
+            self._last = snap
+            if self._mine:
+                self._update_mine(snap)

@@ -22,6 +22,7 @@ import numpy as np
 import viser
 import viser.uplot
 
+from app import camera
 from app.gui import format as fmt
 from app.world import (
     BETA_F_RANGE,
@@ -86,13 +87,14 @@ class BrowserPanel:
         self.client = client
         self.cid: int = client.client_id
         self.h: dict[str, Any] = {}
-        self.camera_mode = owner.camera_presets[0]
-        self.placed = False  # the camera preset was applied (retried until the browser has one)
+        #: This browser's camera: its preset and the framing that keeps its kite in view.
+        self.rig = camera.CameraRig(camera.DEFAULT)
         self.drawn_fps: float | None = None  # measured in the browser (app.gui.panel)
         self._touched: dict[str, float] = {}
         self._shown: dict[tuple[str, str], Any] = {}
         self._build()
         self._wire()
+        camera.watch(client, self.rig)
 
     # ------------------------------------------------------------------ layout
 
@@ -172,7 +174,7 @@ class BrowserPanel:
             h["show_forces"] = g.add_checkbox("Force arrows", False)
             h["show_wind"] = g.add_checkbox("Wind arrows", False)
             h["show_strips"] = g.add_checkbox("Pitch / roll strips", False)
-            h["legend"] = g.add_markdown(fmt.force_legend(self.owner.force_scale()))
+            h["legend"] = g.add_markdown(self.owner.force_legend())
         with g.add_folder("Plots (kite 0, last 30 s)"):
             x = np.array([-1.0, 0.0])
             for key, title, label, colour in (
@@ -204,7 +206,10 @@ class BrowserPanel:
             h["kite_readout"] = g.add_markdown("")
         with g.add_folder("View"):
             h["camera"] = g.add_dropdown(
-                "Camera", self.owner.camera_presets, initial_value=self.camera_mode
+                "Camera",
+                self.owner.camera_presets,
+                initial_value=self.rig.mode,
+                hint="presets keep your kite framed; orbit freely, or pick Free",
             )
 
     @staticmethod
@@ -386,8 +391,8 @@ class BrowserPanel:
             )
 
     def _pick_camera(self) -> None:
-        self.camera_mode = str(self.h["camera"].value)
-        self.owner.place_camera(self, force=True)
+        self.rig.set_mode(str(self.h["camera"].value))
+        self.owner.place_camera(self)
 
     def _wire_kites(self) -> None:
         h = self.h
@@ -477,6 +482,7 @@ class BrowserPanel:
                     v = min(max(v, float(lo)), float(hi))
             if h.value != v:
                 self._set(key, v)
+        self._show("legend", "content", self.owner.force_legend(shown))
         # The sky's figures (rates, clock) change every frame but are read at a glance: 4 Hz.
         self._show("sky", "content", fmt.sky_table(snap, self.owner.sent_fps, self.drawn_fps))
         for key in HOST_ONLY:

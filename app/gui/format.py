@@ -18,14 +18,6 @@ MIN_SPAN = {"tension": 2.0, "altitude": 2.0}
 #: CSS px of the y axis' values column: room for "1000.5" (50 px cut "30.718" to "0.718").
 Y_AXIS_PX = 64
 
-#: The force arrows' colours and meanings (app.scene.FORCE_COLOURS order).
-FORCE_NAMES = (
-    ("lift", "#2878e6", "air force across the wind"),
-    ("drag", "#e68c1e", "air force along the wind"),
-    ("weight", "#5a5a5a", "gravity on the kite"),
-    ("line pull", "#c81ea0", "the line's pull at the bridle"),
-)
-
 FLIGHT_WORDS = {
     "flying": "flying",
     "launching": "launching",
@@ -81,13 +73,13 @@ def history_series(history: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray] | 
     return a[:, 0] - a[-1, 0], a[:, 1], a[:, 2]
 
 
-def force_legend(scale_m_per_n: float) -> str:
-    """Markdown legend of the force arrows: colour, name, meaning, and the arrows' scale."""
-    rows = "\n".join(
-        f"| <span style='color:{c}'>■</span> {name} | {what} |" for name, c, what in FORCE_NAMES
+def force_legend(rows: Any, scale_text: str) -> str:
+    """Markdown legend of the force arrows: ``rows`` of (name, colour "#rrggbb", meaning) as
+    app.scene.FORCE_LEGEND, and the arrows' scale in words."""
+    body = "\n".join(
+        f"| <span style='color:{c}'>■</span> {name} | {what} |" for name, c, what in rows
     )
-    per_m = 1.0 / scale_m_per_n
-    return f"| arrow | force |\n|---|---|\n{rows}\n\nScale: 1 m of arrow = {per_m:.3g} N."
+    return f"| arrow | force |\n|---|---|\n{body}\n\nScale: {scale_text}."
 
 
 def flight_line(view: Any) -> str:

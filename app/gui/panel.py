@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 import viser
 
+from app import camera
 from app import scene as scene_mod
 from app.gui import format as fmt
 from app.gui.browser import REEL_STEP, BrowserPanel, notify
@@ -74,9 +75,6 @@ def page_script() -> str:
     return PAGE_SCRIPT.replace("FONT_DATA", data)
 
 
-CAMERA_PRESETS = ("Overview", "Flyer's eye", "Side view", "Follow kite", "All kites")
-
-
 class ControlPanel:
     """Every browser's panel for ``world`` on ``server``; ``classroom`` decides who controls the
     sky; ``scene`` (app.scene.KiteScene) owns paintings, overlays and the hand markers.
@@ -86,7 +84,7 @@ class ControlPanel:
     thread.
     """
 
-    camera_presets = CAMERA_PRESETS
+    camera_presets = camera.PRESETS
 
     def __init__(
         self,
@@ -279,9 +277,11 @@ class ControlPanel:
             pass
         return None
 
-    def force_scale(self) -> float:
-        """m of arrow per N of force in the scene's force overlay."""
-        return float(getattr(scene_mod, "FORCE_SCALE", 0.1))
+    def force_legend(self, kite_index: int = 0) -> str:
+        """The force arrows' legend and scale for kite ``kite_index`` (app.scene)."""
+        snap = self.world.snapshot()
+        kite = snap.kites[min(kite_index, len(snap.kites) - 1)].kite
+        return fmt.force_legend(scene_mod.FORCE_LEGEND, scene_mod.force_scale_text(kite))
 
     # ------------------------------------------------------------------ kite policy
 
@@ -366,52 +366,17 @@ class ControlPanel:
     # ------------------------------------------------------------------ cameras
 
     def initial_camera(self) -> None:
-        """Every new browser starts from the overview of the launch."""
-        pos, look = self._preset("Overview")
-        ic = self.server.initial_camera
-        ic.up = (0.0, 0.0, 1.0)
-        ic.position = tuple(float(v) for v in pos)
-        ic.look_at = tuple(float(v) for v in look)
-
-    def _preset(self, mode: str, kite_index: int = 0) -> tuple[np.ndarray, np.ndarray]:
-        import math
-
-        snap = self.world.snapshot()
-        kv = snap.kites[min(kite_index, len(snap.kites) - 1)]
-        k, hand = kv.pos, kv.hand
-        a = math.radians(snap.settings.wind_dir_deg)
-        d = np.array([math.cos(a), math.sin(a), 0.0])
-        side = np.array([-d[1], d[0], 0.0])
-        if mode == "All kites":
-            hands = np.array([v.hand for v in snap.kites])
-            kites = np.array([v.pos for v in snap.kites])
-            return hands.mean(axis=0) - 6.0 * d + np.array([0.0, 0.0, 1.5]), kites.mean(axis=0)
-        if mode == "Flyer's eye":
-            return hand - 1.5 * d + np.array([0, 0, 0.5]), k
-        if mode == "Follow kite":
-            return k - 4.0 * d + 1.5 * side + np.array([0, 0, 0.5]), k
-        mid = 0.5 * (k + hand)
-        reach = float(np.linalg.norm(k - hand))
-        if mode == "Side view":
-            return mid + (0.9 * reach + 6.0) * side + np.array([0, 0, 2.0]), mid
-        return hand - 0.35 * reach * d + 0.3 * reach * side + np.array([0, 0, 3.0]), mid
+        """Every new browser starts from the framed default view of kite 0 (app.camera)."""
+        camera.set_initial(self.server, self.world.snapshot())
 
     def place_camera(self, panel: BrowserPanel, force: bool = False) -> None:
-        """Put ``panel``'s browser camera at its preset (follow-kite moves every frame)."""
-        mode = panel.camera_mode
-        if mode != "Follow kite" and not force and panel.placed:
-            return
-        index = self.world.own_kite(panel.cid) or 0
-        pos, look = self._preset(mode, index)
-        try:
-            cam = panel.client.camera
-            with panel.client.atomic():
-                cam.up_direction = (0.0, 0.0, 1.0)
-                cam.position = tuple(float(v) for v in pos)
-                cam.look_at = tuple(float(v) for v in look)
-            panel.placed = True
-        except Exception:  # the browser has not reported its camera yet, or has gone
-            panel.placed = False
+        """Move ``panel``'s browser camera if its rig says the kite must be re-framed (a preset
+        just picked: at once)."""
+        if force:
+            panel.rig.reframe()
+        index = self.world.own_kite(panel.cid)
+        snap = self.world.snapshot()
+        camera.drive(panel.client, panel.rig, snap, 0 if index is None else index)
 
     # ------------------------------------------------------------------ periodic refresh
 
@@ -421,7 +386,8 @@ class ControlPanel:
         for panel in self.panels():
             try:
                 panel.refresh_readouts(snap, tables)
-                self.place_camera(panel)
+                index = self.world.own_kite(panel.cid)
+                camera.drive(panel.client, panel.rig, snap, 0 if index is None else index)
             except Exception:  # the browser may have just gone
                 pass
 

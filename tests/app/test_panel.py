@@ -164,3 +164,24 @@ def test_the_shipped_font_draws_the_title_kanji() -> None:
     for ch in "凧揚げ":
         glyph = ink(ch)
         assert glyph.sum() > 20 * 255 and not np.array_equal(glyph, missing), ch
+
+
+def test_a_spectator_turns_on_its_own_force_arrows_only(app: App) -> None:
+    host, spectator = connect_browsers(app, 2)
+    browser_sets(app, spectator, "show_forces", True)  # a spectator may: it is its own view
+    assert wait_for(lambda: spectator in app.scene._mine and app.scene._mine[spectator].forces)
+    assert wait_for(lambda: len(app.scene._mine[spectator].force_nodes) == 1, 5.0)
+    assert host not in app.scene._mine and not app.scene.show_forces  # nobody else's view
+    legend = app.panel._views[spectator].h["legend"].content
+    assert "lift" in legend and "drag" in legend and "weight" in legend and " N" in legend
+    browser_sets(app, spectator, "show_forces", False)
+    assert wait_for(lambda: not app.scene._mine[spectator].force_nodes, 5.0)
+
+
+def test_every_preset_keeps_its_kite_in_frame_in_the_panel(app: App) -> None:
+    """The View folder drives the browser's camera rig (app.camera): picking a preset moves it."""
+    (cid,) = connect_browsers(app)
+    panel = app.panel._views[cid]
+    for mode in app.panel.camera_presets:
+        browser_sets(app, cid, "camera", mode)
+        assert panel.rig.mode == mode
