@@ -27,6 +27,12 @@ from app.world import Settings, World, terrain_names
 # ground in the fluid wind, mean of the flight's last 30 s: 6.9 N. Pull scales with U².
 PULL_5 = 7.0
 FLIGHT_S = 60.0  # s simulated per terrain
+# s of simulated time per block: the app's 8 ms for the hill (the case, with its GUI
+# order), three of them for the other terrains so the suite stays within its time (the fluid
+# takes its own 10 ms steps whatever the span; irregular spans are covered by
+# tests/physics/wind/test_fluid_stability.py).
+BLOCK_S = {"hill": 0.008}
+OTHER_BLOCK_S = 0.024
 BUILD_TIMEOUT_S = 300.0  # s wall for the builder thread under load (and a cold numba cache)
 
 
@@ -52,13 +58,21 @@ def test_served_fluid_stays_bounded_over_every_terrain_under_load(terrain, cpu_l
         warnings.simplefilter("always")
         speed = 5.0
         if terrain == "hill":
-            w = World(Settings(wind_model="fluid"), on_event=lambda k, m: events.append((k, m)))
+            w = World(
+                Settings(wind_model="fluid"),
+                block_s=BLOCK_S.get(terrain, OTHER_BLOCK_S),
+                on_event=lambda k, m: events.append((k, m)),
+            )
             w.configure(terrain=terrain)
             w.run_blocks(3)
             speed = 6.0  # while the hill's fluid spins up: rebuilt, and only that one kept
             w.configure(wind_speed=speed)
         else:
-            w = World(Settings(terrain=terrain), on_event=lambda k, m: events.append((k, m)))
+            w = World(
+                Settings(terrain=terrain),
+                block_s=BLOCK_S.get(terrain, OTHER_BLOCK_S),
+                on_event=lambda k, m: events.append((k, m)),
+            )
             w.configure(wind_model="fluid")
         end = time.monotonic() + BUILD_TIMEOUT_S
         while not any(m == "fluid wind ready" for _, m in events):
