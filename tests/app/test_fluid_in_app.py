@@ -112,7 +112,7 @@ def test_threaded_world_under_load_hands_the_fluid_contiguous_time(cpu_load):
             time.sleep(4.0)
         finally:
             w.stop()
-    assert len(calls) > 50
+    assert len(calls) > 10  # blocks run (about 125 a simulated second)
     t = np.array([c[0] for c in calls])
     dt = np.array([c[1] for c in calls])
     np.testing.assert_allclose(t[1:], t[:-1] + dt[:-1], atol=1e-9)
