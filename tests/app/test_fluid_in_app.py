@@ -22,6 +22,7 @@ import numpy as np
 import pytest
 
 from app.world import Settings, World, terrain_names
+from physics.wind import fluid
 
 # N, the steady pull of the default kite (rectangular, 30 m line) at 5 m/s: measured over flat
 # ground in the fluid wind, mean of the flight's last 30 s: 6.9 N. Pull scales with U².
@@ -61,11 +62,16 @@ def test_served_fluid_stays_bounded_over_every_terrain_under_load(terrain, cpu_l
             w = World(Settings(terrain=terrain), on_event=lambda k, m: events.append((k, m)))
             w.configure(wind_model="fluid")
         end = time.monotonic() + BUILD_TIMEOUT_S
-        while not any(m == "fluid wind ready" for _, m in events):
+
+        def adopted() -> bool:  # the fluid for these settings (an earlier build may land first)
+            hf = w.wind.terrain()
+            ok = isinstance(w.wind, fluid.FluidWind) and hf is not None and hf.name == terrain
+            return ok and w.wind.mean_speed == speed
+
+        while not adopted():
             assert time.monotonic() < end, f"the fluid was not built in time: {events}"
             w.run_blocks(1)  # the kite flies on the wind it has meanwhile
-        assert w.settings.wind_model == "fluid" and w.wind.mean_speed == speed
-        assert w.wind.terrain().name == terrain  # type: ignore[union-attr]
+        assert w.settings.wind_model == "fluid" and ("info", "fluid wind ready") in events
         top_in = float(np.abs(w.wind.grid.u_in).max())  # type: ignore[attr-defined]
         t_end = w.snapshot().t + FLIGHT_S
         air, tension, wind_k = 0.0, 0.0, 0.0
@@ -85,6 +91,11 @@ def test_served_fluid_stays_bounded_over_every_terrain_under_load(terrain, cpu_l
     # Tension: the pull grows with airspeed², so twice the airspeed is four times the steady
     # pull (measured at most 15.6 N, slope). The blow-up gave 200-700 N.
     assert tension <= 4.0 * PULL_5 * (speed / 5.0) ** 2
+    # The runaway's seed: cross-flow in the first column of cells, which the inflow (v = w = 0)
+    # should wash out (now <= 0.016 U; before the fix 0.15-0.9 U after a minute, and the flow ran
+    # away after 110-180 s, beyond this flight).
+    s = w.wind.state  # type: ignore[attr-defined]
+    assert max(float(np.abs(s.v[0]).max()), float(np.abs(s.w[0]).max())) <= 0.05 * speed
     assert not [e for e in events if e[0] in ("reset", "error")]
     assert w.snapshot().resets == 0 and w.wind.notices() == []
     # Nothing in the terminal; a fluid notice, if any, was told once (none are due here).
@@ -119,3 +130,12 @@ def test_threaded_world_under_load_hands_the_fluid_contiguous_time(cpu_load):
     k = w.snapshot().kites[0]
     assert k.airspeed < 12.0 and k.tension < 4.0 * PULL_5
     assert not caught, [str(c.message) for c in caught]
+
+
+def test_the_world_passes_each_wind_notice_on_once_as_an_event():
+    events: list[tuple[str, str]] = []
+    w = World(Settings(), on_event=lambda k, m: events.append((k, m)))
+    said = ["fluid CFL number 1.7 over 1 at fluid_dt = 0.05 s: substeps"]
+    w.wind.notices = lambda: [said.pop()] if said else []  # type: ignore[method-assign]
+    w.run_blocks(5)
+    assert events == [("info", "fluid CFL number 1.7 over 1 at fluid_dt = 0.05 s: substeps")]
