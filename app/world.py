@@ -1228,7 +1228,10 @@ class World:
         if wind_changed:
             self._build_wind_async(new)
         elif new.wind_speed != old.wind_speed or new.wind_dir_deg != old.wind_dir_deg:
-            if not self.wind.retune(new.wind_speed, new.wind_dir_deg):
+            # While a fluid is being built the current wind is a stand-in: retuning it would
+            # leave the build for the old speed to be thrown away (its key no longer matches)
+            # and the sky on the stand-in. Build for the new settings instead.
+            if self._wind_building or not self.wind.retune(new.wind_speed, new.wind_dir_deg):
                 self._build_wind_async(new)
         new_slots = []
         for sl in slots:

@@ -153,3 +153,19 @@ def test_the_world_passes_each_wind_notice_on_once_as_an_event():
     w.wind.notices = lambda: [said.pop()] if said else []  # type: ignore[method-assign]
     w.run_blocks(5)
     assert events == [("info", "fluid CFL number 1.7 over 1 at fluid_dt = 0.05 s: substeps")]
+
+
+def test_a_speed_change_while_the_fluid_is_built_keeps_the_fluid():
+    """Choosing the fluid and then moving the speed slider before it is ready: the sky must end
+    on the fluid at the new speed (it used to stay on the uniform stand-in, the settings saying
+    fluid)."""
+    events: list[tuple[str, str]] = []
+    w = World(Settings(), on_event=lambda k, m: events.append((k, m)))
+    w.configure(wind_model="fluid")
+    w.run_blocks(1)
+    w.configure(wind_speed=7.0)
+    end = time.monotonic() + BUILD_TIMEOUT_S
+    while not (type(w.wind).__name__ == "FluidWind" and w.wind.mean_speed == 7.0):
+        assert time.monotonic() < end, f"the sky never got the fluid at 7 m/s: {events}"
+        w.run_blocks(1)
+    assert w.settings.wind_model == "fluid" and w.settings.wind_speed == 7.0
