@@ -142,8 +142,8 @@ def test_a_class_sees_the_kite_and_each_page_its_role(app: App) -> None:
 
             # Reeling out (O) moves the host's line slider with the line: it stayed at 30 before.
             line = host.locator('[role="slider"][aria-valuemax="200"]').first
-            host.locator("canvas").first.click(position={"x": 200, "y": 400})
-            host.keyboard.press("o")
+            host.evaluate("document.activeElement && document.activeElement.blur()")
+            host.keyboard.press("o")  # a hotkey: not while a widget has the keyboard
             assert _wait(lambda: app.world.kite_settings(0).line_length == 35.0)
             assert _wait(lambda: line.get_attribute("aria-valuenow") == "35")
             host.screenshot(path=str(ARTIFACTS / "browser_wind15.png"), timeout=SLOW * 1000)
