@@ -86,6 +86,7 @@ def test_readouts_follow_the_scene_and_name_both_frame_rates(app: App) -> None:
     assert wait_for(lambda: "server sends" in panel.h["sky"].content)
     text = panel.h["sky"].content
     assert "your browser draws" in text  # a probe draws nothing: "measuring…"
+    assert wait_for(lambda: "kite mass" in panel.h["readout"].content)
     first = panel.h["readout"].content
     assert "kite mass" in first and "sail area" in first and "bridle point" in first
     assert "angle of attack" in first and "height" in first
