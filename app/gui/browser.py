@@ -489,8 +489,9 @@ class BrowserPanel:
             self._show(key, "disabled", not host)
         self._show("gust_intensity", "disabled", not host or not gusts_available())
         for key in KITE_ONLY:
-            if key != "reel":  # viser button groups cannot be disabled
+            if key != "reel":
                 self._show(key, "disabled", index is None)
+        self._show("reel", "visible", index is not None)  # viser cannot grey a button group
         self._show("take_control", "visible", not host)
         self._show("code", "visible", not host)
         self._show("handover", "visible", host)

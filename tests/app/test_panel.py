@@ -127,7 +127,8 @@ def test_an_upload_joins_every_painting_list_and_a_bad_one_is_named(app: App) ->
 def test_a_kite_less_spectator_cannot_reel_and_is_told(app: App) -> None:
     host, spectator = connect_browsers(app, 2)
     ps = app.panel._views[spectator]
-    assert wait_for(lambda: ps.h["line_length"].disabled)
+    assert wait_for(lambda: ps.h["line_length"].disabled and not ps.h["reel"].visible)
+    assert app.panel._views[host].h["reel"].visible
     notes: list[str] = []
     ps.client.add_notification = lambda title, body, **kw: notes.append(title)
     browser_sets(app, spectator, "line_length", 80.0)
