@@ -301,7 +301,9 @@ def _frame(
     el = float(np.clip(el, math.radians(-80.0), math.radians(80.0)))
     u = _direction(az, el)
     n = _unit(sum((g.normal for g in geo), np.zeros(3)))
-    if n.any() and not (on_ground and n[2] < 0):  # a kite face down shows no face to turn to
+    if on_ground and n[2] < 0:  # a kite lying face down: its back (the painting shows through)
+        n = -n
+    if n.any():
         u = _turn_toward(u, n, math.radians(FACE_LIMIT_DEG))
     horiz = _unit(np.array([u[0], u[1], 0.0]))
     if not horiz.any():
@@ -334,6 +336,33 @@ def _frame(
         return pos, c + fr.lead * dist * side
 
     pos, look = place(dist)
+    if len(views) > 1:
+        # Every kite inside the part of the view left of viser's control panel (x from −0.85 to
+        # 0.4, y within ±0.8 in view coordinates): move the aim across and the camera out.
+        corners = np.concatenate([g.outline for g in geo])
+        t = math.tan(math.radians(fov_deg) / 2)
+        aim = look - c
+        for i in range(12):
+            p = project(corners, pos, c + aim, fov_deg, aspect)
+            if not (p[:, 2] > 0).all():
+                break
+            (lx, ly), (hx, hy) = p[:, :2].min(axis=0), p[:, :2].max(axis=0)
+            f = _unit(c + aim - pos)
+            right = _unit(np.array([f[1], -f[0], 0.0]))
+            depth = float((c - pos) @ f)
+            aim = aim + depth * t * (
+                right * ((lx + hx) / 2 + 0.22) * aspect + _cross(right, f) * (ly + hy) / 2
+            )
+            grow = max((hx - lx) / 2 / 0.62, (hy - ly) / 2 / 0.8)
+            inside = lx > -0.86 and hx < 0.41 and max(-ly, hy) < 0.81
+            if inside and (grow > 0.9 or i >= 6):
+                break
+            # Half steps (the box's spread changes with the aim), then only out until it fits.
+            grow = math.sqrt(grow) if i < 6 else 1.05
+            dist *= grow
+            aim = aim * grow
+            pos, _ = place(dist)
+        look = c + aim
     if len(views) == 1:
         for _ in range(2):
             got = _share(geo[0].outline, pos, look, fov_deg, aspect)

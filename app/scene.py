@@ -879,8 +879,14 @@ class KiteScene:
         with self._lock:
             ground, field = ground_mesh(heightfield, heading_deg)
             grass = (118, 164, 92)
+            # 1 cm under the grid, which would otherwise fight the field for the same depth.
             self.ground = sc.add_mesh_simple(
-                "/ground", *field, color=grass, flat_shading=True, side="double"
+                "/ground",
+                *field,
+                color=grass,
+                flat_shading=True,
+                side="double",
+                position=(0.0, 0.0, -0.01),
             )
             if self.terrain is not None:
                 self.terrain.remove()

@@ -13,8 +13,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from fontTools import subset
-from fontTools.ttLib import TTCollection
+from fontTools import subset  # pyright: ignore[reportMissingImports]
+from fontTools.ttLib import TTCollection  # pyright: ignore[reportMissingImports]
 
 SOURCE = Path("/usr/share/fonts/opentype/noto/NotoSansCJK-Regular.ttc")
 TEXT = "凧揚げ奴角"  # the panel title's 凧揚げ, and yakko (奴凧) and kaku-dako (角凧) in the docs

@@ -93,8 +93,12 @@ def test_a_crashed_kite_is_looked_down_on(face_up: bool) -> None:
     assert camera.coverage(view, pos, look) >= 0.2
     assert in_view(snap, pos, look, 0.9)
     assert pos[2] > camera.GROUND_CLEARANCE - 1e-6
-    if face_up:  # the painting faces the sky: the camera sees it from above
-        assert camera.face_angle_deg(view, pos) <= camera.FACE_LIMIT_DEG + 1.0
+    # Face up, the painting is seen from above; face down, the back is (never the edge).
+    angle = camera.face_angle_deg(view, pos)
+    if face_up:
+        assert angle <= camera.FACE_LIMIT_DEG + 1.0
+    else:
+        assert angle >= 180.0 - camera.FACE_LIMIT_DEG - 1.0
 
 
 def test_portrait_window_fits_the_kite_across() -> None:
@@ -105,16 +109,18 @@ def test_portrait_window_fits_the_kite_across() -> None:
     assert camera.coverage(snap.kites[0], pos, look, aspect=0.6) >= 0.2
 
 
-def test_all_kites_frames_every_kite() -> None:
-    base = snap_of("rectangular")
-    other = dataclasses.replace(
-        base.kites[0], id=1, index=1, pos=base.kites[0].pos + np.array([0.0, 12.0, -5.0])
-    )
-    snap = dataclasses.replace(base, kites=(base.kites[0], other))
+def test_all_kites_frames_every_kite_left_of_the_panel() -> None:
+    w = World(Settings(kite="rectangular"))
+    w.add_kite("diamond", line_length=25.0)
+    w.run_blocks(1)
+    snap = w.snapshot()
+    assert len(snap.kites) == 2
     pos, look = camera.pose("All kites", snap)
     for v in snap.kites:
         p = camera.project(camera.outline_world(v), pos, look)
-        assert np.all(p[:, 2] > 0) and np.abs(p[:, :2]).max() < 0.95
+        assert np.all(p[:, 2] > 0)
+        assert -0.9 < p[:, 0].min() and p[:, 0].max() < 0.45  # viser's panel is on the right
+        assert np.abs(p[:, 1]).max() < 0.85
 
 
 def test_an_unknown_preset_is_refused_by_name() -> None:
