@@ -89,11 +89,13 @@ def test_a_class_sees_the_kite_and_each_page_its_role(app: App) -> None:
         browser = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
         try:
             host = browser.new_page(viewport=VIEWPORT)
+            host.set_default_timeout(SLOW * 1000)  # every locator waits as long as a slow draw
             host.goto(f"http://127.0.0.1:{app.port}", timeout=SLOW * 1000)
             host.wait_for_selector("canvas", timeout=SLOW * 1000)
             assert _wait(lambda: len(app.panel._views) == 1)
             (host_id,) = app.panel._views
             spectator = browser.new_page(viewport=VIEWPORT)
+            spectator.set_default_timeout(SLOW * 1000)
             spectator.goto(f"http://127.0.0.1:{app.port}", timeout=SLOW * 1000)
             spectator.wait_for_selector("canvas", timeout=SLOW * 1000)
             assert _wait(lambda: len(app.panel._views) == 2)
@@ -121,7 +123,7 @@ def test_a_class_sees_the_kite_and_each_page_its_role(app: App) -> None:
             # The spectator: role first, the sky's controls greyed out.
             role = spectator.get_by_text("Spectating", exact=False).first
             role.wait_for(timeout=SLOW * 1000)
-            box = role.bounding_box()
+            box = role.bounding_box(timeout=SLOW * 1000)
             assert box is not None and box["y"] < 250, box  # it was at the panel's very bottom
             wind = spectator.locator('[role="slider"][aria-valuemax="15"]').first
             assert _wait(
