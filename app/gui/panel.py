@@ -100,7 +100,6 @@ class ControlPanel:
         self._lock = threading.RLock()
         self._views: dict[int, BrowserPanel] = {}
         self._uploads: dict[str, np.ndarray] = {}
-        self._names: dict[int, str] = {}  # client id -> name kept in its browser
         self._last_controller: int | None = None
         self._script = page_script()
         #: Called after every player input (set by app.server.App to publish its effect at once).
@@ -202,7 +201,6 @@ class ControlPanel:
     def _disconnect(self, client: Any) -> None:
         with self._lock:
             self._views.pop(client.client_id, None)
-            self._names.pop(client.client_id, None)
         forget = getattr(self.scene, "forget_client", None)
         if forget is not None:
             forget(client.client_id)
@@ -215,8 +213,6 @@ class ControlPanel:
 
     def remember_name(self, panel: BrowserPanel, name: str) -> None:
         """Keep a browser's name in its own localStorage, so a reload keeps it."""
-        with self._lock:
-            self._names[panel.cid] = name
         try:
             panel.client.local_storage.set_item(NAME_KEY, name)
         except Exception:
