@@ -1,4 +1,4 @@
-"""The ``takoage`` command: ``fly``, ``aero``, ``wind``, ``bench`` and ``serve``.
+"""The ``takoage`` command: ``fly``, ``aero``, ``wind``, ``bench``, ``device`` and ``serve``.
 
 Every sub-command has ``--help``; ``--json`` prints machine-readable output. Exit codes: 0 on
 success (for ``fly``: the flight ran to its end, whatever became of the kite: flying, crashed or
@@ -233,6 +233,18 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--quick", action="store_true", help="shorter runs (less precise)")
     bench.add_argument("--json", action="store_true", help="print JSON")
     bench.set_defaults(func=cmd_bench)
+
+    device = sub.add_parser(
+        "device",
+        help="the local haptic-device daemon (sim, omni, gamepad)",
+        description="Fly a kite with a haptic device (Touch/Omni), a gamepad or a simulated "
+        "device, and feel its line: a daemon that pairs with `takoage serve` over UDP and runs "
+        "the device's 1 kHz force loop with every safety limit (docs/haptics.md).",
+    )
+    from app.device import cli as device_cli
+
+    device_cli.add_arguments(device)
+    device.set_defaults(func=device_cli.run)
 
     serve = sub.add_parser(
         "serve",

@@ -53,6 +53,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--host-code", default=None, help="classroom host code (default random)")
     parser.add_argument(
+        "--device-port",
+        type=int,
+        default=8765,
+        help="UDP port for haptic-device daemons (default 8765; 0 = any free; -1 = none)",
+    )
+    parser.add_argument(
+        "--device-host",
+        default="127.0.0.1",
+        help="address devices connect to (default 127.0.0.1; off loopback they need a code)",
+    )
+    parser.add_argument(
         "--seconds-limit",
         type=float,
         default=0.0,
@@ -64,6 +75,8 @@ class App:
     """One running app. ``App(settings, host, port).start()``; ``.stop()`` ends every thread.
 
     fps: scene frames per second. host_code: classroom code (random if None).
+    device_host, device_port: the UDP endpoint for haptic-device daemons (port 0: any free one,
+    see ``.devices.port``; None or < 0: no devices).
     """
 
     def __init__(
@@ -74,6 +87,8 @@ class App:
         fps: float = 30.0,
         host_code: str | None = None,
         verbose: bool = False,
+        device_host: str = "127.0.0.1",
+        device_port: int | None = 0,
     ) -> None:
         import viser
 
@@ -91,6 +106,13 @@ class App:
         )
         self.host = host
         self.port = self.server.get_port()
+        from app.device.hub import DeviceHub
+
+        self.devices = (
+            None
+            if device_port is None or device_port < 0
+            else DeviceHub(self.world, device_host, device_port, on_event=self._on_event)
+        )
         self.classroom = gui.Classroom(host_code)
         self.scene = scene.KiteScene(self.server, self.world.snapshot())
         self.panel = gui.ControlPanel(self.server, self.world, self.classroom, self.scene)
@@ -126,6 +148,8 @@ class App:
 
     def start(self) -> App:
         self.world.start()
+        if self.devices is not None:
+            self.devices.start()
         self._thread = threading.Thread(target=self._publish, name="takoage-publish", daemon=True)
         self._thread.start()
         return self
@@ -137,6 +161,8 @@ class App:
             self._thread.join(5.0)
             self._thread = None
         self.panel.stop()
+        if self.devices is not None:
+            self.devices.stop()  # every device hears "bye" and ramps its force to zero
         self.world.stop()
         self.server.stop()
 
@@ -231,7 +257,15 @@ def run(args: argparse.Namespace) -> int:
         wind_model=args.wind_model,
     )
     try:
-        app = App(settings, host=args.host, port=args.port, fps=args.fps, host_code=args.host_code)
+        app = App(
+            settings,
+            host=args.host,
+            port=args.port,
+            fps=args.fps,
+            host_code=args.host_code,
+            device_host=args.device_host,
+            device_port=args.device_port,
+        )
     except (ValueError, OSError) as e:
         print(f"takoage serve: error: {e}", file=sys.stderr)
         return 1
@@ -243,6 +277,12 @@ def run(args: argparse.Namespace) -> int:
     )
     print(f"takoage serve: open {app.url}  (listening on {where})", flush=True)
     print(f"takoage serve: host code {app.classroom.host_code}", flush=True)
+    if app.devices is not None:
+        print(
+            f"takoage serve: devices on UDP {app.devices.host}:{app.devices.port} "
+            "(takoage device --backend sim|omni|gamepad)",
+            flush=True,
+        )
     t0 = time.monotonic()
     try:
         while args.seconds_limit <= 0 or time.monotonic() - t0 < args.seconds_limit:

@@ -308,6 +308,10 @@ class InputSource(Protocol):
         line's current rest length m; None lets the kite's line-length target govern.
     on_feedback(t, hand_force, tension): the block's per-step rows at the physics rate: t (n,) s,
         hand_force (n, 3) N the string's pull on the hand, tension (n,) N at the bridle.
+
+    A source may also have ``on_line_end(end, kite, kite_id, wind_dir_deg)``: after each block,
+    the line's first segment (physics.sim.LineEnd), the kite's index and stable id, and the wind
+    direction (deg) — what a haptic device renders between blocks (app.device.hub).
     """
 
     def hand_target(self, t: float) -> np.ndarray | None: ...
@@ -1392,6 +1396,19 @@ class World:
                     )
                 except Exception as e:
                     self._on_event("error", f"kite {k}'s {_source_name(src)} feedback failed: {e}")
+        for k, src in listeners:
+            hook = getattr(src, "on_line_end", None)
+            if hook is None:
+                continue
+            try:  # a device renders the line's first segment until the next block
+                hook(
+                    sim.line_end(self.params, self.state, self.inputs, k),
+                    k,
+                    slots[k].id,
+                    s.wind_dir_deg,
+                )
+            except Exception as e:
+                self._on_event("error", f"kite {k}'s {_source_name(src)} line model failed: {e}")
         self._outcomes()
         self._rate_window.append((time.perf_counter(), span, n))
         t = self.state.time
