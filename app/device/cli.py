@@ -81,6 +81,12 @@ def run(args: argparse.Namespace) -> int:
     elif args.script != "hold":
         print("takoage device: error: --script is for the sim backend", file=sys.stderr)
         return 2
+    if args.deadman and args.backend == "gamepad":
+        print(
+            "takoage device: error: --deadman is for the omni (a gamepad cannot push)",
+            file=sys.stderr,
+        )
+        return 2
     if args.deadman and args.backend == "omni":
         options["deadman_button"] = 1
     try:

@@ -138,6 +138,9 @@ class DeviceSource:
         self.states_in: deque[float] = deque(maxlen=2000)
         self.cmds_out: deque[float] = deque(maxlen=2000)
         self.rtt: deque[float] = deque(maxlen=500)
+        # (cmd seq, βF·F_spring (3,) N device frame) of the commands sent: what the device
+        # should render under each (the panel's and the tests' reference).
+        self.sent: deque[tuple[int, np.ndarray]] = deque(maxlen=20_000)
         self.dropped = protocol.Counters()
 
     # ------------------------------------------------------------------ mapping
@@ -200,14 +203,21 @@ class DeviceSource:
         self.hub.send_cmd(self)
 
     def _model(self, end: Any) -> tuple[Any, ...]:
-        """(anchor, ref, ref_vel, stiffness, rest, beta_f, damping) in the device frame: mm, mm,
-        mm/s, N/mm, mm, 1, N·s/mm; rest is set so that the model's force at ref is the physics'
-        |F_spring| exactly."""
+        """(anchor, ref, ref_vel, stiffness, rest, beta_f, damping, feedback) in the device frame:
+        mm, mm, mm/s, N/mm, mm, 1, N·s/mm, (3,) N βF·F_spring; rest is set so that the model's
+        force at ref is the physics' |F_spring| exactly."""
         k_mm = self.prefs.scale / 1000.0  # m of world per mm of device
         r = _flyer_axes(self.wind_dir)
         anchor = self.to_device(end.anchor)
         ref = self.to_device(end.hand)
-        ref_vel = r.T @ np.asarray(end.hand_vel) / k_mm
+        # The damping acts on the stylus's velocity relative to its own in the newest state,
+        # not to the physics hand's: that one moves block by block (a piecewise-linear path),
+        # and its zigzag would come through the damping as a buzz.
+        ref_vel = (
+            np.asarray(self.state.vel, dtype=float)
+            if self.state is not None
+            else r.T @ np.asarray(end.hand_vel) / k_mm
+        )
         # N/mm: an inextensible line gets the protocol's top (the daemon softens it anyway).
         stiffness = min(float(end.stiffness) * k_mm, 100.0)
         damping = min(float(end.damping) * k_mm, 100.0)  # N·s/mm
@@ -222,6 +232,7 @@ class DeviceSource:
             float(np.clip(rest, -1e4, 1e4)),
             float(end.beta_f),
             damping,
+            end.beta_f * (r.T @ np.asarray(end.force, dtype=float)),
         )
 
 
@@ -560,7 +571,7 @@ class DeviceHub:
             cap = min(dev.prefs.force_cap, dev.hello.max_force)
         now = self.clock()
         paused = bool(self.world.paused)
-        anchor, ref, ref_vel, k, rest, beta, c = model
+        anchor, ref, ref_vel, k, rest, beta, c, feedback = model
         cmd = protocol.Cmd(
             v=protocol.VERSION,
             session=dev.session,
@@ -583,6 +594,7 @@ class DeviceHub:
         self._send(cmd, dev.address)
         with dev.lock:
             dev.cmds_out.append(now)
+            dev.sent.append((seq, feedback))
 
     def _watch(self, now: float) -> None:
         with self._lock:

@@ -49,7 +49,8 @@ BUTTON_NAMES = {REEL_IN: "reel in", REEL_OUT: "reel out", TUG: "tug", RECENTRE: 
 CLAMPED = 1
 """the force was cut to the cap (the user's child-safe cap or the device's peak force)."""
 STIFFNESS = 2
-"""the model's stiffness was above what the device renders stably; softened about the reference."""
+"""the model was stiffer or more damped than the device renders stably, and softening it about
+the reference changed the force (by more than 0.5 %)."""
 SLEW = 4
 """the force's rate of change was limited."""
 WATCHDOG = 8
@@ -170,12 +171,13 @@ class Cmd(msgspec.Struct, array_like=True, tag="cmd", tag_field="type", frozen=T
     spring model the daemon renders at 1 kHz until the next one (virtual coupling).
 
     The line's first segment, in the device frame: a spring from the hand to ``anchor`` (3,) mm
-    (the next line node) of ``stiffness`` N/mm and ``rest`` mm; ``ref`` (3,) mm and ``ref_vel``
-    (3,) mm/s are the hand's position and velocity in the physics, where the model's force
-    equals the server's F_spring; ``damping`` N·s/mm acts on the hand's velocity relative to
-    ``ref_vel`` along the line. The daemon renders F = beta_f · F_spring(pos, vel), never pushing
-    the hand toward the anchor (a line does not push). force_cap: N, the user's cap. slew: N/s,
-    the largest rate of change of the force. ttl: s after its arrival the daemon may use it.
+    (the next line node) of ``stiffness`` N/mm and ``rest`` mm; ``ref`` (3,) mm is the hand's
+    position in the physics, where the model's force equals the server's F_spring;
+    ``damping`` N·s/mm acts on the stylus's velocity relative to ``ref_vel`` (3,) mm/s (its
+    velocity in the state the physics used) along the line. The daemon renders
+    F = beta_f · F_spring(pos, vel), never pushing the hand toward the anchor (a line does not
+    push). force_cap: N, the user's cap. slew: N/s, the largest rate of change of the force.
+    ttl: s after its arrival the daemon may use it.
     enabled: False asks for no force.
     echo_seq, echo_t: the ``seq`` and ``t`` (daemon clock, s) of the newest state the server had.
     """

@@ -15,14 +15,15 @@ hand, exact at the physics' own hand (x = ref, v = v_ref). Then, in order:
 1. stiffness: when βF·k is stiffer than the device renders without buzzing, k is lowered to its
    limit about the reference point ``ref`` (where the physics evaluated the line), so the force
    there is still the physics' and only its slope is softened; βF·c is held to the device's
-   damping limit likewise (flag STIFFNESS);
+   damping limit likewise (flag STIFFNESS when this changed the force by more than 0.5 %);
 2. cap: |F| ≤ min(the user's cap, the device's peak force) (CLAMPED), and ≤ its continuous
    force once the thermal budget (a peak held for ``thermal_seconds``) is spent (THERMAL);
 3. gain: a fault — no valid command within its time-to-live or the server gone (WATCHDOG), a
    device error (DEVICE_ERROR), the stylus parked (PARKED), a released dead-man button (DEADMAN),
    the server asking for none (OFF) — sends the force to zero along a ramp of at most
    ``ramp_down_s``; once every fault clears it ramps back in over ``ramp_in_s`` (≥ 0.5 s, RAMPING);
-4. slew: away from a fault, the output moves toward its target by at most ``slew`` N/s (SLEW).
+4. slew: away from a fault, the output moves toward its target by at most ``slew`` N/s (SLEW);
+   the cap then bounds the output itself, so a lowered cap cuts the force at once.
 
 With no limit active the force equals βF·F_spring exactly.
 """
@@ -35,6 +36,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from app.device import protocol
+
+LIMIT_TOLERANCE = 0.005
+"""A limit's flag is set when it changed the force by more than this fraction."""
 
 RAMP_IN_MIN = 0.5
 """s: the shortest ramp back in after a fault (the issue's rule: never a step)."""
@@ -80,7 +84,7 @@ class Config:
     """
 
     ramp_down_s: float = 0.01
-    ramp_in_s: float = 1.0
+    ramp_in_s: float = 0.6
     slew_max: float = 100.0
     thermal_seconds: float = 4.0
     deadman: bool = False
@@ -134,6 +138,7 @@ class Servo:
         self.force = np.zeros(3)
         self.flags = 0
         self.gone = ""  # why the server is gone ("" while it is there)
+        self.stopped = False  # for good: Ctrl-C, exit (no command undoes it)
         self._last: float | None = None
         self.dropped = protocol.Counters()
 
@@ -172,28 +177,27 @@ class Servo:
         if length < 1e-9 or cmd.beta_f <= 0.0:
             return np.zeros(3), 0
         u = d / length
-        k = cmd.stiffness
-        flags = 0
+        k, c = cmd.stiffness, cmd.damping
+        relative = float(u @ (np.asarray(cmd.ref_vel, dtype=float) - v))
+        exact = k * (length - cmd.rest) + c * relative
+        f = exact
         k_top = self.limits.max_stiffness / cmd.beta_f
-        if k > k_top:
+        c_top = self.limits.max_damping / cmd.beta_f
+        if k > k_top or c > c_top:
             # Soften about the reference: the force at ref stays the physics' own.
             ref_len = float(np.linalg.norm(a - np.asarray(cmd.ref, dtype=float)))
-            f = k * (ref_len - cmd.rest) + k_top * (length - ref_len)
-            flags |= protocol.STIFFNESS
-        else:
-            f = k * (length - cmd.rest)
-        c = cmd.damping
-        if c > self.limits.max_damping / cmd.beta_f:
-            c = self.limits.max_damping / cmd.beta_f
-            flags |= protocol.STIFFNESS
-        f += c * float(u @ (np.asarray(cmd.ref_vel, dtype=float) - v))
+            f = k * (ref_len - cmd.rest) + min(k, k_top) * (length - ref_len)
+            f += min(c, c_top) * relative
+        # A limit is active when it changed the force (by more than LIMIT_TOLERANCE).
+        changed = abs(max(f, 0.0) - max(exact, 0.0)) > LIMIT_TOLERANCE * max(abs(exact), 1e-3)
+        flags = protocol.STIFFNESS if changed else 0
         return cmd.beta_f * max(f, 0.0) * u, flags
 
     def faults(self, now: float, reading: Reading) -> int:
         """The FLAG bits of every fault present at ``now``."""
         flags = 0
         cmd = self.cmd
-        if self.gone or cmd is None or now - self.cmd_at > cmd.ttl:
+        if self.stopped or self.gone or cmd is None or now - self.cmd_at > cmd.ttl:
             flags |= protocol.WATCHDOG
         elif not cmd.enabled or cmd.beta_f <= 0.0:
             flags |= protocol.OFF
@@ -225,7 +229,10 @@ class Servo:
             # real elapsed time here (a stalled loop zeroes sooner, never later).
             drop = lim.max_force * gap / cfg.ramp_down_s
             mag = float(np.linalg.norm(self.force))
-            self.force = self.force * (max(0.0, mag - drop) / mag) if mag > 0 else np.zeros(3)
+            keep = max(0.0, mag - drop)
+            if self.cmd is not None:  # and never above the newest cap
+                keep = min(keep, self.cmd.force_cap, lim.max_force)
+            self.force = self.force * (keep / mag) if mag > 0 else np.zeros(3)
             self.heat = max(0.0, self.heat - lim.continuous_force**2 * gap)
             self.flags = flags
             return Output(self.force.copy(), flags, spring)
@@ -253,11 +260,18 @@ class Servo:
             step = step * (most / size)
             flags |= protocol.SLEW
         self.force = self.force + step
+        # The cap is a hard bound on what is rendered: a lowered cap cuts at once (a drop in
+        # force is safe), the slew only shapes rises and changes of direction.
+        mag = float(np.linalg.norm(self.force))
+        if mag > cap:
+            self.force = self.force * (cap / mag)
+            flags |= protocol.CLAMPED
         f2 = float(self.force @ self.force)
         self.heat = min(budget, max(0.0, self.heat + (f2 - lim.continuous_force**2) * gap))
         self.flags = flags
         return Output(self.force.copy(), flags, spring)
 
     def stop(self) -> None:
-        """No more force from here on (Ctrl-C, exit): every later tick ramps to zero."""
-        self.gone = "stopping"
+        """No more force from here on (Ctrl-C, exit): every later tick ramps to zero, whatever
+        commands still arrive."""
+        self.stopped = True
