@@ -120,6 +120,7 @@ class App:
         self._nudged = threading.Event()
         self._eager_serial: int | None = None  # publish the first snapshot from this serial on
         self.panel.nudge = self.nudge
+        self.panel.devices = self.devices
         self._thread: threading.Thread | None = None
         self.frames = 0
         self._last_terrain: tuple[str, int, float] | None = None

@@ -38,6 +38,9 @@ LOST_AFTER = 0.1
 FORGET_AFTER = 30.0
 """s after which a lost device is unpaired and its kite is free again."""
 
+NOTICE_EVERY = 10.0
+"""s: the shortest time between two "device lost" notices for one device."""
+
 TTL = 0.04
 """s a command may be used after it arrives (the daemon ramps to zero after it)."""
 
@@ -125,6 +128,8 @@ class DeviceSource:
         self.state_seq = -1
         self.paired_at = self.state_at
         self.lost = False
+        self.told_lost = False  # the browsers were told it is lost (and not yet that it is back)
+        self.told_lost_at = -math.inf  # s hub clock
         self.cmd_seq = 0
         self.model: tuple[Any, ...] | None = None  # the newest line model, device frame
         self.prefs = Prefs()
@@ -548,8 +553,9 @@ class DeviceHub:
             dev.states_in.append(now)
             if m.echo_t > 0:
                 dev.rtt.append(now - m.echo_t)
-        if was_lost:
-            self.on_event("device", f"The device on kite {dev.kite} is back.")
+        if was_lost and dev.told_lost:
+            dev.told_lost = False
+            self.on_event("device", f"Device on kite {dev.kite} is back.")
         self.send_cmd(dev)
         if pressed & protocol.TUG:
             try:
@@ -604,11 +610,14 @@ class DeviceHub:
             if quiet > LOST_AFTER and not dev.lost:
                 with dev.lock:
                     dev.lost = True
-                self.on_event(
-                    "error",
-                    f"The device on kite {dev.kite} is lost (no word for {quiet * 1000:.0f} ms); "
-                    "its hand stands still.",
-                )
+                # A device that drops out again and again (a loaded machine) is told once per
+                # NOTICE_EVERY s; its panel shows every drop-out.
+                if now - dev.told_lost_at >= NOTICE_EVERY:
+                    dev.told_lost_at = now
+                    dev.told_lost = True
+                    self.on_event(
+                        "error", f"Device on kite {dev.kite} lost: its hand stands still."
+                    )
             if quiet > FORGET_AFTER:
                 self._unpair(dev, tell=True, why=f"silent for {FORGET_AFTER:.0f} s")
 

@@ -3,8 +3,10 @@ sees the controls it may not use greyed out, toggles its own overlays and names 
 
 Folders, top to bottom: *You* (role, name, host code, hand-over), *Your kite* (its state and
 "why" cue, relaunch, tug, reel, line length, βF, kite type, tails, painting, the hand on a touch
-screen), *Wind*, *Simulation* (the controller's), *Read-out*, *Overlays* (this browser's own),
-*Plots*, *Kites* (the sky's kites and who flies them), *View* (camera).
+screen), *Device* (a paired haptic device or gamepad: its rates, force and limits, the
+child-safe force cap, the hand's scale, re-centre), *Wind*, *Simulation* (the controller's),
+*Read-out*, *Overlays* (this browser's own), *Plots*, *Kites* (the sky's kites and who flies
+them), *View* (camera).
 
 Values mirror the world: :meth:`BrowserPanel.sync` puts the world's settings into the widgets a few
 times a second, except a widget this browser moved in the last ``TOUCH_HOLD`` seconds (its change
@@ -23,6 +25,7 @@ import viser
 import viser.uplot
 
 from app import camera
+from app.device.hub import DEFAULT_SCALE, FORCE_CAP_DEFAULT, SCALE_RANGE
 from app.gui import format as fmt
 from app.world import (
     BETA_F_RANGE,
@@ -41,6 +44,8 @@ from physics import shapes
 if TYPE_CHECKING:
     from app.gui.panel import ControlPanel
 
+DEVICE_FORCE_TOP = 3.3
+"""N: the force-cap slider's top (a Touch's peak; a device never renders above its own)."""
 FEEDBACK_BAR_FULL = 50.0
 """N at which the feedback-force bar is full."""
 REEL_STEP = 5.0
@@ -66,6 +71,9 @@ KITE_ONLY = (
     "reel",
     "hand_across",
     "hand_height",
+    "force_cap",
+    "device_scale",
+    "recentre",
 )
 
 
@@ -143,6 +151,24 @@ class BrowserPanel:
                 hint="move the hand without dragging (touch screens); + is to your left",
             )
             h["hand_height"] = g.add_slider("Hand height (m)", *HAND_Z_RANGE, 0.05, 1.0)
+        with g.add_folder("Device (haptic, gamepad)", expand_by_default=False):
+            h["device"] = g.add_markdown("")
+            h["force_cap"] = g.add_slider(
+                "Force cap (N)",
+                0.0,
+                DEVICE_FORCE_TOP,
+                0.1,
+                FORCE_CAP_DEFAULT,
+                hint="the most the device may push on the hand: keep it low for children",
+            )
+            h["device_scale"] = g.add_slider(
+                "Hand travel per device travel",
+                *SCALE_RANGE,
+                0.1,
+                DEFAULT_SCALE,
+                hint="10: the device's 16 cm moves the flyer's hand 1.6 m",
+            )
+            h["recentre"] = g.add_button("Re-centre device", hint="here becomes the hand's home")
         with g.add_folder("Wind"):
             h["wind_speed"] = g.add_slider("Wind speed (m/s)", *WIND_SPEED_RANGE, 0.1, s.wind_speed)
             h["wind_dir_deg"] = g.add_slider("Direction (deg)", -180.0, 180.0, 1.0, s.wind_dir_deg)
@@ -240,6 +266,13 @@ class BrowserPanel:
         )
         for key in ("hand_across", "hand_height"):
             h[key].on_update(self._kite_action(key, lambda i: self._touch_hand(i)))
+        h["force_cap"].on_update(
+            self._kite_action("force_cap", lambda i: self._device_prefs(i, "force_cap"))
+        )
+        h["device_scale"].on_update(
+            self._kite_action("device_scale", lambda i: self._device_prefs(i, "scale"))
+        )
+        h["recentre"].on_click(self._kite_action("recentre", lambda i: self._recentre(i)))
         h["pause"].on_update(self._host_action("pause", lambda: world.pause(h["pause"].value)))
         h["step"].on_click(self._host_action("step", lambda: world.single_step()))
         h["reset"].on_click(self._host_action("reset", lambda: world.reset()))
@@ -334,6 +367,20 @@ class BrowserPanel:
         else:
             self.owner.world.reset(index)
         notify(self.client, "Relaunch", "You walk back and throw the kite up again.")
+
+    def _device_prefs(self, index: int, name: str) -> None:
+        hub = self.owner.devices
+        if hub is None:
+            raise ValueError("this server takes no devices (started with --device-port -1)")
+        key = "force_cap" if name == "force_cap" else "device_scale"
+        hub.set_prefs(index, **{name: float(self.h[key].value)})
+
+    def _recentre(self, index: int) -> None:
+        hub = self.owner.devices
+        if hub is None:
+            raise ValueError("this server takes no devices (started with --device-port -1)")
+        hub.recentre(index)
+        notify(self.client, "Device", "Re-centred: the device's position now is the hand's home.")
 
     def _touch_hand(self, index: int) -> None:
         """The hand from the two touch sliders: across the wind from the launch point, height."""
@@ -482,6 +529,21 @@ class BrowserPanel:
                     v = min(max(v, float(lo)), float(hi))
             if h.value != v:
                 self._set(key, v)
+        hub = self.owner.devices
+        if hub is not None and shown < len(snap.kites):
+            prefs = hub.prefs_for(snap.kites[shown].id)
+            values["force_cap"] = prefs.force_cap
+            values["device_scale"] = prefs.scale
+            status = next((d for d in hub.devices() if d.kite == shown), None)
+            code = hub.code(shown) if index is not None else ""
+            self._show("device", "content", fmt.device_text(status, code, prefs.force_cap, hub))
+        elif hub is None:
+            self._show("device", "content", "This server takes no devices (--device-port -1).")
+        for key in ("force_cap", "device_scale"):
+            if key in values and (force or now - self._touched.get(key, -1e9) >= TOUCH_HOLD):
+                v = round(float(values[key]), 1)
+                if self.h[key].value != v:
+                    self._set(key, v)
         self._show("legend", "content", self.owner.force_legend(shown))
         # The sky's figures (rates, clock) change every frame but are read at a glance: 4 Hz.
         self._show("sky", "content", fmt.sky_table(snap, self.owner.sent_fps, self.drawn_fps))

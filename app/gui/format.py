@@ -132,3 +132,39 @@ def sky_table(snap: Any, sent_fps: float, drawn_fps: float | None) -> str:
     ]
     body = "\n".join(f"| {a} | {b} |" for a, b in rows)
     return f"| | |\n|---|---|\n{body}"
+
+
+def device_text(status: Any, code: str, cap: float, hub: Any) -> str:
+    """The Device folder's text: the paired device's model, rates (Hz), round trip (ms), the
+    force it renders (N) against the cap, its active limits, or how to pair one (``code``: this
+    kite's pairing code, "" for a browser without a kite)."""
+    if status is None:
+        where = f"{hub.host}:{hub.port}"
+        lines = [
+            "No device. On this computer run `takoage device --backend sim` (or `omni`, "
+            f"`gamepad`); it pairs with a free kite through UDP {where}."
+        ]
+        if code:
+            lines.append(f"From another computer: `--server HOST:{hub.port} --code {code}`.")
+        return "  \n".join(lines)
+    if status.lost:
+        return (
+            f"**{status.backend} device lost** (no word for over 100 ms): the hand stands still "
+            "until it is back."
+        )
+    limits = ", ".join(status.limits) if status.limits else "none"
+    rtt = "—" if math.isnan(status.rtt_ms) else f"{status.rtt_ms:.1f} ms"
+    lines = [
+        f"**{status.backend}**: {status.model} ({status.address})",
+        f"Renders **{status.force_n:.2f} N** (cap {min(cap, status.max_force):.1f} N, "
+        f"peak {status.max_force:.1f} N)",
+        f"Limits active: {limits}",
+        f"State {status.state_hz:.0f} Hz · commands {status.cmd_hz:.0f} Hz · servo "
+        f"{status.servo_hz:.0f} Hz · round trip {rtt}",
+    ]
+    if status.error:
+        lines.append(f"Device error: **{status.error}**")
+    dropped = sum(status.dropped.values())
+    if dropped:
+        lines.append(f"Packets dropped: {dropped}")
+    return "  \n".join(lines)

@@ -105,6 +105,8 @@ class ControlPanel:
         #: Called after every player input (set by app.server.App to publish its effect at once).
         self.nudge: Any = lambda: None
         self.sent_fps = 0.0  # scene updates per second the publisher sends (set by App)
+        #: The device endpoint (app.device.hub.DeviceHub), or None: set by app.server.App.
+        self.devices: Any = None
         #: (client id, kite index) of every refused hand drag (the last 100), for tests and logs.
         from collections import deque
 
