@@ -55,8 +55,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--device-port",
         type=int,
-        default=8765,
-        help="UDP port for haptic-device daemons (default 8765; 0 = any free; -1 = none)",
+        default=None,
+        help="UDP port for haptic-device daemons (default 8765, or any free one if it is taken; "
+        "0 = any free; -1 = none)",
     )
     parser.add_argument(
         "--device-host",
@@ -257,6 +258,20 @@ def run(args: argparse.Namespace) -> int:
         wind_speed=wind,
         wind_model=args.wind_model,
     )
+    from app.device.protocol import DEFAULT_PORT
+
+    port = DEFAULT_PORT if args.device_port is None else args.device_port
+    if not -1 <= port <= 65535:
+        print(f"takoage serve: error: --device-port must be -1..65535, got {port}", file=sys.stderr)
+        return 2
+    if port == DEFAULT_PORT and args.device_port is None:
+        import socket
+
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+            try:  # another server has the default: take any free port (printed below)
+                probe.bind((args.device_host, port))
+            except OSError:
+                port = 0
     try:
         app = App(
             settings,
@@ -265,7 +280,7 @@ def run(args: argparse.Namespace) -> int:
             fps=args.fps,
             host_code=args.host_code,
             device_host=args.device_host,
-            device_port=args.device_port,
+            device_port=port,
         )
     except (ValueError, OSError) as e:
         print(f"takoage serve: error: {e}", file=sys.stderr)
@@ -281,7 +296,9 @@ def run(args: argparse.Namespace) -> int:
     if app.devices is not None:
         print(
             f"takoage serve: devices on UDP {app.devices.host}:{app.devices.port} "
-            "(takoage device --backend sim|omni|gamepad)",
+            f"(takoage device --backend sim|omni|gamepad"
+            + ("" if app.devices.port == DEFAULT_PORT else f" --server :{app.devices.port}")
+            + ")",
             flush=True,
         )
     t0 = time.monotonic()

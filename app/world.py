@@ -1039,6 +1039,12 @@ class World:
                 )
             slot.source = source
 
+    def steered_kite(self, source: InputSource) -> int | None:
+        """The index of the kite ``source`` steers now, or None (never bound, unbound, or its
+        kite was removed)."""
+        with self._lock:
+            return next((i for i, sl in enumerate(self._slots) if sl.source is source), None)
+
     def unregister_source(self, source: InputSource) -> None:
         """Unbind ``source``; its kite goes back to its hand marker (left where the hand is)."""
         with self._lock:

@@ -38,6 +38,10 @@ LOST_AFTER = 0.1
 FORGET_AFTER = 30.0
 """s after which a lost device is unpaired and its kite is free again."""
 
+MODEL_STALE = 0.25
+"""s: a line model older than this (the physics stopped or stalled) is not sent: the device's
+watchdog then ramps its force to zero instead of holding a stale pull."""
+
 NOTICE_EVERY = 10.0
 """s: the shortest time between two "device lost" notices for one device."""
 
@@ -132,6 +136,7 @@ class DeviceSource:
         self.told_lost_at = -math.inf  # s hub clock
         self.cmd_seq = 0
         self.model: tuple[Any, ...] | None = None  # the newest line model, device frame
+        self.model_at = -math.inf  # s hub clock, when it was made
         self.prefs = Prefs()
         self.kite_id = -1
         self.kite = -1
@@ -205,6 +210,7 @@ class DeviceSource:
             self.home = self.hub.world.hand_home(kite)
             self.hand_world = np.asarray(end.hand, dtype=float)
             self.model = self._model(end)
+            self.model_at = self.hub.clock()
         self.hub.send_cmd(self)
 
     def _model(self, end: Any) -> tuple[Any, ...]:
@@ -287,6 +293,7 @@ class DeviceHub:
         self._codes: dict[int, str] = {}  # kite slot id -> pairing code
         self._seq = 0
         self._stop = threading.Event()
+        self._next_bound_check = 0.0
         self._thread: threading.Thread | None = None
         self._rng = random.Random(secrets.randbits(64))
 
@@ -568,15 +575,17 @@ class DeviceHub:
 
     def send_cmd(self, dev: DeviceSource) -> None:
         """Send ``dev`` the newest line model (any thread)."""
+        now = self.clock()
+        paused = bool(self.world.paused)
         with dev.lock:
             model, s = dev.model, dev.state
             if model is None or s is None:
                 return
+            if now - dev.model_at > MODEL_STALE and not (paused and self.world.alive()):
+                return  # the physics has stopped: silence, and the device's watchdog acts
             dev.cmd_seq += 1
             seq = dev.cmd_seq
             cap = min(dev.prefs.force_cap, dev.hello.max_force)
-        now = self.clock()
-        paused = bool(self.world.paused)
         anchor, ref, ref_vel, k, rest, beta, c, feedback = model
         cmd = protocol.Cmd(
             v=protocol.VERSION,
@@ -605,6 +614,18 @@ class DeviceHub:
     def _watch(self, now: float) -> None:
         with self._lock:
             devs = list(self._devices.values())
+        if now >= self._next_bound_check:
+            self._next_bound_check = now + 0.05
+            for dev in devs:
+                if self.world.steered_kite(dev) is None:  # its kite was removed
+                    self._send(
+                        protocol.Refuse(
+                            protocol.VERSION, self._next(), now, "its kite was removed"
+                        ),
+                        dev.address,
+                    )
+                    self._unpair(dev, tell=True, why="its kite was removed")
+            devs = [d for d in devs if d.session in self._devices]
         for dev in devs:
             quiet = now - dev.state_at
             if quiet > LOST_AFTER and not dev.lost:

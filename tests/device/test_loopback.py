@@ -349,3 +349,53 @@ def test_ctrl_c_ramps_down_and_says_bye(make_sky) -> None:
         if proc.poll() is None:
             os.kill(proc.pid, signal.SIGKILL)
             proc.wait(5)
+
+
+def test_a_stopped_physics_silences_the_device_instead_of_holding_a_stale_pull(make_sky) -> None:
+    sky = make_sky(wind_speed=6.0)
+    d, th = sky.fly(SimDevice("hold"), 4.0)
+    assert wait_for(lambda: d.servo is not None and bool(np.linalg.norm(d.servo.force) > 0.5), 8.0)
+    sky.world.stop()  # the physics thread ends (a crash would look the same to the hub)
+    stopped = time.monotonic()
+    th.join()
+    assert d.trace is not None
+    tr = d.trace.arrays()
+    mags = np.linalg.norm(tr["force"], axis=1)
+    late = tr["t"] > stopped + 0.25 + 0.04 + 0.02  # MODEL_STALE + ttl + the ramp-down
+    assert late.sum() > 100 and mags[late].max() == 0.0
+
+
+def test_removing_the_kite_unpairs_its_device(make_sky) -> None:
+    sky = make_sky(wind_speed=6.0)
+    sky.world.add_kite()
+    lines: list[str] = []
+    d, th = sky.fly(SimDevice("hold"), 4.0, kite=1, log=lines.append)
+    assert wait_for(lambda: d.servo is not None and bool(np.linalg.norm(d.servo.force) > 0.3), 8.0)
+    sky.world.remove_kite(1)
+    removed = time.monotonic()
+    assert wait_for(lambda: not sky.hub.devices(), 2.0)
+    th.join()
+    assert any("kite was removed" in x for x in lines)
+    assert d.trace is not None
+    tr = d.trace.arrays()
+    late = tr["t"] > removed + 0.2
+    assert np.linalg.norm(tr["force"][late], axis=1).max() == 0.0
+
+
+def test_the_tug_button_tugs_and_only_the_device_steers_its_kite(make_sky) -> None:
+    sky = make_sky()
+    tug_at = [math.inf]
+    device = SimDevice("hold", buttons=lambda t: protocol.TUG if t >= tug_at[0] else 0)
+    _, th = sky.fly(device, 3.0)
+    assert wait_for(lambda: paired(sky), 5.0)
+    with pytest.raises(PermissionError, match="device"):
+        sky.world.set_hand((0.0, 0.0, 1.5), 0)  # a browser's drag is refused
+    home_x = float(sky.world.snapshot().kites[0].hand[0])
+    tug_at[0] = device._t
+    upwind = 0.0
+    end = time.monotonic() + 1.0
+    while time.monotonic() < end:
+        upwind = max(upwind, home_x - float(sky.world.snapshot().kites[0].hand[0]))
+        time.sleep(0.005)
+    th.join()
+    assert upwind > 0.5  # TUG_DISTANCE (1 m) upwind at the tug's height
