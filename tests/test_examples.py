@@ -12,6 +12,7 @@ FAST_ARGS = {
     "00_headless_flight.py": ["--seconds", "3"],
     "02_tug_and_reel.py": ["--seconds", "6"],
     "01_serve.py": ["--seconds-limit", "3", "--port", "0"],
+    "03_haptic_device.py": ["--seconds", "3"],
 }
 
 
