@@ -1,6 +1,9 @@
 # takoage: the kite simulator's server. Build: docker build -t takoage .
 # (installed editable so the app finds assets/ beside the code)
-# Run:   docker run -p 8080:8080 takoage      (then open http://localhost:8080)
+# Run:   docker run -p 8080:8080 -p 8765:8765/udp takoage      (then open http://localhost:8080)
+# A haptic device's daemon runs on the host (where the device is): its packets reach the
+# container from Docker's bridge, not loopback, so it pairs with the code its kite's panel shows:
+#   takoage device --backend omni --server 127.0.0.1:8765 --code CODE
 FROM python:3.11-slim
 
 ENV PYTHONDONTWRITEBYTECODE=1 \
@@ -15,6 +18,6 @@ COPY assets ./assets
 RUN pip install --no-cache-dir -e . \
     && python -c "import physics.sim"
 
-EXPOSE 8080
+EXPOSE 8080 8765/udp
 # Inside a container the server must listen on every interface to be reachable.
-CMD ["takoage", "serve", "--host", "0.0.0.0", "--port", "8080"]
+CMD ["takoage", "serve", "--host", "0.0.0.0", "--port", "8080", "--device-host", "0.0.0.0", "--device-port", "8765"]
