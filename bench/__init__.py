@@ -5,10 +5,13 @@ from __future__ import annotations
 
 import importlib
 
+MODULES = ("bench_physics", "fluid_bench", "load_bench", "latency_bench", "haptics_bench")
+"""The benchmarks ``run_all`` runs, in order."""
+
 
 def run_all(quick: bool = False) -> dict:
     out: dict = {}
-    for name in ("bench_physics", "fluid_bench", "load_bench", "latency_bench"):
+    for name in MODULES:
         try:
             mod = importlib.import_module(f"bench.{name}")
         except ImportError as e:

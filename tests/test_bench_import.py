@@ -27,17 +27,19 @@ def test_the_cli_does_not_patch_sys_path():
     assert "sys.path" not in (ROOT / "app" / "cli.py").read_text()
 
 
-def test_the_latency_bench_is_run_by_takoage_bench(monkeypatch):
+def test_the_latency_and_haptics_benches_are_run_by_takoage_bench(monkeypatch):
     import sys
     import types
 
     import bench
 
-    for name in ("bench_physics", "fluid_bench", "load_bench", "latency_bench"):
+    assert {"latency_bench", "haptics_bench"} <= set(bench.MODULES)
+    for name in bench.MODULES:
         stub = types.ModuleType(f"bench.{name}")
         stub.run = lambda quick, name=name: {name: quick}
         monkeypatch.setitem(sys.modules, f"bench.{name}", stub)
-    assert bench.run_all(quick=True)["latency_bench"] is True
+    res = bench.run_all(quick=True)
+    assert res["latency_bench"] is True and res["haptics_bench"] is True
 
 
 def test_the_latency_bench_measures_from_send_to_the_reflecting_message():
@@ -79,3 +81,28 @@ def test_the_latency_bench_measures_from_send_to_the_reflecting_message():
     drag = lb.structural("drag", 10_000, rng)
     assert 0.0 <= drag.min() and drag.max() <= lb.BLOCK_S + 1 / lb.FPS
     assert lb.structural("resume", 100, rng).min() >= lb.BLOCK_S
+
+
+def test_the_haptics_bench_times_a_state_to_the_first_model_that_used_it():
+    """The model-age analysis on a made-up flight: a block's model counts from the first tick its
+    command (or a later one) is in force; a state no block used waits for the next block's."""
+    import math
+
+    import numpy as np
+
+    from bench import haptics_bench as hb
+
+    t = np.arange(21) * 1e-3  # ticks, s
+    cmd = np.full(21, -1)
+    cmd[3:8], cmd[8:15], cmd[15:] = 1, 3, 4  # command 2 never came
+    rec = hb.Recorder(
+        states=[(s, ts, 0.0, 0.0) for s, ts in ((9, 0.0), (10, 5e-4), (11, 25e-4), (14, 95e-4))]
+        + [(15, 0.0115, 0.0, 0.0)],
+        blocks=[(10, 5e-4, 3), (14, 95e-4, 4)],
+    )
+    ages = hb.model_ages(rec, t, cmd)
+    assert np.allclose(ages["used"], [0.008 - 5e-4, 0.015 - 95e-4])
+    got = ages["any"]
+    assert math.isnan(got[0])  # from before the first block was noted
+    assert np.allclose(got[1:4], [0.008 - 5e-4, 0.015 - 25e-4, 0.015 - 95e-4])
+    assert math.isnan(got[4])  # no block used it before the flight ended

@@ -8,11 +8,17 @@ OpenHaptics' scheduler for the omni.
 
 On Ctrl-C, SIGTERM or the end of ``--seconds`` the loop ramps the force to zero (at most
 ``ramp_down_s``), writes zero, says ``bye`` and closes the device: no exit path leaves a force.
+
+Timing: the daemon's own loop (sim, gamepad) asks the OS for real-time scheduling (SCHED_FIFO
+at :data:`REALTIME_PRIORITY`, Linux) and sleeps to each tick. Where that is not allowed it says
+so once and runs at normal priority, sleeping to just before each tick and spinning to it
+(:data:`SPIN_S`).
 """
 
 from __future__ import annotations
 
 import math
+import os
 import threading
 import time
 from collections.abc import Callable
@@ -320,20 +326,41 @@ class Daemon:
     def _loop(self, end: float) -> None:
         assert self.info is not None
         period = 1.0 / self.info.servo_hz
-        nxt = self.clock()
-        while True:
-            now = self.clock()
-            if now >= end:
-                self._stop.set()
-            if self._stop.is_set():
-                break
-            self.tick(now)
-            nxt += period
-            late = self.clock() - nxt
-            if late > 10 * period:  # a stall (a suspended process): start the schedule again
-                nxt = self.clock()
-                continue
-            _sleep_until(nxt, self.clock)
+        priority = _Priority(REALTIME_PRIORITY)
+        if not priority.raised and REALTIME_PRIORITY > 0:
+            self._say(
+                "priority",
+                f"the servo loop runs at normal priority ({priority.why}): on a busy computer "
+                "its ticks may come late (docs/haptics.md, Timing)",
+            )
+        spin = SPIN_RT_S if priority.raised else SPIN_S
+        try:
+            nxt = self.clock()
+            while True:
+                now = self.clock()
+                if now >= end:
+                    self._stop.set()
+                if self._stop.is_set():
+                    break
+                self.tick(now)
+                nxt += period
+                late = self.clock() - nxt
+                if late > 10 * period:  # a stall (a suspended process): start the schedule again
+                    if priority.raised:
+                        # At real-time priority a loop this far behind cannot keep up (its ticks
+                        # take longer than a period): it would hold its core and never sleep.
+                        priority.restore()
+                        spin = SPIN_S
+                        self._say(
+                            "priority-dropped",
+                            "the servo loop fell behind at real-time priority; it runs at normal "
+                            "priority from now on",
+                        )
+                    nxt = self.clock()
+                    continue
+                _sleep_until(nxt, self.clock, spin)
+        finally:
+            priority.restore()
 
     def close(self) -> None:
         """Ramp the force to zero, write zero, say bye, close the device and the link. Safe to
@@ -414,12 +441,64 @@ def _vec(a: Any) -> tuple[float, float, float]:
 
 
 SPIN_S = 3e-4
-"""s before a deadline the loop stops sleeping and spins (the OS's sleep overshoots ~0.1 ms)."""
+"""s before a deadline the loop stops sleeping and spins, at normal priority (the OS's sleep
+overshoots ~0.1 ms)."""
+
+SPIN_RT_S = 0.0
+"""s of spin at real-time priority: none. A SCHED_FIFO thread's sleep overshoots little (timer
+slack does not apply to it: p50 0.04 ms, p99 0.25 ms on the machine below), and a spinning
+real-time thread takes its core from the server on the same computer. Five alternated 5 s
+flights on a loaded 2-core machine (bench/haptics_bench.py's set-up): p99 jitter 0.06–0.24 ms
+with no spin, 0.005–0.05 ms with 0.3 ms of it (one flight 1.4 ms); the daemon 17–22 % of a core
+against 44–46 %; the round trip's p99 4–7 ms against 5–10 ms."""
+
+REALTIME_PRIORITY = 10
+"""The SCHED_FIFO priority (1..99) the daemon's own servo loop (sim, gamepad) asks for; 0 asks
+for none. A knob for timing, not physics: in three runs of bench/haptics_bench.py on a loaded
+2-core machine the p99 tick jitter was 3.2–4.4 ms at normal priority and 0.06–0.78 ms at
+SCHED_FIFO (docs/haptics.md, Timing). Low among real-time priorities: above every ordinary
+process, below the kernel's interrupt threads. The loop sleeps most of each period, so it leaves
+its core to others between ticks; if it falls 10 periods behind it goes back to normal priority
+rather than hold the core. The omni's ticks come from OpenHaptics' servo thread, which this does
+not touch."""
 
 
-def _sleep_until(deadline: float, clock: Callable[[], float]) -> None:
+class _Priority:
+    """The calling thread's scheduling, raised to SCHED_FIFO at ``priority`` where the OS allows
+    it (Linux, with CAP_SYS_NICE or an rtprio limit); ``restore`` puts the old one back.
+    raised: whether it is raised now. why: words for why it was not ("" when it was)."""
+
+    def __init__(self, priority: int) -> None:
+        self.raised = False
+        self.why = ""
+        self._old: tuple[int, Any] | None = None
+        if priority <= 0:
+            self.why = "real-time priority not asked for"
+            return
+        if not hasattr(os, "sched_setscheduler"):
+            self.why = "this system has no SCHED_FIFO"
+            return
+        try:
+            old = (os.sched_getscheduler(0), os.sched_getparam(0))
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+        except (OSError, ValueError) as e:  # EPERM: no rtprio limit or CAP_SYS_NICE
+            self.why = f"SCHED_FIFO refused: {getattr(e, 'strerror', None) or e}"
+            return
+        self._old, self.raised = old, True
+
+    def restore(self) -> None:
+        if not self.raised or self._old is None:
+            return
+        self.raised = False
+        try:
+            os.sched_setscheduler(0, self._old[0], self._old[1])
+        except OSError:  # lowering one's own priority is always allowed; nothing to do if not
+            pass
+
+
+def _sleep_until(deadline: float, clock: Callable[[], float], spin: float = SPIN_S) -> None:
     left = deadline - clock()
-    if left > SPIN_S:
-        time.sleep(left - SPIN_S)
+    if left > spin:
+        time.sleep(left - spin)
     while clock() < deadline:
         pass
