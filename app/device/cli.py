@@ -48,6 +48,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--json", action="store_true", help="print the daemon's figures as JSON at exit")
     p.add_argument("--trace", default=None, help="write every servo tick to this .npz at exit")
+    p.add_argument(
+        "--layout",
+        default="default",
+        help="gamepad axis/button layout: default (SDL's game-controller order) or xbox360 "
+        "(Linux xpad driver)",
+    )
     sim = p.add_argument_group("sim backend (tests and demos)")
     sim.add_argument(
         "--script",
@@ -80,6 +86,11 @@ def run(args: argparse.Namespace) -> int:
         options["script"] = args.script
     elif args.script != "hold":
         print("takoage device: error: --script is for the sim backend", file=sys.stderr)
+        return 2
+    if args.backend == "gamepad":
+        options["layout"] = args.layout
+    elif args.layout != "default":
+        print("takoage device: error: --layout is for the gamepad backend", file=sys.stderr)
         return 2
     if args.deadman and args.backend == "gamepad":
         print(

@@ -66,7 +66,7 @@ RAMPING = 128
 THERMAL = 256
 """the continuous-force budget is spent: capped at the device's continuous force."""
 OFF = 512
-"""the server asked for no force (paused, no kite, βF = 0)."""
+"""the server asked for no force (βF = 0). A paused sky keeps its line's last pull."""
 FLAG_NAMES = {
     CLAMPED: "force cap",
     STIFFNESS: "stiffness limit",

@@ -48,7 +48,7 @@ def test_the_device_folder_shows_the_device_and_its_settings_reach_it(app: App) 
 
 
 def test_a_spectator_cannot_change_another_kites_device_settings(app: App) -> None:
-    a, b = connect_browsers(app, 2)
+    _, b = connect_browsers(app, 2)
     assert app.world.own_kite(b) is None
     kid = app.world.snapshot().kites[0].id
     before = app.devices.prefs_for(kid).force_cap if app.devices else None

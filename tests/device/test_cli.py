@@ -23,6 +23,8 @@ from app.cli import main
         (["--backend", "gamepad", "--script", "tug"], 2, "--script is for the sim backend"),
         (["--backend", "gamepad", "--deadman"], 2, "--deadman is for the omni"),
         (["--backend", "telepathy"], 2, "invalid choice"),
+        (["--backend", "gamepad", "--layout", "nope"], 2, "unknown gamepad layout"),
+        (["--layout", "xbox360"], 2, "--layout is for the gamepad"),
     ],
 )
 def test_bad_flags_are_refused_by_name(argv, code, words, capsys) -> None:
