@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 
 from app import cli
+from tests import pool
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -20,6 +21,13 @@ def run(*args, timeout=300):
         capture_output=True,
         text=True,
         timeout=timeout,
+    )
+
+
+def run_side_by_side(*commands, timeout=300):
+    """:func:`run` of each command (a list of arguments), the processes started together."""
+    return pool.run_side_by_side(
+        ([sys.executable, "-m", "app.cli", *args] for args in commands), ROOT, timeout
     )
 
 
@@ -108,8 +116,8 @@ def test_bad_kite_file_names_the_field(tmp_path, capsys):
 
 
 def test_help_for_every_subcommand():
-    for sub in ("fly", "aero", "wind", "bench", "serve"):
-        r = run(sub, "--help", timeout=60)
+    subs = ("fly", "aero", "wind", "bench", "serve")
+    for r in run_side_by_side(*([sub, "--help"] for sub in subs), timeout=60):
         assert r.returncode == 0 and "usage" in r.stdout
 
 
@@ -153,9 +161,8 @@ def test_bad_wind_input_is_named(args, message, capsys):
 
 
 def test_gusty_flight_is_reproducible_with_a_seed():
-    a = run("fly", "--gust-intensity", "0.15", "--seed", "3", "--seconds", "4", "--json")
-    b = run("fly", "--gust-intensity", "0.15", "--seed", "3", "--seconds", "4", "--json")
-    c = run("fly", "--gust-intensity", "0.15", "--seed", "4", "--seconds", "4", "--json")
-    sa, sb, sc = (json.loads(x.stdout) for x in (a, b, c))
+    gusty = ["fly", "--gust-intensity", "0.15", "--seconds", "4", "--json", "--seed"]
+    runs = run_side_by_side([*gusty, "3"], [*gusty, "3"], [*gusty, "4"])
+    sa, sb, sc = (json.loads(x.stdout) for x in runs)
     assert sa["altitude_m_final"] == sb["altitude_m_final"]
     assert sa["altitude_m_final"] != sc["altitude_m_final"]

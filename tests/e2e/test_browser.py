@@ -44,6 +44,8 @@ SLOW = 240.0  # s: how long a loaded machine may take to load the page or draw a
 #: Share of the 3-D view (left of the panel) the painted kite must cover in the default view. The
 #: old overview showed it as a 6–10 px blob: about 0.01 % of it.
 MIN_KITE_SHARE = 0.01
+#: Screenshots in a row that agree on the kite's share (to 2 %) show a camera at rest.
+SETTLED_SHOTS = 3
 
 
 @pytest.fixture
@@ -103,13 +105,23 @@ def test_a_class_sees_the_kite_and_each_page_its_role(app: App) -> None:
 
             # The default view: the painted kite covers a fair share of the picture.
             best: dict[str, object] = {"share": 0.0, "img": None}
+            shares: list[float] = []
 
             def framed() -> bool:
                 img = _shot(host)
                 share = float(kite_mask(img[:, :PANEL_LEFT]).mean())
                 if share >= float(best["share"]):  # type: ignore[arg-type]
                     best.update(share=share, img=img)
-                return share >= 3 * MIN_KITE_SHARE
+                shares.append(share)
+                # The wait ends on a comfortable framing, or on one the camera has come to rest
+                # at: the rig leaves a settled camera still while the kite bobs in its dead zone
+                # (app/camera.py), and it settles at 2.7-4.1 % of the view (measured), either
+                # side of 3 x MIN_KITE_SHARE, so below it the wait took the same picture again
+                # until SLOW ran out. The assertion below reads the best share seen: it passes
+                # or fails as before, since the wait stops early only on a share that passes.
+                last = shares[-SETTLED_SHOTS:]
+                settled = len(last) == SETTLED_SHOTS and max(last) - min(last) <= 0.02 * max(last)
+                return share >= 3 * MIN_KITE_SHARE or (share >= MIN_KITE_SHARE and settled)
 
             _wait(framed, SLOW, every=1.0)
             img = best["img"]

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from physics import flight, shapes, sim, tether, wind
+from tests import pool
 
 PRESETS = ["rectangular", "diamond", "yakko"]
 GUST_AT = 40.0
@@ -33,14 +34,24 @@ def _joined(a, b):
     return flight.Flight(log, flight.summarise(log, b.summary["crashed"]), b.state)
 
 
-@pytest.fixture(scope="module", params=PRESETS)
-def gusty_flight(request):
-    """40 s in level 5 m/s wind, a 1 s side gust of 2 m/s, 10 s to recover: one flight for the
-    level-flight tests (its first 40 s, which the gust cannot reach) and the gust test."""
-    p = _params(request.param)
+def _fly_gusty(name):
+    p = _params(name)
     w = wind.AnalyticWind(5.0)
     w.set_pulse(np.array([0.0, 2.0, 0.0]), GUST_AT, GUST_AT + 1.0)
-    return request.param, flight.fly(p, w, flight.FlightPlan(seconds=GUST_AT + 11.0))
+    return flight.fly(p, w, flight.FlightPlan(seconds=GUST_AT + 11.0))
+
+
+@pytest.fixture(scope="module")
+def gusty_flights(request):
+    """The presets' gusty flights (below), flown side by side (tests/pool.py)."""
+    return pool.fly_all(_fly_gusty, pool.collected(request, "gusty_flight"))
+
+
+@pytest.fixture(scope="module", params=PRESETS)
+def gusty_flight(request, gusty_flights):
+    """40 s in level 5 m/s wind, a 1 s side gust of 2 m/s, 10 s to recover: one flight for the
+    level-flight tests (its first 40 s, which the gust cannot reach) and the gust test."""
+    return request.param, gusty_flights[request.param]
 
 
 @pytest.fixture
@@ -152,13 +163,24 @@ def test_a_yaw_rate_decays():
     assert not st.crashed[0]
 
 
-@pytest.mark.parametrize("speed", list(range(0, 16)))
-def test_state_stays_finite_at_every_wind(speed):
-    # 30 s at every whole wind speed the app offers: finite, within the line's reach, and never
-    # tumbling (a frozen tumbled kite would be finite too, so that is asserted separately).
+def _hold_30_s(speed):
     p = _params()
     st = sim.initial_state(p)
     sim.advance(p, st, sim.Inputs.hold(st), 1e-3, wind.AnalyticWind(float(speed)), 30000)
+    return st
+
+
+@pytest.fixture(scope="module")
+def held_30_s(request):
+    """The state after 30 s at each wind speed below, flown side by side (tests/pool.py)."""
+    return pool.fly_all(_hold_30_s, pool.collected(request, "speed"))
+
+
+@pytest.mark.parametrize("speed", list(range(0, 16)))
+def test_state_stays_finite_at_every_wind(held_30_s, speed):
+    # 30 s at every whole wind speed the app offers: finite, within the line's reach, and never
+    # tumbling (a frozen tumbled kite would be finite too, so that is asserted separately).
+    st = held_30_s[speed]
     for name in ("kite_pos", "kite_vel", "kite_quat", "kite_omega", "node_pos", "tension"):
         assert np.all(np.isfinite(getattr(st, name))), name
     assert st.kite_status[0] == sim.KITE_FLYING, st.outcome(0)

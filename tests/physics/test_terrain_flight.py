@@ -3,7 +3,7 @@
 Both flights: the rectangular preset on a 30 m line in the same 5 m/s log-law inflow over a 16³
 fluid grid with the settings the app and CLI fly with (``fluid.play_params``: MacCormack
 advection, the least numerical diffusion of the two), 60 s, the steadiness figures over the last
-third.
+third. The three flights are flown side by side (tests/pool.py).
 """
 
 import math
@@ -13,6 +13,7 @@ import pytest
 
 from physics import flight, shapes, sim, wind
 from physics.wind import fluid
+from tests import pool
 
 FIGURES = ("elevation_deg_std", "roll_deg_rms", "pitch_deg_rms")
 
@@ -31,8 +32,15 @@ def _fly(terrain: str) -> dict:
 
 
 @pytest.fixture(scope="module")
-def flat():
-    return _fly("flat")
+def flights(request):
+    """The flights over flat ground (every test here compares with it) and over each terrain
+    asked for, flown side by side (tests/pool.py)."""
+    return pool.fly_all(_fly, ["flat", *pool.collected(request, "terrain")])
+
+
+@pytest.fixture(scope="module")
+def flat(flights):
+    return flights["flat"]
 
 
 def test_level_flow_over_flat_ground_is_steady(flat):
@@ -42,8 +50,8 @@ def test_level_flow_over_flat_ground_is_steady(flat):
 
 
 @pytest.mark.parametrize(("terrain", "margin_deg"), [("slope", 5e-4), ("hill", 5e-3)])
-def test_terrain_makes_the_kite_fly_less_steadily(flat, terrain, margin_deg):
-    rough = _fly(terrain)
+def test_terrain_makes_the_kite_fly_less_steadily(flights, flat, terrain, margin_deg):
+    rough = flights[terrain]
     assert not rough["crashed"]
     # Measured (this grid, deterministic run): slope 0.0010° elevation std, 0.0003° roll and
     # 0.0008° pitch RMS (0.002° together), hill 0.014° and 0.0007°/0.013° (0.027°); flat < 1e-5°
