@@ -457,7 +457,9 @@ def _pack(p: SimParams) -> Packed:
         ground_h = np.zeros((2, 2))
         ground_meta = np.array([-1.0, -1.0, 2.0, 2.0, 1.0, 0.0])
     else:
-        ground_h = np.ascontiguousarray(p.terrain.heights, dtype=float)
+        # A writable copy: a read-only array is another numba type, and would compile the whole
+        # step a second time (~20 s cold) the first time a kite flies over terrain.
+        ground_h = np.array(p.terrain.heights, dtype=float, order="C", copy=True)
         dx, dy = p.terrain.spacing
         ground_meta = np.array(
             [p.terrain.extent[0], p.terrain.extent[2], dx, dy, math.cos(heading), math.sin(heading)]
