@@ -6,6 +6,8 @@
 - :mod:`physics.wind.fluid`: stable fluids over terrain, :class:`~physics.wind.fluid.FluidWind`.
 - :mod:`physics.wind.gusts`: seeded frozen turbulence on top of any wind,
   :class:`~physics.wind.gusts.GustyWind`.
+- :mod:`physics.wind.frozen`: a snapshot of any wind held still and scaled to any speed,
+  :class:`~physics.wind.frozen.FrozenWind` (many short flights over one terrain).
 
 The submodules import only :mod:`physics.wind.field` (never this package's names), so any of
 them may be imported first. ``from physics import wind`` gives the core's names, the models and

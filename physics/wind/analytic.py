@@ -18,7 +18,7 @@ def _check(speed: float, direction_deg: float) -> None:
 
 
 @dataclass
-class AnalyticWind:
+class AnalyticWind(wind.Steady):
     """Uniform or log-law wind, optionally with a timed uniform pulse (a side gust, say).
 
     speed: m/s at ``z_ref`` (for the log law) or everywhere (uniform).
@@ -27,8 +27,9 @@ class AnalyticWind:
     z_ref: m, reference height of ``speed`` for the log law.
     z0: m, aerodynamic roughness length (short grass ≈ 0.03 m).
 
-    A :class:`physics.wind.Wind`: no terrain of its own (``terrain()`` is None, ``heading_deg``
-    0.0), and :meth:`retune` changes speed and direction in place.
+    A :class:`physics.wind.Wind`: steady (:class:`physics.wind.field.Steady`: ``sample`` reads
+    :meth:`field`, ``advance`` and ``notices`` do nothing), no terrain of its own (``terrain()``
+    is None, ``heading_deg`` 0.0), and :meth:`retune` changes speed and direction in place.
     """
 
     speed: float = 5.0
@@ -57,18 +58,6 @@ class AnalyticWind:
         return wind.make_field(
             prof, self.speed, self.direction_deg, self.z_ref, self.z0, pulse=self._pulse
         )
-
-    def sample(self, points: np.ndarray, t: float) -> np.ndarray:
-        """Wind (N, 3) m/s at ``points`` (N, 3) m, time ``t`` s."""
-        return wind.sample_field(self.field(), points, t)
-
-    def advance(self, t: float, dt: float) -> None:
-        """Nothing to do: the analytic wind does not evolve."""
-        return None
-
-    def notices(self) -> list[str]:
-        """None ever: a formula has nothing to report."""
-        return []
 
     def terrain(self) -> None:
         """Open flat ground: no heightfield."""

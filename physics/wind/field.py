@@ -389,3 +389,25 @@ def sample_field_point(field: WindField, px: float, py: float, pz: float, t: flo
         t,
         out,
     )
+
+
+class Steady:
+    """What every wind that does not evolve shares of the :class:`Wind` protocol: it samples its
+    own :meth:`field`, has nothing to step and nothing to report. A subclass gives ``field`` (and
+    the protocol's other members); :class:`physics.wind.analytic.AnalyticWind` and
+    :class:`physics.wind.frozen.FrozenWind` are such winds."""
+
+    def field(self) -> WindField:
+        raise NotImplementedError
+
+    def sample(self, points: np.ndarray, t: float) -> np.ndarray:
+        """Wind (N, 3) m/s at ``points`` (N, 3) m, time ``t`` s."""
+        return sample_field(self.field(), points, t)
+
+    def advance(self, t: float, dt: float) -> None:
+        """Nothing to do: a steady wind does not evolve."""
+        return None
+
+    def notices(self) -> list[str]:
+        """None ever: a steady wind has no numerics of its own to report."""
+        return []

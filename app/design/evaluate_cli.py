@@ -1,0 +1,200 @@
+"""``takoage evaluate DESIGN``: fly a kite design in seeded gusts and report what it is worth.
+
+DESIGN is a preset name (``rectangular``, ``diamond``, ``yakko``) or a kite TOML file. The
+figures and how each is measured: docs/design.md (``## Evaluate``); the numerics:
+:mod:`physics.design.evaluate`. app/cli.py wires this in::
+
+    ev = sub.add_parser("evaluate", help=evaluate_cli.HELP, description=evaluate_cli.DESCRIPTION)
+    evaluate_cli.add_arguments(ev)
+    ev.set_defaults(func=evaluate_cli.run)
+
+Exit codes: 0 for a result — "cannot fly" is one —, 1 for a design file the shapes module
+refuses (its message names the field) or an input the physics refuses (a terrain PNG it cannot
+read), 2 for a bad command line (argparse names the flag), 3 when a flight broke one of the
+physics' invariants (the figures are not trustworthy; the message says so).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+HELP = "fly a kite design in seeded gusts and report its figures and wind range"
+DESCRIPTION = (
+    "Fly DESIGN (a preset name or a kite .toml file) in several seeded gusty flights and report "
+    "each figure with its spread over the seeds (airborne fraction, elevation, L/D, tension and "
+    "max/min pull, angle of attack, RMS pitch/roll/yaw, lateral excursion, oscillation "
+    "frequency, gust recovery), then find by bisection, to 0.1 m/s, the lowest steady wind it "
+    "stays up in and the highest before it is overpowered or breaks a spar. Every figure is "
+    "defined in docs/design.md. A design that cannot fly is a result, not an error."
+)
+_PROG = "takoage evaluate"
+
+
+def _count(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--seeds must be an integer, got {text!r}") from None
+    if not 1 <= v <= 100:
+        raise argparse.ArgumentTypeError(f"--seeds must be within 1..100, got {v}")
+    return v
+
+
+def _terrain(text: str) -> str:
+    from physics import terrain
+
+    if text in terrain.SHAPES or (text.lower().endswith(".png") and Path(text).is_file()):
+        return text
+    raise argparse.ArgumentTypeError(
+        f"--terrain must be one of {', '.join(sorted(terrain.SHAPES))} or a grayscale .png "
+        f"file, got {text!r}"
+    )
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The ``evaluate`` sub-command's arguments (``run`` reads them)."""
+    from app import cli  # here, not at import: app.cli imports this module to wire it in
+    from physics import aero
+    from physics.design import evaluate as ev
+
+    num = cli._number
+    top = ev.WIND_MAX_M_S
+    p.add_argument("design", help="a preset name (rectangular, diamond, yakko) or a .toml file")
+    p.add_argument("--json", action="store_true", help="print the result as one JSON object")
+    # (flag, parser, default, help): every value flag says its unit, range and default.
+    for flag, parse, default, text in (
+        ("--wind", num("wind speed (m/s)", 0, top), 5.0, f"mean wind, m/s (0..{top:g}; 5)"),
+        ("--gust-intensity", num("gust intensity", 0, 1), 0.1, "gusts' σ/U (0..1; 0.1)"),
+        ("--terrain", _terrain, "flat", "flat, slope, hill, ridge or a grayscale PNG"),
+        ("--seconds", num("seconds", 6, 3600), 30.0, "each flight's length, s (6..3600; 30)"),
+        ("--seeds", _count, 3, "how many seeded flights (1..100; 3)"),
+        ("--seed", cli._seed, 0, "the first seed, then +1, +2, ... (0)"),
+        ("--line-length", num("line length (m)", 5, 200), 30.0, "line length, m (5..200; 30)"),
+    ):
+        p.add_argument(flag, type=parse, default=default, help=text)
+    models = "auto: uniform over flat ground, the stable-fluids wind over terrain"
+    p.add_argument("--wind-model", choices=ev.WIND_MODELS, default="auto", help=models)
+    p.add_argument("--aero-model", choices=aero.MODELS, default="paper", help="high-α model")
+    p.add_argument(
+        "--no-envelope", action="store_true", help="skip the wind range's bisections (costly)"
+    )
+
+
+def _error(msg: str) -> None:
+    print(f"{_PROG}: error: {msg}", file=sys.stderr)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Evaluate the design ``args`` name; print the result; the exit code (module docstring)."""
+    from physics import shapes
+    from physics.design import evaluate as ev
+
+    try:
+        kite = shapes.load(args.design)
+    except shapes.KiteFileError as e:
+        _error(str(e))
+        return 1
+    try:
+        cond = ev.Conditions(
+            wind_speed=args.wind,
+            gust_intensity=args.gust_intensity,
+            terrain=args.terrain,
+            wind_model=args.wind_model,
+            seconds=args.seconds,
+            seeds=args.seeds,
+            first_seed=args.seed,
+            line_length=args.line_length,
+            aero_model=args.aero_model,
+            envelope=not args.no_envelope,
+        )
+    except ValueError as e:  # a combination the flags' own checks cannot see
+        _error(str(e))
+        return 2
+    try:
+        result = ev.evaluate(kite, cond)
+    except ValueError as e:  # a terrain file the physics cannot read, a refused time step
+        _error(str(e))
+        return 1
+    if args.json:
+        print(json.dumps(plain(result.as_dict())))
+    else:
+        print(table(result))
+    if result.status.startswith("invariant broken"):
+        _error(result.status)
+        return 3
+    return 0
+
+
+def plain(v: Any) -> Any:
+    """``v`` with every non-finite float (NaN: undefined; inf: "never", "slack") as None, so the
+    JSON is standard."""
+    if isinstance(v, float):
+        return v if math.isfinite(v) else None
+    if isinstance(v, dict):
+        return {k: plain(x) for k, x in v.items()}
+    if isinstance(v, list | tuple):
+        return [plain(x) for x in v]
+    return v
+
+
+def _num(v: float) -> str:
+    if math.isnan(v):
+        return "—"
+    if math.isinf(v):
+        return "never" if v > 0 else "-inf"
+    return f"{v:.3f}" if abs(v) < 1000 else f"{v:.4g}"
+
+
+def table(result: Any) -> str:
+    """A readable report of an :class:`physics.design.evaluate.Evaluation`."""
+    from physics.design import evaluate as ev
+
+    c = result.conditions
+    last = c.first_seed + c.seeds - 1
+    seeds = f"seed {last}" if c.seeds == 1 else f"seeds {c.first_seed}..{last}"
+    lines = [
+        f"{_PROG}: {result.kite}, {c.wind_speed:g} m/s {c.model} wind, gusts σ/U = "
+        f"{c.gust_intensity:g}, {c.terrain} ground, {c.line_length:g} m line, {c.seeds} "
+        f"flight{'s' if c.seeds > 1 else ''} of {c.seconds:g} s ({seeds}): {result.status}",
+        f"  {'figure':24s} {'mean':>9s} {'std':>9s} {'min':>9s} {'max':>9s}  unit",
+    ]
+    for m in ev.METRICS:
+        s = result.metrics[m.key]
+        cells = " ".join(f"{_num(x):>9s}" for x in (s.mean, s.std, s.min, s.max))
+        lines.append(f"  {m.label:24s} {cells}  {'' if m.unit == '1' else m.unit}")
+    lines.append("  flights: " + ", ".join(f"seed {f.seed} {f.status}" for f in result.flights))
+    env = result.envelope
+    if env is None:
+        lines.append("  wind range: not sought (--no-envelope)")
+    elif env.reason:
+        lines.append(f"  wind range: none: {env.reason}")
+    else:
+        lines.append(
+            f"  lowest steady wind it stays up in   {result.min_wind_m_s:5.1f} m/s "
+            f"(just below: {result.low_limit})"
+        )
+        top = result.top_limit
+        above = top if top.startswith("none") else f"just above: {top}"
+        lines.append(
+            f"  highest steady wind it flies in     {result.max_wind_m_s:5.1f} m/s ({above})"
+        )
+    n_trials = 0 if env is None else len(env.trials)
+    lines.append(f"  simulated {result.simulated:.0f} s of flight ({n_trials} envelope trials)")
+    return "\n".join(lines)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m app.design.evaluate_cli DESIGN ...``: the sub-command on its own."""
+    p = argparse.ArgumentParser(prog=_PROG, description=DESCRIPTION)
+    add_arguments(p)
+    return run(p.parse_args(argv))
+
+
+if __name__ == "__main__":
+    sys.exit(main())
