@@ -185,7 +185,7 @@ def table(result: Any) -> str:
             f"  highest steady wind it flies in     {result.max_wind_m_s:5.1f} m/s ({above})"
         )
     n_trials = 0 if env is None else len(env.trials)
-    lines.append(f"  simulated {result.simulated:.0f} s of flight ({n_trials} envelope trials)")
+    lines.append(f"  simulated {result.simulated_s:.0f} s of flight ({n_trials} envelope trials)")
     return "\n".join(lines)
 
 

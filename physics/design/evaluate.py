@@ -371,14 +371,14 @@ class FlightResult:
     """One seeded flight: its ``seed``, ``metrics`` (the :data:`METRICS` keys), ``status``
     (:func:`physics.flight.outcome`'s: ok, crashed, spar broken, tumbled, invariant broken),
     ``outcome`` in words, ``flew`` (airborne for at least half of the window) and the seconds
-    ``simulated`` (both branches)."""
+    ``simulated_s`` (both branches)."""
 
     seed: int
     metrics: dict[str, float]
     status: str
     outcome: str
     flew: bool
-    simulated: float
+    simulated_s: float
 
 
 def _fly(
@@ -541,7 +541,7 @@ class Envelope:
     trials: tuple[Trial, ...] = field(default=())
 
     @property
-    def simulated(self) -> float:
+    def simulated_s(self) -> float:
         """s of flight the trials took."""
         return sum(t.seconds for t in self.trials)
 
@@ -687,7 +687,7 @@ class Evaluation:
     metrics: key of :data:`METRICS` → its :class:`Spread` over the seeded flights.
     flights: each seeded flight. min_wind_m_s, max_wind_m_s, low_limit, top_limit: the
     :class:`Envelope`'s (NaN and "" when it was not sought). envelope: the trials (None when
-    ``conditions.envelope`` is False). simulated: s of flight in all.
+    ``conditions.envelope`` is False). simulated_s: s of flight in all.
     """
 
     kite: str
@@ -700,7 +700,7 @@ class Evaluation:
     low_limit: str
     top_limit: str
     envelope: Envelope | None
-    simulated: float
+    simulated_s: float
 
     def as_dict(self) -> dict[str, Any]:
         """Plain data (floats may be NaN or inf; a JSON writer must map them)."""
@@ -717,7 +717,7 @@ class Evaluation:
             "top_limit": self.top_limit,
             "flights": [dataclasses.asdict(f) for f in self.flights],
             "envelope": None if self.envelope is None else dataclasses.asdict(self.envelope),
-            "simulated_s": self.simulated,
+            "simulated_s": self.simulated_s,
         }
 
 
@@ -778,5 +778,5 @@ def evaluate(kite: KiteParams, conditions: Conditions | None = None, **kw: Any) 
         low_limit=env.low_limit if env else "",
         top_limit=env.top_limit if env else "",
         envelope=env,
-        simulated=sum(f.simulated for f in flights) + (env.simulated if env else 0.0),
+        simulated_s=sum(f.simulated_s for f in flights) + (env.simulated_s if env else 0.0),
     )
