@@ -1,4 +1,5 @@
-"""The ``takoage`` command: ``fly``, ``aero``, ``wind``, ``bench``, ``device`` and ``serve``.
+"""The ``takoage`` command: ``fly``, ``aero``, ``wind``, ``bench``, ``evaluate``, ``device`` and
+``serve``.
 
 Every sub-command has ``--help``; ``--json`` prints machine-readable output. Exit codes: 0 on
 success (for ``fly``: the flight ran to its end, whatever became of the kite: flying, crashed or
@@ -233,6 +234,12 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--quick", action="store_true", help="shorter runs (less precise)")
     bench.add_argument("--json", action="store_true", help="print JSON")
     bench.set_defaults(func=cmd_bench)
+
+    from app.design import evaluate_cli
+
+    ev = sub.add_parser("evaluate", help=evaluate_cli.HELP, description=evaluate_cli.DESCRIPTION)
+    evaluate_cli.add_arguments(ev)
+    ev.set_defaults(func=evaluate_cli.run)
 
     device = sub.add_parser(
         "device",
