@@ -14,15 +14,17 @@ gives the kite's elevation and height.
 
 The modes are those of the full simulation step (:func:`physics.sim.step`) about its steady
 flight. The steady state is the step's fixed point: from the static trim (the kite, its line and
-tails placed as the statics says) Newton's method on x = Φ(x), Φ one step with the hand held
-still, refines every state variable; so an unstable equilibrium is found as well as a stable one,
-which flying to rest could not do. The Jacobian J = ∂Φ/∂x is taken by central differences over
-the *whole* state (:class:`StateLayout`: the kite's position, velocity, attitude and angular
-velocity, every mass of the line and tails, and the two read-outs the next step reads back —
-the line's tension, which bows the spar, and the tails' pull): about 760 numbers for a 30 m line,
-each column one step, a few tenths of a second. Perturbing only the kite and letting the line
-follow would hang the kite on its top segment's stiffness instead of the whole line's, and lose
-the line's own swing. The eigenvalues μ of J give λ = ln μ / dt (1/s); each eigenvector is named
+tails placed as the statics says, flown for a few milliseconds) Newton's method on x = Φ(x), Φ
+one step with the hand held still, refines every state variable; so an unstable equilibrium is
+found as well as a stable one, which flying to rest could not do. The Jacobian J = ∂Φ/∂x is taken
+by central differences over the *whole* state (:class:`StateLayout`: the kite's position,
+velocity, attitude and angular velocity, every mass of the line and tails, and the two read-outs
+the next step reads back — the line's tension, which bows the spar, and the tails' pull): about
+760 numbers for a 30 m line, two steps a column, half a second. Perturbing only the kite and
+letting the line follow would hang the kite on its top segment's stiffness instead of the whole
+line's, and lose the line's own swing. The step is made differentiable there by two numerical
+choices (:func:`linear_sky`): a converged projection and taut tails. The eigenvalues μ of J give
+λ = ln μ / dt (1/s); each eigenvector is named
 by what moves most in it, in angles (rad) so that the parts compare: the kite's pitch relative to
 its line ("pitch"), its roll and yaw relative to its line ("roll/yaw"), the swing of the straight
 line about the hand ("line pendulum"), or the line's and tails' own bending ("other").
@@ -51,10 +53,12 @@ ALPHA_STEP_DEG = 0.125
 #: End of the α sweep (deg). KiteModeler stops at 50°; our plate tables and r(α) reach 90°, and
 #: a kite bridled far forward trims above 50°, so the sweep goes on to broadside.
 ALPHA_MAX_DEG = 90.0
-#: Passes of (loads → tension → bow) per α: the bow shrinks every strip alike, so the moment
-#: balance moves only through gravity and the tails; the area ratio is settled to < 1e-6 after
-#: three passes at 15 m/s (a numerical choice, as sim.EVALUATE_PASSES).
-BOW_PASSES = 3
+#: Most passes of (loads → pull → bow → loads) per α, stopping once the area ratio moves by
+#: < BOW_TOL: the flown step's bow takes the last step's pull, so at rest it is this fixed point.
+#: Each pass takes ~0.1 of the error off (the kaku-dako at 8 m/s: 8e-5 after three, 1e-12 after
+#: twelve); a spar that breaks or reaches its bow limit is settled after one.
+BOW_PASSES = 50
+BOW_TOL = 1e-12
 #: Central-difference steps of the Jacobian, in each component's unit (m, m/s, rad, rad/s, N).
 #: Measured (rectangular, yakko at 5 m/s): the slowest eigenvalues agree to 1e-3 1/s for steps
 #: of 1e-5, 3e-5 and 1e-4, while steps of 1e-6 and below are swamped by the projection's
@@ -285,7 +289,8 @@ def _loads_at(
     mass: kg; attach: (T, 3) m body; tail_drag, tail_weight: (T,) N; bow: (4,) span m, E·I N m²
     (inf: rigid), Pa of bending stress per N of pull, strength Pa; air: (4,) ρ kg/m³, g m/s², the
     aero model code, BOW_PASSES. out (6,): the sail's force, world X, Y, Z (N); the moment about
-    the bridle about body +x (N·m); S/S₀; 1.0 if the pull breaks the bowing spar."""
+    the bridle about body +x (N·m); S/S₀ (the loads are those of the S/S₀ before the last pass's
+    update, < BOW_TOL from it); 1.0 if the pull breaks the bowing spar."""
     ca, sa = math.cos(alpha), math.sin(alpha)
     u = np.array([0.0, -ca * wind_speed, sa * wind_speed])  # the wind in the body frame
     f = np.empty(3)
@@ -294,6 +299,7 @@ def _loads_at(
     ratio, breaks = 1.0, 0.0
     fx = fy = fz = moment = 0.0
     for _ in range(int(air[3])):
+        last = ratio
         fb0 = fb1 = fb2 = 0.0
         moment = 0.0
         for s in range(strips.shape[0]):
@@ -337,6 +343,8 @@ def _loads_at(
                 ratio = kite.bow(1.0, span, span**3 / (48.0 * sim.BOW_LIMIT * span))[1]
             else:
                 ratio = kite.bow(pull, span, ei)[1]
+        if abs(ratio - last) < BOW_TOL:
+            break
     out[0], out[1], out[2], out[3], out[4], out[5] = fx, fy, fz, moment, ratio, breaks
 
 
