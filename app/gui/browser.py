@@ -6,7 +6,7 @@ Folders, top to bottom: *You* (role, name, host code, hand-over), *Your kite* (i
 screen), *Device* (a paired haptic device or gamepad: its rates, force and limits, the
 child-safe force cap, the hand's scale, re-centre), *Wind*, *Simulation* (the controller's),
 *Read-out*, *Overlays* (this browser's own), *Plots*, *Kites* (the sky's kites and who flies
-them), *View* (camera).
+them), *Designer* (this browser's draft kite: app.gui.designer), *View* (camera).
 
 Values mirror the world: :meth:`BrowserPanel.sync` puts the world's settings into the widgets a few
 times a second, except a widget this browser moved in the last ``TOUCH_HOLD`` seconds (its change
@@ -230,6 +230,10 @@ class BrowserPanel:
             h["new_length"] = g.add_slider("New line (m)", *LINE_LENGTH_RANGE, 1.0, 30.0)
             h["add_kite"] = g.add_button("Launch a new kite")
             h["kite_readout"] = g.add_markdown("")
+        with g.add_folder("Designer", expand_by_default=False):
+            from app.gui.designer import Designer  # imports this module: only once it is loaded
+
+            self.designer = Designer(self)
         with g.add_folder("View"):
             h["camera"] = g.add_dropdown(
                 "Camera",

@@ -1,0 +1,668 @@
+"""The kite designer: one browser's draft kite, edited in its panel's *Designer* folder.
+
+The draft is a kite file's TOML document (the schema of :mod:`physics.shapes`) held as a dict,
+started from the kite the browser flies (kite 0's for a browser that flies none). Every edit
+re-validates it with :func:`physics.shapes.from_dict` and redraws it: the outline, the pitch
+strips (blue) and roll strips (orange), the spars, the tails' attachments, the bridle point and
+the CG, as a small PNG only this browser sees. A bad value (x1 < x0, a sail in two pieces, a
+bridle behind the sail) shows the shapes module's message naming the field and touches nothing
+that flies.
+
+*Test flight* writes the draft to this session's temporary folder and flies it as this browser's
+kite (World.configure); a browser that flies none launches it. *Evaluate* flies it in the
+background (physics.design.evaluate, quick: one short seeded flight, no envelope) and shows the
+figures and the elevation over that flight. *Download* and *Upload* move the TOML; an upload that
+does not load is refused with the reason and the draft stays as it was.
+
+The frame follows the sail: when an edit moves the rectangles' bounding box, the spars, tail
+attachments and drawn outline are mapped with it (the same affine map of the box), so a resized
+sail keeps its spars on it. The bridle is the player's to place and is not moved.
+"""
+
+from __future__ import annotations
+
+import atexit
+import json
+import math
+import re
+import shutil
+import tempfile
+import threading
+import tomllib
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import viser
+import viser.uplot
+from PIL import Image, ImageDraw, ImageFont
+
+from app.gui.browser import notify
+from physics import shapes
+
+if TYPE_CHECKING:
+    from app.gui.browser import BrowserPanel
+
+#: m: the reach of the rectangle and bridle sliders (a larger uploaded design keeps its values;
+#: only its sliders show them clamped).
+REACH = 2.0
+#: The quick evaluation: one seeded flight of this many seconds, no envelope (a few seconds of
+#: compute; the full evaluation is ``takoage evaluate``).
+EVAL_SECONDS = 10.0
+EVAL_SEEDS = 1
+#: A new tail when the draft had none (the presets' paper streamer, physics/presets/*.toml).
+TAIL_TEMPLATE = {
+    "length": 1.6,
+    "width": 0.04,
+    "mass_per_length": 0.0018,
+    "segments": 10,
+    "cd": 0.25,
+}
+DRAW_SIZE = (560, 300)
+"""px: the drawing (two panels side by side: pitch strips, roll strips)."""
+PITCH_RGB = (30, 100, 210)
+ROLL_RGB = (235, 120, 20)
+KEY = "designer_"
+"""Prefix of the designer's widget keys in the browser panel's handle dict."""
+
+
+# ----------------------------------------------------------------------------- the document
+
+
+def to_toml(doc: dict[str, Any]) -> str:
+    """A kite document (plain TOML data: tables, arrays of tables, arrays, numbers, strings,
+    booleans) as TOML text that :mod:`tomllib` reads back to the same dict."""
+    lines: list[str] = []
+    tables: list[tuple[str, Any]] = []
+    for k, v in doc.items():
+        if isinstance(v, dict) or (v and isinstance(v, list) and isinstance(v[0], dict)):
+            tables.append((k, v))
+        else:
+            lines.append(f"{_key(k)} = {_value(v)}")
+    for k, v in tables:
+        for t in [v] if isinstance(v, dict) else v:
+            lines += ["", f"[{_key(k)}]" if isinstance(v, dict) else f"[[{_key(k)}]]"]
+            lines += [f"{_key(kk)} = {_value(vv)}" for kk, vv in t.items()]
+    return "\n".join(lines) + "\n"
+
+
+def _key(k: str) -> str:
+    return k if re.fullmatch(r"[A-Za-z0-9_-]+", k) else json.dumps(k)
+
+
+def _value(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        return (
+            "nan" if math.isnan(v) else ("inf" if v > 0 else "-inf") if math.isinf(v) else repr(v)
+        )
+    if isinstance(v, str):
+        return json.dumps(v, ensure_ascii=False)  # a JSON string is a TOML basic string
+    if isinstance(v, list):
+        return "[" + ", ".join(_value(x) for x in v) + "]"
+    if isinstance(v, dict):
+        return "{ " + ", ".join(f"{_key(k)} = {_value(x)}" for k, x in v.items()) + " }"
+    raise TypeError(f"no TOML for {type(v).__name__}")
+
+
+def _plain_rect(r: Any) -> list[float]:
+    """[x0, y0, x1, y1] of a rectangle in either schema form (4 numbers or 4 corners)."""
+    if isinstance(r, list) and len(r) == 4 and all(isinstance(p, list) for p in r):
+        xs, ys = [float(p[0]) for p in r], [float(p[1]) for p in r]
+        return [min(xs), min(ys), max(xs), max(ys)]
+    return [float(x) for x in r]
+
+
+def start_doc(kite: str) -> dict[str, Any]:
+    """The TOML document of a kite setting (a preset name or a .toml path), rectangles as
+    [x0, y0, x1, y1]; the rectangular preset's if it cannot be read."""
+    path = Path(kite) if kite.endswith(".toml") else shapes.PRESETS / f"{kite}.toml"
+    try:
+        doc = tomllib.loads(path.read_text(encoding="utf-8"))
+        shapes.from_dict(doc, path.stem)
+    except (OSError, ValueError):
+        doc = tomllib.loads((shapes.PRESETS / "rectangular.toml").read_text(encoding="utf-8"))
+    doc.setdefault("name", path.stem)
+    doc["sail"]["rectangles"] = [_plain_rect(r) for r in doc["sail"]["rectangles"]]
+    return doc
+
+
+def validate(doc: dict[str, Any]) -> tuple[shapes.KiteParams | None, str]:
+    """The draft's KiteParams and an OK line, or None and the shapes module's message."""
+    try:
+        kite = shapes.from_dict(doc, str(doc.get("name", "design")))
+    except (ValueError, TypeError, IndexError) as e:  # a field's error names the field
+        return None, f"**Not valid:** {e}"
+    return kite, (
+        f"OK: {kite.area:.2f} m² sail, {kite.mass:.2f} kg, {len(kite.pitch_strips)} pitch + "
+        f"{len(kite.roll_strips)} roll strips"
+    )
+
+
+def _box(rects: list[list[float]]) -> tuple[float, float, float, float] | None:
+    """(x_lo, y_lo, x_hi, y_hi) m over every rectangle's corners; None if it has no area."""
+    a = np.asarray(rects, dtype=float).reshape(-1, 4)
+    xs, ys = a[:, [0, 2]], a[:, [1, 3]]
+    box = (float(xs.min()), float(ys.min()), float(xs.max()), float(ys.max()))
+    return box if box[2] - box[0] > 1e-9 and box[3] - box[1] > 1e-9 else None
+
+
+def _map_point(p: list[float], old: tuple[float, ...], new: tuple[float, ...]) -> list[float]:
+    return [
+        new[0] + (float(p[0]) - old[0]) * (new[2] - new[0]) / (old[2] - old[0]),
+        new[1] + (float(p[1]) - old[1]) * (new[3] - new[1]) / (old[3] - old[1]),
+    ]
+
+
+# ----------------------------------------------------------------------------- the drawing
+
+
+def render(doc: dict[str, Any], kite: shapes.KiteParams | None, selected: int = 0) -> np.ndarray:
+    """RGB (H, W, 3) uint8 of the draft, sail frame, two panels: pitch strips and roll strips.
+
+    Each shows the outline (filled), the strips (valid drafts only), the rectangles (the selected
+    one green, all red when the draft is not valid), the spars (the bowing one thicker), the tail
+    attachments, the bridle point (red) and the CG (cross).
+    """
+    w, h = DRAW_SIZE
+    im = Image.new("RGB", (w, h), (255, 255, 255))
+    d = ImageDraw.Draw(im, "RGBA")
+    font = ImageFont.load_default(13)
+    sail = doc.get("sail", {})
+    rects = np.asarray([_plain_rect(r) for r in sail.get("rectangles", [])], dtype=float)
+    rects = rects.reshape(-1, 4)
+    spars = [
+        (s.get("p0", (0, 0)), s.get("p1", (0, 0)), bool(s.get("bows"))) for s in doc.get("spar", [])
+    ]
+    tails = [t.get("attach", (0, 0)) for t in doc.get("tail", [])]
+    bridle = doc.get("bridle", {}).get("point", [0.0, 0.0, -0.1])
+    pts = [rects[:, [0, 1]], rects[:, [2, 3]], np.array([bridle[:2]], dtype=float)]
+    pts += [np.array([p0, p1], dtype=float) for p0, p1, _ in spars]
+    if kite is not None:
+        shift = np.asarray(kite.cg_offset, dtype=float)
+        pts.append(np.asarray(kite.outline) + shift)
+    lo = np.min([p.min(axis=0) for p in pts if len(p)], axis=0)
+    hi = np.max([p.max(axis=0) for p in pts if len(p)], axis=0)
+    pw, top, pad = w // 2, 22, 16
+    scale = min(
+        (pw - 2 * pad) / max(hi[0] - lo[0], 1e-3), (h - top - 2 * pad) / max(hi[1] - lo[1], 1e-3)
+    )
+    for panel, (title, colour, strips) in enumerate(
+        (
+            ("pitch", PITCH_RGB, None if kite is None else kite.pitch_strips),
+            ("roll", ROLL_RGB, None if kite is None else kite.roll_strips),
+        )
+    ):
+        ox = panel * pw + pw / 2 - scale * (lo[0] + hi[0]) / 2
+        oy = top + (h - top) / 2 + scale * (lo[1] + hi[1]) / 2
+
+        def px(x: float, y: float, ox: float = ox, oy: float = oy) -> tuple[float, float]:
+            return (ox + scale * x, oy - scale * y)
+
+        def box(r: np.ndarray, ox: float = ox, oy: float = oy) -> list[float]:
+            (a, b), (c, e) = px(r[0], r[3], ox, oy), px(r[2], r[1], ox, oy)
+            return [a, b, c, e]
+
+        if kite is not None:
+            shift = np.asarray(kite.cg_offset, dtype=float)
+            d.polygon([px(*p) for p in np.asarray(kite.outline) + shift], fill=(246, 236, 212))
+            for s in np.asarray(strips) + np.tile(shift, 2):
+                d.rectangle(box(s), fill=(*colour, 40), outline=colour, width=2)
+            n = len(strips)  # type: ignore[arg-type]
+            label = f"{title} strips: {n}"
+        else:
+            label = f"{title} strips: none (not valid)"
+        for i, r in enumerate(rects):
+            bad = kite is None
+            edge = (200, 30, 30) if bad else (40, 160, 60) if i == selected else (90, 90, 90)
+            rr = np.array([min(r[0], r[2]), min(r[1], r[3]), max(r[0], r[2]), max(r[1], r[3])])
+            d.rectangle(box(rr), outline=edge, width=2 if (bad or i == selected) else 1)
+        for p0, p1, bows in spars:
+            d.line([px(*p0), px(*p1)], fill=(120, 75, 25), width=4 if bows else 2)
+        for a in tails:
+            x, y = px(*a)
+            d.line([(x, y), (x - 3, y + 14), (x + 2, y + 26)], fill=(150, 150, 150), width=2)
+        bx, by = px(bridle[0], bridle[1])
+        d.ellipse([bx - 5, by - 5, bx + 5, by + 5], fill=(220, 20, 20), outline=(90, 0, 0))
+        if kite is not None:
+            cx, cy = px(*np.asarray(kite.cg_offset, dtype=float))
+            d.line([(cx - 6, cy), (cx + 6, cy)], fill=(0, 0, 0), width=2)
+            d.line([(cx, cy - 6), (cx, cy + 6)], fill=(0, 0, 0), width=2)
+        d.text((panel * pw + 8, 4), label, fill=colour, font=font)
+    d.line([(pw, 4), (pw, h - 4)], fill=(210, 210, 210), width=1)
+    return np.asarray(im)
+
+
+# ----------------------------------------------------------------------------- the widgets
+
+
+class Designer:
+    """The Designer folder of one browser's panel (build it inside that folder)."""
+
+    def __init__(self, panel: BrowserPanel) -> None:
+        self.panel = panel
+        self.client = panel.client
+        self.cid = panel.cid
+        self.world = panel.owner.world
+        self._lock = threading.RLock()
+        self._job: threading.Thread | None = None
+        self._flights = 0
+        self._dir: Path | None = None
+        snap = self.world.snapshot()
+        own = self.world.own_kite(self.cid)
+        view = snap.kites[own if own is not None and own < len(snap.kites) else 0]
+        self.doc = start_doc(view.settings.kite)
+        self._frame_box = _box(self.doc["sail"]["rectangles"])
+        self._outline_kept: list[Any] | None = self.doc["sail"].get("outline")
+        self.h: dict[str, Any] = {}
+        self._build()
+        panel.h.update({KEY + k: v for k, v in self.h.items()})
+        self._wire()
+        self._show_draft()
+
+    # ------------------------------------------------------------------ layout
+
+    def _build(self) -> None:
+        g = self.client.gui
+        h = self.h
+        h["status"] = g.add_markdown("")
+        h["drawing"] = g.add_image(render(self.doc, None), format="png")
+        h["name"] = g.add_text("Name", str(self.doc.get("name", "design")))
+        h["base"] = g.add_dropdown("Start from", tuple(shapes.preset_names()))
+        h["restart"] = g.add_button("Start over from it", hint="your draft is replaced")
+        with g.add_folder("Rectangles (sail frame, m)"):
+            h["rect"] = g.add_dropdown("Rectangle", ("rectangle 1",))
+            h["add_rect"] = g.add_button("Add", hint="a new one inside the selected one")
+            h["remove_rect"] = g.add_button("Remove", color="red")
+            for k in ("x0", "y0", "x1", "y1"):
+                h[k] = g.add_slider(k, -REACH, REACH, 0.005, 0.0)
+            h["keep_outline"] = g.add_checkbox(
+                "Drawn outline", False, hint="off: the outline is the rectangles' boundary"
+            )
+            h["density"] = g.add_slider("Sail areal density (kg/m²)", 0.005, 0.3, 0.001, 0.045)
+        with g.add_folder("Bridle and tails"):
+            for k in ("bridle_x", "bridle_y"):
+                h[k] = g.add_slider(f"Bridle {k[-1]} (m)", -REACH, REACH, 0.005, 0.0)
+            h["bridle_z"] = g.add_slider(
+                "Bridle z (m)", -REACH, 0.0, 0.005, -0.2, hint="< 0: in front of the sail"
+            )
+            h["tails"] = g.add_slider(
+                "Tails", 0, shapes.MAX_TAILS, 1, 0, hint="a new count spreads them along the hem"
+            )
+            h["tail_length"] = g.add_slider("Tail length (m)", 0.05, 10.0, 0.05, 1.6)
+            h["tail_width"] = g.add_slider("Tail width (m)", 0.005, 0.2, 0.005, 0.04)
+        with g.add_folder("Spars"):
+            h["spar"] = g.add_dropdown("Spar", ("none",))
+            h["spar_width"] = g.add_slider("Width (mm)", 0.5, 30.0, 0.5, 6.0)
+            h["spar_thickness"] = g.add_slider("Thickness (mm)", 0.5, 30.0, 0.5, 3.0)
+            h["spar_e"] = g.add_slider("Young's modulus (GPa)", 0.1, 300.0, 0.1, 18.0)
+        h["test_flight"] = g.add_button("Test flight", icon=viser.Icon.PLAYER_PLAY)
+        h["evaluate"] = g.add_button(
+            "Evaluate",
+            hint=f"one {EVAL_SECONDS:g} s flight at the sky's wind speed and gusts, flat ground",
+        )
+        h["results"] = g.add_markdown("")
+        h["plot"] = g.add_uplot(
+            (np.array([0.0, 1.0]), np.zeros(2)),
+            (
+                viser.uplot.Series(label="t (s)"),
+                viser.uplot.Series(label="elevation (deg)", stroke="#06c", width=2),
+            ),
+            title="Elevation over the evaluated flight",
+            height=180,
+            scales={"x": {"time": False}},
+            visible=False,
+        )
+        h["download"] = g.add_button("Download TOML", icon=viser.Icon.DOWNLOAD)
+        h["upload"] = g.add_upload_button(
+            "Upload TOML", icon=viser.Icon.UPLOAD, mime_type=".toml,application/toml,text/plain"
+        )
+
+    def _wire(self) -> None:
+        h = self.h
+        for i, k in enumerate(("x0", "y0", "x1", "y1")):
+            h[k].on_update(self._edit(lambda v, i=i: self._set_rect(i, v)))
+        h["rect"].on_update(self._edit(lambda v: None))
+        h["name"].on_update(self._edit(lambda v: self.doc.__setitem__("name", str(v))))
+        h["density"].on_update(
+            self._edit(lambda v: self.doc["sail"].__setitem__("areal_density", float(v)))
+        )
+        for i, k in enumerate(("bridle_x", "bridle_y", "bridle_z")):
+            h[k].on_update(self._edit(lambda v, i=i: self._set_bridle(i, v)))
+        h["tails"].on_update(self._edit(lambda v: self._set_tail_count(int(v))))
+        h["tail_length"].on_update(self._edit(lambda v: self._set_tails("length", v)))
+        h["tail_width"].on_update(self._edit(lambda v: self._set_tails("width", v)))
+        h["spar"].on_update(self._edit(lambda v: None))
+        for k, field, unit in (
+            ("spar_width", "width", 1e-3),
+            ("spar_thickness", "thickness", 1e-3),
+            ("spar_e", "youngs_modulus", 1e9),
+        ):
+            h[k].on_update(self._edit(lambda v, f=field, u=unit: self._set_spar(f, float(v) * u)))
+        h["keep_outline"].on_update(self._edit(lambda v: self._set_outline(bool(v))))
+        h["add_rect"].on_click(self._edit(lambda _: self._add_rect(), widget=False))
+        h["remove_rect"].on_click(self._edit(lambda _: self._remove_rect(), widget=False))
+        h["restart"].on_click(self._edit(lambda _: self._restart(), widget=False))
+        h["test_flight"].on_click(self._guard(self.test_flight))
+        h["evaluate"].on_click(self._guard(self.evaluate))
+        h["download"].on_click(self._guard(self.download))
+        h["upload"].on_upload(self._guard(self.upload))
+
+    def _guard(self, fn: Any) -> Any:
+        """A callback running ``fn()`` for this browser's own events; an error is a notification."""
+
+        def cb(event: Any) -> None:
+            if getattr(event, "client_id", None) is None:
+                return  # the server set the widget: not an edit
+            try:
+                fn()
+            except Exception as e:  # a GUI value must never crash a callback
+                notify(self.client, "Designer", str(e), error=True)
+
+        return cb
+
+    def _edit(self, fn: Any, widget: bool = True) -> Any:
+        """A callback applying ``fn(widget value)`` to the draft, then showing the draft."""
+
+        def run(target: Any) -> None:
+            with self._lock:
+                fn(target.value if widget else None)
+                self._show_draft()
+
+        def cb(event: Any) -> None:
+            self._guard(lambda: run(event.target))(event)
+
+        return cb
+
+    # ------------------------------------------------------------------ edits
+
+    @property
+    def selected(self) -> int:
+        try:
+            i = int(str(self.h["rect"].value).split()[-1]) - 1
+        except ValueError:
+            i = 0
+        return min(max(i, 0), len(self.doc["sail"]["rectangles"]) - 1)
+
+    def _set_rect(self, field: int, value: float) -> None:
+        self.doc["sail"]["rectangles"][self.selected][field] = float(value)
+        self._follow_sail()
+
+    def _add_rect(self) -> None:
+        rects = self.doc["sail"]["rectangles"]
+        if len(rects) >= shapes.MAX_RECTANGLES:
+            raise ValueError(f"a sail has at most {shapes.MAX_RECTANGLES} rectangles")
+        x0, y0, x1, y1 = rects[self.selected]
+        cx, cy, hw, hh = (x0 + x1) / 2, (y0 + y1) / 2, abs(x1 - x0) / 4, abs(y1 - y0) / 4
+        rects.append([cx - hw, cy - hh, cx + hw, cy + hh])
+        self._select(len(rects) - 1)
+
+    def _remove_rect(self) -> None:
+        rects = self.doc["sail"]["rectangles"]
+        if len(rects) == 1:
+            raise ValueError("the sail needs at least one rectangle")
+        rects.pop(self.selected)
+        self._select(min(self.selected, len(rects) - 1))
+        self._follow_sail()
+
+    def _select(self, i: int) -> None:
+        n = len(self.doc["sail"]["rectangles"])
+        self.h["rect"].options = tuple(f"rectangle {k + 1}" for k in range(n))
+        self.h["rect"].value = f"rectangle {i + 1}"
+
+    def _follow_sail(self) -> None:
+        """Map the spars, tail attachments and outline with the rectangles' box (module doc)."""
+        new = _box(self.doc["sail"]["rectangles"])
+        old = self._frame_box
+        if new is None or old is None or new == old:
+            self._frame_box = new or old
+            return
+        for s in self.doc.get("spar", []):
+            s["p0"], s["p1"] = _map_point(s["p0"], old, new), _map_point(s["p1"], old, new)
+        for t in self.doc.get("tail", []):
+            t["attach"] = _map_point(t["attach"], old, new)
+        if self._outline_kept is not None:
+            self._outline_kept = [_map_point(p, old, new) for p in self._outline_kept]
+            if "outline" in self.doc["sail"]:
+                self.doc["sail"]["outline"] = self._outline_kept
+        self._frame_box = new
+
+    def _set_outline(self, keep: bool) -> None:
+        if keep and self._outline_kept is not None:
+            self.doc["sail"]["outline"] = self._outline_kept
+        else:
+            self.doc["sail"].pop("outline", None)
+
+    def _set_bridle(self, axis: int, value: float) -> None:
+        bridle = self.doc.setdefault("bridle", {})
+        p = [float(v) for v in bridle.get("point", [0.0, 0.0, -0.2])]
+        p[axis] = float(value)
+        bridle["point"] = p
+
+    def _set_tail_count(self, n: int) -> None:
+        tails = self.doc.get("tail", [])
+        if n == len(tails):
+            return
+        template = dict(tails[-1]) if tails else dict(TAIL_TEMPLATE)
+        template["length"] = float(self.h["tail_length"].value)
+        template["width"] = float(self.h["tail_width"].value)
+        rects = self.doc["sail"]["rectangles"]
+        hem = min(rects, key=lambda r: min(r[1], r[3]))  # the lowest rectangle's bottom edge
+        xa, xb, y = min(hem[0], hem[2]), max(hem[0], hem[2]), min(hem[1], hem[3])
+        xs = [(xa + xb) / 2] if n == 1 else list(np.linspace(xa, xb, n))
+        self.doc["tail"] = [{**template, "attach": [float(x), float(y)]} for x in xs]
+        if n == 0:
+            self.doc.pop("tail")
+
+    def _set_tails(self, field: str, value: float) -> None:
+        for t in self.doc.get("tail", []):
+            t[field] = float(value)
+
+    def _set_spar(self, field: str, value: float) -> None:
+        spars = self.doc.get("spar", [])
+        try:
+            i = int(str(self.h["spar"].value).split()[1]) - 1
+        except (IndexError, ValueError):
+            return
+        if 0 <= i < len(spars):
+            spars[i][field] = value
+
+    def _restart(self) -> None:
+        self.doc = start_doc(str(self.h["base"].value))
+        self._frame_box = _box(self.doc["sail"]["rectangles"])
+        self._outline_kept = self.doc["sail"].get("outline")
+        self._select(0)
+
+    def replace(self, doc: dict[str, Any]) -> None:
+        """Make ``doc`` (a valid kite document) the draft."""
+        with self._lock:
+            doc["sail"]["rectangles"] = [_plain_rect(r) for r in doc["sail"]["rectangles"]]
+            self.doc = doc
+            self._frame_box = _box(doc["sail"]["rectangles"])
+            self._outline_kept = doc["sail"].get("outline")
+            self._select(0)
+            self._show_draft()
+
+    # ------------------------------------------------------------------ showing the draft
+
+    def _put(self, key: str, value: Any) -> None:
+        """A widget value from the draft (clamped to a slider's range; the draft keeps its own)."""
+        handle = self.h[key]
+        lo, hi = getattr(handle, "min", None), getattr(handle, "max", None)
+        if isinstance(value, float) and lo is not None and hi is not None:
+            value = min(max(value, float(lo)), float(hi))
+        if handle.value != value:
+            handle.value = value
+
+    def _show_draft(self) -> None:
+        """Widgets, validation line and drawing from the draft."""
+        doc, h = self.doc, self.h
+        sail = doc["sail"]
+        rects = sail["rectangles"]
+        opts = tuple(f"rectangle {k + 1}" for k in range(len(rects)))
+        if tuple(h["rect"].options) != opts:
+            h["rect"].options = opts
+        i = self.selected
+        for k, v in zip(("x0", "y0", "x1", "y1"), rects[i], strict=True):
+            self._put(k, float(v))
+        self._put("name", str(doc.get("name", "")))
+        self._put("density", float(sail.get("areal_density", 0.045)))
+        for k, v in zip(("bridle_x", "bridle_y", "bridle_z"), doc["bridle"]["point"], strict=True):
+            self._put(k, float(v))
+        tails = doc.get("tail", [])
+        self._put("tails", len(tails))
+        if tails:
+            self._put("tail_length", float(tails[0]["length"]))
+            self._put("tail_width", float(tails[0]["width"]))
+        spars = doc.get("spar", [])
+        sopts = tuple(
+            f"spar {k + 1}" + (" (bows)" if s.get("bows") else "") for k, s in enumerate(spars)
+        ) or ("none",)
+        if tuple(h["spar"].options) != sopts:
+            keep = h["spar"].value
+            h["spar"].options = sopts
+            h["spar"].value = (
+                keep if keep in sopts else next((o for o in sopts if "bows" in o), sopts[0])
+            )
+        try:
+            s = spars[int(str(h["spar"].value).split()[1]) - 1]
+            self._put("spar_width", round(float(s["width"]) * 1e3, 1))
+            self._put("spar_thickness", round(float(s["thickness"]) * 1e3, 1))
+            self._put("spar_e", round(float(s["youngs_modulus"]) / 1e9, 1))
+        except (IndexError, ValueError, KeyError):
+            pass
+        for k in ("spar_width", "spar_thickness", "spar_e"):
+            h[k].disabled = not spars
+        self._put("keep_outline", "outline" in sail)
+        h["keep_outline"].disabled = self._outline_kept is None
+        kite, line = validate(doc)
+        h["status"].content = line
+        h["drawing"].image = render(doc, kite, i)
+
+    # ------------------------------------------------------------------ actions
+
+    def _write(self, doc: dict[str, Any]) -> Path:
+        """The draft as a new file in this session's folder (a new name each flight, so the world
+        sees a new kite and no cache keeps the old one)."""
+        if self._dir is None:
+            self._dir = Path(tempfile.mkdtemp(prefix="takoage-designer-"))
+            atexit.register(shutil.rmtree, self._dir, True)
+        self._flights += 1
+        path = self._dir / f"{self._slug(doc)}-{self._flights}.toml"
+        path.write_text(to_toml(doc), encoding="utf-8")
+        return path
+
+    @staticmethod
+    def _slug(doc: dict[str, Any]) -> str:
+        return re.sub(r"[^A-Za-z0-9_-]+", "-", str(doc.get("name", "")))[:40].strip("-") or "kite"
+
+    def _valid_copy(self) -> tuple[dict[str, Any], shapes.KiteParams]:
+        with self._lock:
+            doc = tomllib.loads(to_toml(self.doc))  # a deep copy, as a file would read
+        kite, line = validate(doc)
+        if kite is None:
+            raise ValueError(line.replace("**Not valid:** ", "the draft is not valid: "))
+        return doc, kite
+
+    def test_flight(self) -> None:
+        """Fly the draft as this browser's kite (launch it if this browser flies none)."""
+        doc, _ = self._valid_copy()
+        path = str(self._write(doc))
+        index = self.world.own_kite(self.cid)
+        if index is None:
+            index = self.world.add_kite(path, owner=self.cid)
+            self.panel.owner.refresh_roles()
+        else:
+            self.world.configure(kite=path, tails=True, kite_index=index, by=self.cid)
+        self.panel.owner.nudge()
+        notify(self.client, "Test flight", f"kite {index} flies {doc.get('name', 'your design')}.")
+
+    def evaluate(self) -> None:
+        """Evaluate the draft in a background thread (one at a time; the button waits)."""
+        doc, kite = self._valid_copy()
+        with self._lock:
+            if self._job is not None and self._job.is_alive():
+                raise ValueError("an evaluation is running")
+            self.h["evaluate"].disabled = True
+            self.h["results"].content = f"Evaluating {doc.get('name', 'the design')}…"
+            s = self.world.settings
+            self._job = threading.Thread(
+                target=self._evaluate, args=(kite, s.wind_speed, s.gust_intensity), daemon=True
+            )
+            self._job.start()
+
+    def _evaluate(self, kite: shapes.KiteParams, wind_speed: float, gusts: float) -> None:
+        from physics import flight, sim
+        from physics.design import evaluate as ev
+
+        try:
+            cond = ev.Conditions(
+                wind_speed=min(max(wind_speed, 0.0), ev.WIND_MAX_M_S),
+                gust_intensity=min(max(gusts, 0.0), 1.0),
+                seconds=EVAL_SECONDS,
+                seeds=EVAL_SEEDS,
+                envelope=False,
+            )
+            result = ev.evaluate(kite, cond)
+            # The undisturbed flight of the first seed again (evaluate keeps no log): the plot.
+            params = sim.SimParams(kites=(kite,), line=sim.LineParams(length=cond.line_length))
+            air = ev.Air(cond).gusty(cond.wind_speed, cond.first_seed)
+            log = flight.fly(params, air, flight.FlightPlan(seconds=cond.seconds)).log
+            t = log[:, flight.COLUMNS.index("t")]
+            elev = log[:, flight.COLUMNS.index("elevation_deg")]
+            self.h["results"].content = results_table(result)
+            self.h["plot"].data = (t, elev)
+            self.h["plot"].visible = True
+        except Exception as e:  # a design that breaks the flight is a result to show
+            self.h["results"].content = f"**Evaluation failed:** {e}"
+        finally:
+            self.h["evaluate"].disabled = False
+
+    def download(self) -> None:
+        with self._lock:
+            text = to_toml(self.doc)
+            kite, line = validate(self.doc)
+        self.client.send_file_download(f"{self._slug(self.doc)}.toml", text.encode("utf-8"))
+        if kite is None:
+            notify(self.client, "Downloaded, not valid", line.replace("**Not valid:** ", ""))
+
+    def upload(self) -> None:
+        """Load an uploaded kite file into the draft, through shapes.load's every check; a file
+        that does not load is refused and the draft kept."""
+        f = self.h["upload"].value
+        stem = re.sub(r"[^A-Za-z0-9_-]+", "-", Path(str(f.name)).stem)[:40] or "upload"
+        if self._dir is None:
+            self._write(self.doc)  # makes the folder (and keeps the draft there too)
+        assert self._dir is not None
+        path = self._dir / "uploads" / f"{stem}.toml"
+        path.parent.mkdir(exist_ok=True)
+        path.write_bytes(bytes(f.content))
+        try:
+            shapes.load(path)
+            doc = tomllib.loads(path.read_text(encoding="utf-8"))
+        except ValueError as e:
+            msg = str(e).replace(str(path), str(f.name))
+            notify(self.client, "Design not loaded", f"{msg}. Your draft is unchanged.", error=True)
+            return
+        doc.setdefault("name", stem)
+        self.replace(doc)
+        notify(self.client, "Designer", f"{f.name} is your draft now.")
+
+
+def results_table(result: Any) -> str:
+    """A markdown table of an Evaluation's figures (mean, ± spread when there is one)."""
+    from physics.design import evaluate as ev
+
+    rows = [f"**{result.status}** ({result.simulated_s:.0f} s flown)", "", "| figure | value |"]
+    rows.append("| --- | --- |")
+    for m in ev.METRICS:
+        sp = result.metrics[m.key]
+        unit = "" if m.unit == "1" or math.isnan(sp.mean) else f" {m.unit}"
+        v = "—" if math.isnan(sp.mean) else f"{0.0 if abs(sp.mean) < 1e-6 else sp.mean:.3g}"
+        if math.isfinite(sp.std):
+            v += f" ± {sp.std:.2g}"
+        rows.append(f"| {m.label} | {v}{unit} |")
+    return "\n".join(rows)
