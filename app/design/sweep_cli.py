@@ -556,11 +556,8 @@ def plot(spec: Any, rows: dict[int, dict[str, Any]], out: Path) -> list[Path]:
                 ax.vlines(x, a, b, colors="tab:blue", alpha=0.5, label="steady-wind envelope")
                 ax.scatter(x, a, marker="^", c="tab:blue", s=16, label="lowest wind")
                 ax.scatter(x, b, marker="v", c="tab:red", s=16, label="highest wind")
-        for kind, colour in _COLOURS.items():
-            pts = [(x, w) for x, w, c in zip(xs, winds, kinds, strict=True) if c == kind]
-            if pts:
-                ax.scatter(*zip(*pts, strict=True), marker="s", s=30, c=colour, alpha=0.7,
-                           label=f"gusty flights: {kind}")  # fmt: skip
+        if swept_wind:
+            _share_that_flies(fig, ax, xs, winds, kinds)
         ax.set_xlabel(p.path)
         ax.set_ylabel("wind (m/s)")
         if ticks is not None:
@@ -569,6 +566,27 @@ def plot(spec: Any, rows: dict[int, dict[str, Any]], out: Path) -> list[Path]:
         ax.set_title(f"{spec.name}: where it flies, wind × {p.path}")
         save(fig, f"envelope_{_slug(p.path)}.png")
     return written
+
+
+def _share_that_flies(
+    fig: Any, ax: Any, xs: list[float], winds: list[float], kinds: list[str]
+) -> None:
+    """At each (parameter, wind) of the gusty flights, the share of its runs (over the other
+    parameters) that fly, coloured red (none) to green (all); x where every run was refused or
+    raised."""
+    cells: dict[tuple[float, float], list[str]] = {}
+    for x, w, k in zip(xs, winds, kinds, strict=True):
+        cells.setdefault((x, w), []).append(k)
+    flown = {c: [k in ("flies", "cannot fly") for k in ks] for c, ks in cells.items()}
+    share = {c: ks.count("flies") / sum(flown[c]) for c, ks in cells.items() if any(flown[c])}
+    if share:
+        x, w = zip(*share, strict=True)
+        img = ax.scatter(x, w, c=list(share.values()), cmap="RdYlGn", vmin=0, vmax=1, s=60,
+                         marker="s", label="gusty flights")  # fmt: skip
+        fig.colorbar(img, ax=ax, label="share of its runs that fly")
+    bad = [c for c in cells if not any(flown[c])]
+    if bad:
+        ax.scatter(*zip(*bad, strict=True), marker="x", c="k", label="refused or raised")
 
 
 def _means(xs: list[float], ys: list[float], kinds: list[str]) -> list[tuple[float, float]]:
