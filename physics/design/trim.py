@@ -93,8 +93,18 @@ JACOBIAN_REUSE = 1e-3
 #: Jacobians Newton may take (each a few tenths of a second): the first at the settled static
 #: trim, more where the chord iterations stall before FIXED_POINT_TOL.
 NEWTON_JACOBIANS = 3
-#: Steps flown from the placed static trim before linearising (see :func:`linearise`).
-SETTLE_STEPS = 50
+#: Steps flown from the placed static trim before Newton (see :func:`linearise`): one step puts a
+#: tail's first mass where the step keeps it. Longer only drifts at high winds, where the step's
+#: line flickers from step to step (below): from 50 steps Newton did not converge at 15 m/s.
+SETTLE_STEPS = 1
+#: An eigenvalue μ within this angle (rad) of the negative real axis flips from one step to the
+#: next (a frequency near the step's Nyquist frequency 1/(2 dt)): a mode of the integrator, not of
+#: the kite's flight. The step's line has one that grows above ~9 m/s (its masses' velocities
+#: flicker by 0.1 m/s at 10 m/s, 1.6 m/s at 15 m/s in flight); it is noted, not listed.
+FLIP_ANGLE = 0.1 * math.pi
+#: Jacobians are taken up to this many state variables (a 90 m line: 2300; its eigenvalues take
+#: ~10 s); a longer line gets the static trim and a note.
+MAX_STATE = 2400
 #: |μ| below this is a state the step overwrites rather than evolves (the hand's node, the
 #: velocity of a node pinned to the kite): not a mode.
 STRUCTURAL_MU = 1e-6
@@ -350,14 +360,15 @@ def _loads_at(
 
 @nb.njit(cache=True, error_model="numpy")
 def _sweep(alphas, wind_speed, strips, planes, bridle, mass, attach, drag, weight, bow, air):
-    """M(α) (A,) N·m at ``alphas`` (A,) rad: :func:`_loads_at`'s moment."""
+    """M(α) N·m and the sail's lift N at ``alphas`` (A,) rad, (A, 2): :func:`_loads_at`'s."""
     out = np.empty(6)
-    m = np.empty(alphas.shape[0])
+    m = np.empty((alphas.shape[0], 2))
     for i in range(alphas.shape[0]):
         _loads_at(
             alphas[i], wind_speed, strips, planes, bridle, mass, attach, drag, weight, bow, air, out
         )
-        m[i] = out[3]
+        m[i, 0] = out[3]
+        m[i, 1] = out[2]
     return m
 
 
@@ -419,7 +430,7 @@ def moment_curve(
     a = np.arange(0.0, ALPHA_MAX_DEG + 1e-9, ALPHA_STEP_DEG) if alphas_deg is None else alphas_deg
     a = np.asarray(a, dtype=float)
     air = air or Air()
-    return a, _sweep(np.radians(a), float(wind_speed), *_kernel_args(k, wind_speed, air))
+    return a, _sweep(np.radians(a), float(wind_speed), *_kernel_args(k, wind_speed, air))[:, 0]
 
 
 @dataclass(frozen=True)
@@ -429,6 +440,7 @@ class StaticTrim:
     alpha: rad (NaN when there is no crossing). stable: dM/dα < 0 there. dM_dalpha: N·m/rad.
     loads: the loads there (None without a crossing). crossings: every α (rad) where M changes
     sign in the sweep, in order. moment_at_ends: N·m, M at the sweep's first and last α.
+    best_lift: N, the sail's largest lift over the sweep.
     """
 
     alpha: float
@@ -437,6 +449,7 @@ class StaticTrim:
     loads: StaticLoads | None
     crossings: tuple[float, ...]
     moment_at_ends: tuple[float, float]
+    best_lift: float = math.nan
 
 
 def static_trim(k: KiteParams, wind_speed: float, air: Air | None = None) -> StaticTrim:
@@ -444,15 +457,17 @@ def static_trim(k: KiteParams, wind_speed: float, air: Air | None = None) -> Sta
     steps, take the first crossing where M(α) falls through zero (statically stable), refine it
     by Brent's method; without one, the first crossing at all (statically unstable)."""
     air = air or Air()
-    a_deg, m = moment_curve(k, wind_speed, air)
-    a = np.radians(a_deg)
+    a = np.radians(np.arange(0.0, ALPHA_MAX_DEG + 1e-9, ALPHA_STEP_DEG))
+    curves = _sweep(a, float(wind_speed), *_kernel_args(k, wind_speed, air))
+    m = curves[:, 0]
+    best_lift = float(np.max(curves[:, 1]))
     down = [i for i in range(len(m) - 1) if m[i] > 0.0 >= m[i + 1]]
     up = [i for i in range(len(m) - 1) if m[i] < 0.0 <= m[i + 1]]
     crossings = tuple(float(a[i]) for i in sorted(down + up))
     ends = (float(m[0]), float(m[-1]))
     picks = down or up
     if not picks:
-        return StaticTrim(math.nan, False, math.nan, None, crossings, ends)
+        return StaticTrim(math.nan, False, math.nan, None, crossings, ends, best_lift)
     i = picks[0]
 
     def moment(x: float) -> float:
@@ -468,6 +483,7 @@ def static_trim(k: KiteParams, wind_speed: float, air: Air | None = None) -> Sta
         static_loads(k, root, wind_speed, air),
         crossings,
         ends,
+        best_lift,
     )
 
 
@@ -819,9 +835,10 @@ def linearise(
     From the placed static trim (:func:`placed_state`) flown for SETTLE_STEPS, Newton's method
     on Φ(x) − x = 0 as a chord method: the Jacobian of the start serves every iteration (the
     statics put the kite within ~1e-4 of the fixed point, so it barely changes) until they stall;
-    it is taken again where they moved the state by more than JACOBIAN_REUSE, at most
-    NEWTON_JACOBIANS times. An unstable equilibrium is found as well as a stable one.
-    Raises ValueError when the static trim has no equilibrium to start from.
+    it is taken again where they have not converged or moved the state by more than
+    JACOBIAN_REUSE, at most NEWTON_JACOBIANS times. An unstable equilibrium is found as well as a
+    stable one. Raises ValueError when the static trim has no equilibrium to start from, the
+    state would have more than MAX_STATE variables, or the placed kite does not fly a step.
     """
     line = line or sim.LineParams()
     air = air or Air()
@@ -833,11 +850,18 @@ def linearise(
     dt = sim.default_dt(params)
     shape = line_shape(static.loads.line_pull, line, wind_speed, air)
     state = placed_state(params, static, shape, wind_speed, air)
-    # A few milliseconds of flight settle what the statics does not place: the step puts a tail's
-    # first mass where its attachment is before the line's pull acts (1e-4 m off the statics).
+    # A step settles what the statics does not place: the step puts a tail's first mass where
+    # its attachment is before the line's pull acts (1e-4 m off the statics).
     sim.advance(params, state, sim.Inputs.hold(state), dt, wnd, SETTLE_STEPS)
+    if state.kite_status[0] != sim.KITE_FLYING:
+        raise ValueError(f"the placed static trim does not fly: {state.outcome(0)}")
     layout = StateLayout.of(params, state)
     n = layout.size
+    if n > MAX_STATE:
+        raise ValueError(
+            f"the {line.length:g} m line makes {n} state variables; the modes are computed up "
+            f"to {MAX_STATE} (a line of about 90 m)"
+        )
     lin = Linearisation(params, wnd, dt, state, layout, layout.pack(state), np.eye(n), 0.0, False)
     for _ in range(NEWTON_JACOBIANS):
         jac, fx = _jacobian(lin)
@@ -863,8 +887,9 @@ def linearise(
         layout = StateLayout(state.kite_quat[0].copy(), layout.rows, layout.n_chains)
         moved = float(np.max(np.abs(x - lin.x)))
         lin = Linearisation(params, wnd, dt, state, layout, layout.pack(state), jac, best[0], False)
-        if moved < JACOBIAN_REUSE:
-            break  # the Jacobian at the start is the Jacobian here, to its own accuracy
+        if moved == 0.0 or (best[0] <= 1.0 and moved < JACOBIAN_REUSE):
+            break  # converged, the Jacobian of the start serving here to its own accuracy
+        # Not converged yet, or converged far from where the Jacobian was taken: take it again.
     return dataclasses.replace(lin, converged=lin.residual <= 1.0)
 
 
@@ -925,15 +950,17 @@ def modes(lin: Linearisation, per_class: int = MODES_PER_CLASS) -> tuple[Mode, .
     Each eigenvector is named by :func:`_mode_amplitudes`: the largest of the kite's pitch, roll/
     yaw and line-pendulum parts, or "other" when the line's or tails' bending is more than
     OTHER_FACTOR times all of them (the kite barely takes part). Reported: the ``per_class``
-    least damped modes of each named class, the least damped "other", and every unstable mode;
-    classes in MODE_NAMES order, least damped first. A complex pair is one mode (Im λ > 0).
+    least damped modes of each named class and every one of them that grows, and the least
+    damped (or fastest growing) "other"; classes in MODE_NAMES order, least damped first. A
+    complex pair is one mode (Im λ > 0); an eigenvalue that flips from step to step
+    (:func:`flips`) is the integrator's and is not listed.
     """
     mu, vecs = lin.eigen
     found: list[Mode] = []
     for i in range(len(mu)):
         m = complex(mu[i])
-        if abs(m) < STRUCTURAL_MU or m.imag < 0.0:
-            continue  # a state the step overwrites, or the other member of a pair
+        if abs(m) < STRUCTURAL_MU or m.imag < 0.0 or abs(np.angle(m)) > math.pi - FLIP_ANGLE:
+            continue  # a state the step overwrites, the other member of a pair, or a flip
         lam = complex(np.log(m)) / lin.dt
         amp = _mode_amplitudes(lin, vecs[:, i])
         j = int(np.argmax(amp[:3]))
@@ -955,9 +982,19 @@ def modes(lin: Linearisation, per_class: int = MODES_PER_CLASS) -> tuple[Mode, .
     out: list[Mode] = []
     for name in MODE_NAMES:
         group = sorted((m for m in found if m.name == name), key=lambda m: -m.eigenvalue.real)
-        keep = per_class if name != "other" else 1
-        out += [m for i, m in enumerate(group) if i < keep or not m.stable]
+        if name == "other":
+            out += group[:1]  # the line's own waves: the least damped (or fastest growing) one
+        else:
+            out += [m for i, m in enumerate(group) if i < per_class or not m.stable]
     return tuple(out)
+
+
+def flips(lin: Linearisation) -> tuple[complex, ...]:
+    """The Jacobian's eigenvalues μ that flip from step to step (within FLIP_ANGLE of the
+    negative real axis) and grow (|μ| > 1): the integrator's, not the flight's; largest first."""
+    mu, _ = lin.eigen
+    bad = [complex(m) for m in mu if abs(np.angle(m)) > math.pi - FLIP_ANGLE and abs(m) > 1.0]
+    return tuple(sorted(bad, key=lambda m: -abs(m)))
 
 
 def steady_angles(lin: Linearisation) -> tuple[float, float]:
@@ -973,6 +1010,42 @@ def steady_angles(lin: Linearisation) -> tuple[float, float]:
 
 
 # ----------------------------------------------------------------------------- the trim
+
+
+def _dynamics(lin: Linearisation) -> tuple[dict[str, object], list[str]]:
+    """The Trim fields and notes of a linearisation: its modes, its fixed point's angles."""
+    found = modes(lin)
+    a_deg, e_deg = steady_angles(lin)
+    fields: dict[str, object] = {
+        "modes": found,
+        "steady_alpha_deg": a_deg,
+        "steady_elevation_deg": e_deg,
+        "linearisation": lin,
+    }
+    notes = []
+    if not lin.converged:
+        notes.append(
+            f"the full step's steady state was found only to {lin.residual:.2g} × its "
+            "tolerance: the modes are those of the nearest state"
+        )
+    for name in MODE_NAMES:
+        growing = [m for m in found if m.name == name and not m.stable]
+        if growing:
+            m = max(growing, key=lambda m: m.eigenvalue.real)
+            more = f" (and {len(growing) - 1} more)" if len(growing) > 1 else ""
+            notes.append(
+                f"a {name} mode grows ({m.frequency_hz:.2f} Hz, doubling in "
+                f"{m.time_to_half_or_double_s:.2g} s){more}: the flight does not stay at the "
+                "trim, it wobbles away from it (to a limit cycle or a tumble)"
+            )
+    flip = flips(lin)
+    if flip:
+        rate = math.log(abs(flip[0])) / lin.dt
+        notes.append(
+            f"the step's line flickers from one step to the next, growing at {rate:.3g} 1/s: a "
+            "mode of the integrator, not of the kite's flight (not listed)"
+        )
+    return fields, notes
 
 
 def _lift_off_wind(k: KiteParams, wind_speed: float, air: Air) -> float:
@@ -1034,6 +1107,18 @@ def trim(
     if wind_speed == 0.0 or air.rho <= 0.0:
         return Trim(**empty, reason="cannot fly: there is no wind (or no air) to lift it")
     st = static_trim(k, wind_speed, air)
+    if st.loads is None and st.best_lift <= weight:
+        # KiteModeler's "no lift" without a trim: no α lifts it, the weight hangs it past 90°.
+        need = wind_speed * math.sqrt(weight / max(st.best_lift, 1e-300))
+        return Trim(
+            **empty,
+            reason=(
+                f"cannot fly: too heavy for this wind: its best lift at any α, "
+                f"{st.best_lift:.3g} N, is below its weight W = {weight:.3g} N (kite and tails) "
+                f"and no α balances the moment about the bridle; it needs more than "
+                f"{need:.1f} m/s"
+            ),
+        )
     if st.loads is None:
         m0, m1 = st.moment_at_ends
         if m0 < 0.0 and m1 < 0.0:
@@ -1122,26 +1207,12 @@ def trim(
             break
     fields: dict[str, object] = {}
     if with_modes:
-        lin = linearise(k, wind_speed, line, air, st)
-        found = modes(lin)
-        a_deg, e_deg = steady_angles(lin)
-        fields = {
-            "modes": found,
-            "steady_alpha_deg": a_deg,
-            "steady_elevation_deg": e_deg,
-            "linearisation": lin,
-        }
-        if not lin.converged:
-            notes.append(
-                f"the full step's steady state was found only to {lin.residual:.2g} × its "
-                "tolerance: the modes are those of the nearest state"
-            )
-        for m in found:
-            if not m.stable:
-                notes.append(
-                    f"a {m.name} mode grows ({m.frequency_hz:.2f} Hz, doubling in "
-                    f"{m.time_to_half_or_double_s:.2g} s): the steady flight is not stable; "
-                    "the kite wobbles away from it"
-                )
+        try:
+            lin = linearise(k, wind_speed, line, air, st)
+        except (ValueError, FloatingPointError) as e:  # a result, never a crash (see linearise)
+            notes.append(f"no modes: {e}")
+        else:
+            fields, more = _dynamics(lin)
+            notes += more
     figures["can_fly"] = True
     return Trim(**figures, reason="", notes=tuple(notes), **fields)  # type: ignore[arg-type]

@@ -38,10 +38,11 @@ def _kite_file(tmp_path, **sail) -> str:
 
 
 def test_json_has_every_figure_and_the_modes(capsys):
-    code, out, _ = _run(capsys, "rectangular", "--wind", "5", "--json")
+    code, out, _ = _run(capsys, "rectangular", "--wind", "5", "--line-length", "10", "--json")
     assert code == 0
     r = json.loads(out)  # strict JSON: NaN and infinity are null
     assert r["kite"] == "rectangular" and r["can_fly"] is True and r["reason"] == ""
+    assert r["line_length_m"] == 10.0
     for key in ("alpha_deg", "dM_dalpha", "lift_N", "drag_N", "weight_N", "line_angle_deg"):
         assert math.isfinite(r[key])
     assert 20.0 < r["alpha_deg"] < 30.0 and r["stable"] is True

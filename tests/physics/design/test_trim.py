@@ -225,6 +225,12 @@ def test_a_design_that_cannot_fly_is_a_result():
     assert not low.can_fly and not low.stable and low.dM_dalpha > 0.0
     assert "statically unstable" in low.reason
 
+    # At 1 m/s no α lifts even the kaku-dako: its weight hangs it past 90°, so there is no
+    # balance either; the reason is the weight.
+    hanging = trim.trim(shapes.load("rectangular"), 1.0)
+    assert not hanging.can_fly and hanging.reason.startswith("cannot fly: too heavy")
+    assert "no α balances" in hanging.reason
+
     sagging = trim.trim(shapes.load("rectangular"), 1.5)  # too little wind for 30 m of line
     assert not sagging.can_fly and "line" in sagging.reason and "ground" in sagging.reason
 
@@ -260,21 +266,28 @@ def test_modes_of_a_symmetric_kite_are_either_longitudinal_or_lateral(preset):
     assert lin is not None and lin.converged
     # Left–right symmetry decouples the Jacobian: every eigenvector moves the kite either in its
     # plane of symmetry (pitch, the line's swing up and down) or out of it (roll, yaw, the swing
-    # sideways), never both; round-off and the differences leave < 1e-3 of the other.
+    # sideways), never both. The differences' noise (~1e-7 an entry) mixes two modes in
+    # proportion to how close they are: the yakko's line pendulum (−0.39 1/s) and its slow yaw
+    # (−0.22 ± 0.28i), 3e-4 apart in μ, by 1.3e-3; 1e-2 bounds that, a real coupling is O(1).
+    # (An eigenvalue shared by several modes, as the line masses' relaxation at 3.3 1/s is, is
+    # left out: any mix of those is an eigenvector too.)
     mu, vecs = lin.eigen
     slow = np.argsort(-np.abs(mu))[:40]
     for i in slow:
+        if np.sort(np.abs(mu - mu[i]))[1] < 1e-7:
+            continue
         v = vecs[:, i]
         longitudinal = np.linalg.norm(v[[0, 2, 3, 5, 6, 9]])
         lateral = np.linalg.norm(v[[1, 4, 7, 8, 10, 11]])
-        assert min(longitudinal, lateral) < 1e-3 * max(longitudinal, lateral)
+        assert min(longitudinal, lateral) < 1e-2 * max(longitudinal, lateral)
 
 
 def test_an_unstable_mode_grows_in_the_time_simulation():
     # A kaku-dako without its tails: the trim predicts a pitch flutter that grows (5.3 Hz), and a
     # yawing divergence — kite makers add tails for exactly this.
     k = dataclasses.replace(shapes.load("rectangular"), tails=())
-    lin = trim.linearise(k, WIND)
+    line = sim.LineParams(length=10.0)  # a short line: 220 state variables, a fast Jacobian
+    lin = trim.linearise(k, WIND, line)
     assert lin.converged
     found = trim.modes(lin)
     flutter = max((m for m in found if m.name == "pitch"), key=lambda m: m.eigenvalue.real)
@@ -282,9 +295,9 @@ def test_an_unstable_mode_grows_in_the_time_simulation():
     assert any(m.name == "roll/yaw" and not m.stable for m in found)
     # Flown by the step itself from the steady state (which it cannot reach by flying: it is
     # unstable), a 1e-3 rad/s pitch kick grows at the predicted rate until it saturates at
-    # ~1e-2 rad/s after 1.5 s. Measured 1.908 against 1.914 1/s; 5 % allows for the envelope's
-    # sampling (peaks one period apart).
-    t, om = _omega_after_kick(trim.sky(k), lin.state, 0, 1e-3, 1.1)
+    # ~1e-2 rad/s. Measured on the 30 m line 1.908 against 1.914 1/s (docs/design.md); 5 %
+    # allows for the envelope's sampling (peaks one period apart).
+    t, om = _omega_after_kick(trim.sky(k, line), lin.state, 0, 1e-3, 1.1)
     rate = _envelope_rate(t, om, 0.2, 1.0, 1.0 / flutter.frequency_hz)
     assert rate == pytest.approx(flutter.eigenvalue.real, rel=0.05)
 
@@ -343,3 +356,30 @@ def test_a_stable_preset_decays_at_the_predicted_rate():
     wobble = om - np.convolve(om, np.ones(round(period / 1e-3)) / round(period / 1e-3), "same")
     rate = _envelope_rate(times, wobble, 0.5, 2.5, period)
     assert rate == pytest.approx(pitch.eigenvalue.real, rel=0.15)
+
+
+def test_the_steps_line_flicker_is_noted_not_listed():
+    # Above ~9 m/s the step's line has an eigenvalue near −1: its masses' velocities flip sign
+    # from one step to the next and grow, a mode of the integrator (the line's implicit spring
+    # and damper solved by one projection), not of the kite's flight. The trim notes it and
+    # keeps it out of the modes; the flown step shows it.
+    k = shapes.load("rectangular")
+    line = sim.LineParams(length=10.0)
+    t = trim.trim(k, 12.0, line)
+    assert t.can_fly and any("flickers" in note for note in t.notes)
+    lin = t.linearisation
+    assert lin is not None and trim.flips(lin) and abs(trim.flips(lin)[0]) > 1.0
+    nyquist = 1.0 / (2.0 * lin.dt)
+    assert all(m.frequency_hz < 0.5 * nyquist for m in t.modes)
+    params = trim.sky(k, line)
+    st = sim.initial_state(params)
+    sim.advance(params, st, sim.Inputs.hold(st), 1e-3, wind.AnalyticWind(12.0), 10_000)
+    line = sim.chains(params, st)[0]
+    rows = slice(line.start + 1, line.start + line.count - 1)
+    before = st.node_vel[rows, 1].copy()
+    sim.advance(params, st, sim.Inputs.hold(st), 1e-3, wind.AnalyticWind(12.0), 1)
+    after = st.node_vel[rows, 1]
+    # It grows out of round-off across the wind: after 10 s the line's masses move sideways at
+    # up to 0.36 m/s, and two steps' velocities cancel to 0.1 % of that (measured).
+    assert np.abs(before).max() > 0.1
+    assert np.abs(before + after).max() < 0.05 * np.abs(before).max()
