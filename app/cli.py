@@ -1,5 +1,5 @@
-"""The ``takoage`` command: ``fly``, ``aero``, ``wind``, ``bench``, ``evaluate``, ``device`` and
-``serve``.
+"""The ``takoage`` command: ``fly``, ``aero``, ``wind``, ``bench``, ``evaluate``, ``sweep``,
+``device`` and ``serve``.
 
 Every sub-command has ``--help``; ``--json`` prints machine-readable output. Exit codes: 0 on
 success (for ``fly``: the flight ran to its end, whatever became of the kite: flying, crashed or
@@ -240,6 +240,12 @@ def build_parser() -> argparse.ArgumentParser:
     ev = sub.add_parser("evaluate", help=evaluate_cli.HELP, description=evaluate_cli.DESCRIPTION)
     evaluate_cli.add_arguments(ev)
     ev.set_defaults(func=evaluate_cli.run)
+
+    from app.design import sweep_cli
+
+    sw = sub.add_parser("sweep", help=sweep_cli.HELP, description=sweep_cli.DESCRIPTION)
+    sweep_cli.add_arguments(sw)
+    sw.set_defaults(func=sweep_cli.run)
 
     device = sub.add_parser(
         "device",
