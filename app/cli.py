@@ -1,5 +1,5 @@
-"""The ``takoage`` command: ``fly``, ``aero``, ``wind``, ``bench``, ``evaluate``, ``sweep``,
-``device`` and ``serve``.
+"""The ``takoage`` command: ``fly``, ``aero``, ``wind``, ``bench``, ``trim``, ``evaluate``,
+``sweep``, ``device`` and ``serve``.
 
 Every sub-command has ``--help``; ``--json`` prints machine-readable output. Exit codes: 0 on
 success (for ``fly``: the flight ran to its end, whatever became of the kite: flying, crashed or
@@ -234,6 +234,17 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--quick", action="store_true", help="shorter runs (less precise)")
     bench.add_argument("--json", action="store_true", help="print JSON")
     bench.set_defaults(func=cmd_bench)
+
+    from app.design import trim_cli
+
+    tr = sub.add_parser(
+        "trim",
+        help="a design's static trim and its linearised modes",
+        description="A static trim of a kite design in KiteModeler's manner, from the strip "
+        "model (tail drag included), and the modes of its steady flight (docs/design.md).",
+    )
+    trim_cli.add_arguments(tr)
+    tr.set_defaults(func=trim_cli.run)
 
     from app.design import evaluate_cli
 

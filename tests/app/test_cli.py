@@ -116,7 +116,7 @@ def test_bad_kite_file_names_the_field(tmp_path, capsys):
 
 
 def test_help_for_every_subcommand():
-    subs = ("fly", "aero", "wind", "bench", "evaluate", "sweep", "device", "serve")
+    subs = ("fly", "aero", "wind", "bench", "trim", "evaluate", "sweep", "device", "serve")
     for r in run_side_by_side(*([sub, "--help"] for sub in subs), timeout=60):
         assert r.returncode == 0 and "usage" in r.stdout
 
