@@ -14,7 +14,7 @@ gives the kite's elevation and height.
 
 The modes are those of the full simulation step (:func:`physics.sim.step`) about its steady
 flight. The steady state is the step's fixed point: from the static trim (the kite, its line and
-tails placed as the statics says, flown for a few milliseconds) Newton's method on x = Φ(x), Φ
+tails placed as the statics says, flown for one step) Newton's method on x = Φ(x), Φ
 one step with the hand held still, refines every state variable; so an unstable equilibrium is
 found as well as a stable one, which flying to rest could not do. The Jacobian J = ∂Φ/∂x is taken
 by central differences over the *whole* state (:class:`StateLayout`: the kite's position,
@@ -275,7 +275,7 @@ def _bow_stress_per_newton(k: KiteParams) -> float:
 def _tail_loads(
     k: KiteParams, wind_speed: float, air: Air
 ) -> list[tuple[np.ndarray, float, float]]:
-    """Each tail's (attachment (3,) m body, drag N downwind, weight N) at rest in the wind.
+    """Each tail's (attachment (3,) m body, drag N downwind, mass kg) at rest in the wind.
 
     A tail's masses all feel the same flow (its drag takes the whole relative flow, not only the
     cross-flow), so at rest it hangs straight along its pull. Its first mass sits on the kite and
@@ -773,8 +773,8 @@ class Linearisation:
     params: the sky of :func:`linear_sky`. wind: the wind. dt: s, the step.
     state: the fixed point x* = Φ(x*) of one step with the hand held still. layout: how x is laid
     out (:class:`StateLayout`). x: (n,) the fixed point as a vector. jacobian: (n, n) ∂Φ/∂x at
-    x*, forward differences. residual: |Φ(x*) − x*| over its tolerances (FIXED_POINT_TOL,
-    FIXED_POINT_FORCE_TOL). converged: residual ≤ 1.
+    x*, central differences (:func:`_jacobian`). residual: |Φ(x*) − x*| over its tolerances
+    (FIXED_POINT_TOL, FIXED_POINT_FORCE_TOL). converged: residual ≤ 1.
     """
 
     params: sim.SimParams
