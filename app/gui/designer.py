@@ -14,9 +14,10 @@ background (physics.design.evaluate, quick: one short seeded flight, no envelope
 figures and the elevation over that flight. *Download* and *Upload* move the TOML; an upload that
 does not load is refused with the reason and the draft stays as it was.
 
-The frame follows the sail: when an edit moves the rectangles' bounding box, the spars, tail
-attachments and drawn outline are mapped with it (the same affine map of the box), so a resized
-sail keeps its spars on it. The bridle is the player's to place and is not moved.
+The frame follows the sail: when an edit moves an edge of the rectangles' bounding box, the spar
+ends, tail attachments and drawn-outline points at that edge (within EDGE_SNAP of the sail's size)
+move with it, so a cross spar keeps spanning a widened sail and corner tails stay at the corners;
+points inside stay put (the spine stays on the centreline). The bridle is the player's to place.
 """
 
 from __future__ import annotations
@@ -37,15 +38,17 @@ import viser
 import viser.uplot
 from PIL import Image, ImageDraw, ImageFont
 
+from app.gui import format as fmt
 from app.gui.browser import notify
 from physics import shapes
 
 if TYPE_CHECKING:
     from app.gui.browser import BrowserPanel
 
-#: m: the reach of the rectangle and bridle sliders (a larger uploaded design keeps its values;
-#: only its sliders show them clamped).
-REACH = 2.0
+#: m: the rectangle and bridle sliders reach this far beyond the draft's box each way, as a
+#: fraction of its largest side (set when a draft starts, never during an edit, so no slider moves
+#: under the pointer); the bridle z slider reaches 1.5 of it in front (shapes' bridle bound).
+REACH = 0.5
 #: The quick evaluation: one seeded flight of this many seconds, no envelope (a few seconds of
 #: compute; the full evaluation is ``takoage evaluate``).
 EVAL_SECONDS = 10.0
@@ -58,10 +61,15 @@ TAIL_TEMPLATE = {
     "segments": 10,
     "cd": 0.25,
 }
-DRAW_SIZE = (560, 300)
-"""px: the drawing (two panels side by side: pitch strips, roll strips)."""
+DRAW_SIZE = (460, 340)
+"""px: the drawing's width and largest height (two panels side by side: pitch strips, roll
+strips), about twice the panel's width so lines and labels stay crisp when the browser scales it
+down."""
 PITCH_RGB = (30, 100, 210)
 ROLL_RGB = (235, 120, 20)
+#: A point this close to an edge of the sail's box (a fraction of its largest side) moves with the
+#: edge: the yakko's hem spar sits 2 cm (2 %) above its hem.
+EDGE_SNAP = 0.05
 KEY = "designer_"
 """Prefix of the designer's widget keys in the browser panel's handle dict."""
 
@@ -151,10 +159,16 @@ def _box(rects: list[list[float]]) -> tuple[float, float, float, float] | None:
 
 
 def _map_point(p: list[float], old: tuple[float, ...], new: tuple[float, ...]) -> list[float]:
-    return [
-        new[0] + (float(p[0]) - old[0]) * (new[2] - new[0]) / (old[2] - old[0]),
-        new[1] + (float(p[1]) - old[1]) * (new[3] - new[1]) / (old[3] - old[1]),
-    ]
+    """``p`` moved with the box edge it sits at (the nearer, within EDGE_SNAP), else kept."""
+    tol = EDGE_SNAP * max(old[2] - old[0], old[3] - old[1])
+    out = [float(p[0]), float(p[1])]
+    for axis in (0, 1):
+        lo, hi = axis, axis + 2
+        d_lo, d_hi = abs(out[axis] - old[lo]), abs(out[axis] - old[hi])
+        if min(d_lo, d_hi) <= tol:
+            edge = lo if d_lo < d_hi else hi
+            out[axis] += new[edge] - old[edge]
+    return out
 
 
 # ----------------------------------------------------------------------------- the drawing
@@ -167,10 +181,8 @@ def render(doc: dict[str, Any], kite: shapes.KiteParams | None, selected: int = 
     one green, all red when the draft is not valid), the spars (the bowing one thicker), the tail
     attachments, the bridle point (red) and the CG (cross).
     """
-    w, h = DRAW_SIZE
-    im = Image.new("RGB", (w, h), (255, 255, 255))
-    d = ImageDraw.Draw(im, "RGBA")
-    font = ImageFont.load_default(13)
+    w, h_max = DRAW_SIZE
+    font = ImageFont.load_default(26)
     sail = doc.get("sail", {})
     rects = np.asarray([_plain_rect(r) for r in sail.get("rectangles", [])], dtype=float)
     rects = rects.reshape(-1, 4)
@@ -186,7 +198,13 @@ def render(doc: dict[str, Any], kite: shapes.KiteParams | None, selected: int = 
         pts.append(np.asarray(kite.outline) + shift)
     lo = np.min([p.min(axis=0) for p in pts if len(p)], axis=0)
     hi = np.max([p.max(axis=0) for p in pts if len(p)], axis=0)
-    pw, top, pad = w // 2, 22, 16
+    pw, top, pad = w // 2, 36, 14
+    # As tall as the kite needs at the panel's width (a wide kite leaves no blank band), within
+    # 160 px..DRAW_SIZE's height.
+    aspect = max(hi[1] - lo[1], 1e-3) / max(hi[0] - lo[0], 1e-3)
+    h = int(min(max(top + 2 * pad + (pw - 2 * pad) * aspect, 160), h_max))
+    im = Image.new("RGB", (w, h), (255, 255, 255))
+    d = ImageDraw.Draw(im, "RGBA")
     scale = min(
         (pw - 2 * pad) / max(hi[0] - lo[0], 1e-3), (h - top - 2 * pad) / max(hi[1] - lo[1], 1e-3)
     )
@@ -210,27 +228,27 @@ def render(doc: dict[str, Any], kite: shapes.KiteParams | None, selected: int = 
             shift = np.asarray(kite.cg_offset, dtype=float)
             d.polygon([px(*p) for p in np.asarray(kite.outline) + shift], fill=(246, 236, 212))
             for s in np.asarray(strips) + np.tile(shift, 2):
-                d.rectangle(box(s), fill=(*colour, 40), outline=colour, width=2)
+                d.rectangle(box(s), fill=(*colour, 36), outline=colour, width=3)
             n = len(strips)  # type: ignore[arg-type]
-            label = f"{title} strips: {n}"
+            label = f"{title}: {n} strips"
         else:
-            label = f"{title} strips: none (not valid)"
+            label = f"{title}: not valid"
         for i, r in enumerate(rects):
             bad = kite is None
             edge = (200, 30, 30) if bad else (40, 160, 60) if i == selected else (90, 90, 90)
             rr = np.array([min(r[0], r[2]), min(r[1], r[3]), max(r[0], r[2]), max(r[1], r[3])])
-            d.rectangle(box(rr), outline=edge, width=2 if (bad or i == selected) else 1)
+            d.rectangle(box(rr), outline=edge, width=4 if (bad or i == selected) else 2)
         for p0, p1, bows in spars:
-            d.line([px(*p0), px(*p1)], fill=(120, 75, 25), width=4 if bows else 2)
+            d.line([px(*p0), px(*p1)], fill=(120, 75, 25), width=7 if bows else 4)
         for a in tails:
             x, y = px(*a)
-            d.line([(x, y), (x - 3, y + 14), (x + 2, y + 26)], fill=(150, 150, 150), width=2)
+            d.line([(x, y), (x - 5, y + 22), (x + 3, y + 40)], fill=(150, 150, 150), width=4)
         bx, by = px(bridle[0], bridle[1])
-        d.ellipse([bx - 5, by - 5, bx + 5, by + 5], fill=(220, 20, 20), outline=(90, 0, 0))
+        d.ellipse([bx - 9, by - 9, bx + 9, by + 9], fill=(220, 20, 20), outline=(90, 0, 0), width=2)
         if kite is not None:
             cx, cy = px(*np.asarray(kite.cg_offset, dtype=float))
-            d.line([(cx - 6, cy), (cx + 6, cy)], fill=(0, 0, 0), width=2)
-            d.line([(cx, cy - 6), (cx, cy + 6)], fill=(0, 0, 0), width=2)
+            d.line([(cx - 11, cy), (cx + 11, cy)], fill=(0, 0, 0), width=3)
+            d.line([(cx, cy - 11), (cx, cy + 11)], fill=(0, 0, 0), width=3)
         d.text((panel * pw + 8, 4), label, fill=colour, font=font)
     d.line([(pw, 4), (pw, h - 4)], fill=(210, 210, 210), width=1)
     return np.asarray(im)
@@ -261,6 +279,7 @@ class Designer:
         self._build()
         panel.h.update({KEY + k: v for k, v in self.h.items()})
         self._wire()
+        self._fit_ranges()
         self._show_draft()
 
     # ------------------------------------------------------------------ layout
@@ -278,16 +297,16 @@ class Designer:
             h["add_rect"] = g.add_button("Add", hint="a new one inside the selected one")
             h["remove_rect"] = g.add_button("Remove", color="red")
             for k in ("x0", "y0", "x1", "y1"):
-                h[k] = g.add_slider(k, -REACH, REACH, 0.005, 0.0)
+                h[k] = g.add_slider(k, -1.0, 1.0, 0.005, 0.0)
             h["keep_outline"] = g.add_checkbox(
                 "Drawn outline", False, hint="off: the outline is the rectangles' boundary"
             )
             h["density"] = g.add_slider("Sail areal density (kg/m²)", 0.005, 0.3, 0.001, 0.045)
         with g.add_folder("Bridle and tails"):
             for k in ("bridle_x", "bridle_y"):
-                h[k] = g.add_slider(f"Bridle {k[-1]} (m)", -REACH, REACH, 0.005, 0.0)
+                h[k] = g.add_slider(f"Bridle {k[-1]} (m)", -1.0, 1.0, 0.005, 0.0)
             h["bridle_z"] = g.add_slider(
-                "Bridle z (m)", -REACH, 0.0, 0.005, -0.2, hint="< 0: in front of the sail"
+                "Bridle z (m)", -1.0, 0.0, 0.005, -0.2, hint="< 0: in front of the sail"
             )
             h["tails"] = g.add_slider(
                 "Tails", 0, shapes.MAX_TAILS, 1, 0, hint="a new count spreads them along the hem"
@@ -312,8 +331,13 @@ class Designer:
                 viser.uplot.Series(label="elevation (deg)", stroke="#06c", width=2),
             ),
             title="Elevation over the evaluated flight",
-            height=180,
-            scales={"x": {"time": False}},
+            height=200,
+            padding=(12, 16, 0, 0),  # room above the top tick's label
+            scales=fmt.plot_scales(),  # type: ignore[arg-type]
+            axes=(
+                {**fmt.plot_axes("elevation (deg)")[0], "label": "s into the flight"},
+                fmt.plot_axes("elevation (deg)")[1],
+            ),  # type: ignore[arg-type]
             visible=False,
         )
         h["download"] = g.add_button("Download TOML", icon=viser.Icon.DOWNLOAD)
@@ -475,6 +499,7 @@ class Designer:
         self._frame_box = _box(self.doc["sail"]["rectangles"])
         self._outline_kept = self.doc["sail"].get("outline")
         self._select(0)
+        self._fit_ranges()
 
     def replace(self, doc: dict[str, Any]) -> None:
         """Make ``doc`` (a valid kite document) the draft."""
@@ -484,9 +509,23 @@ class Designer:
             self._frame_box = _box(doc["sail"]["rectangles"])
             self._outline_kept = doc["sail"].get("outline")
             self._select(0)
+            self._fit_ranges()
             self._show_draft()
 
     # ------------------------------------------------------------------ showing the draft
+
+    def _fit_ranges(self) -> None:
+        """The rectangle and bridle sliders' ranges around the draft (REACH)."""
+        x_lo, y_lo, x_hi, y_hi = _box(self.doc["sail"]["rectangles"]) or (-0.5, -0.5, 0.5, 0.5)
+        grow = REACH * max(x_hi - x_lo, y_hi - y_lo)
+
+        def out(lo: float, hi: float) -> tuple[float, float]:
+            return (math.floor((lo - grow) * 20.0) / 20.0, math.ceil((hi + grow) * 20.0) / 20.0)
+
+        ranges = {"x": out(x_lo, x_hi), "y": out(y_lo, y_hi)}
+        for key in ("x0", "x1", "bridle_x", "y0", "y1", "bridle_y"):
+            self.h[key].min, self.h[key].max = ranges[key[-1] if key[0] == "b" else key[0]]
+        self.h["bridle_z"].min = -math.ceil(shapes.BRIDLE_REACH_FACTOR * grow * 20.0) / 20.0
 
     def _put(self, key: str, value: Any) -> None:
         """A widget value from the draft (clamped to a slider's range; the draft keeps its own)."""
@@ -662,7 +701,13 @@ def results_table(result: Any) -> str:
         sp = result.metrics[m.key]
         unit = "" if m.unit == "1" or math.isnan(sp.mean) else f" {m.unit}"
         v = "—" if math.isnan(sp.mean) else f"{0.0 if abs(sp.mean) < 1e-6 else sp.mean:.3g}"
+        v = v.replace("inf", "∞")
         if math.isfinite(sp.std):
             v += f" ± {sp.std:.2g}"
         rows.append(f"| {m.label} | {v}{unit} |")
+    rows += [
+        "",
+        f"Quick: one {EVAL_SECONDS:g} s flight, no wind range (∞ recovery: not within it); "
+        "`takoage evaluate` gives the full figures.",
+    ]
     return "\n".join(rows)

@@ -53,8 +53,9 @@ def test_edits_update_the_strips_and_any_order_of_edits_is_survived(app: App) ->
     browser_sets(app, cid, "designer_x1", 0.4)
     assert _status(panel).startswith("OK") and "0.26 m² sail" in _status(panel)
     # the cross spar followed the sail's new box: it still spans it, on the sail
-    spar = panel.designer.doc["spar"][1]
+    spine, spar = panel.designer.doc["spar"]
     assert spar["p1"][0] == pytest.approx(0.4) and spar["p0"][0] == pytest.approx(-0.3)
+    assert spine["p0"][0] == spine["p1"][0] == 0.0  # inside the sail: it stays
     browser_sets(app, cid, "designer_add_rect", None)
     assert "rectangle 4" in panel.h["designer_rect"].options
     assert _status(panel).startswith("OK")
@@ -74,7 +75,8 @@ def test_edits_update_the_strips_and_any_order_of_edits_is_survived(app: App) ->
             browser_sets(app, cid, which, None)
         line = _status(panel)
         assert line.startswith(("OK: ", "**Not valid:** ")), line
-        assert panel.h["designer_drawing"].image.shape == (*designer.DRAW_SIZE[::-1], 3)
+        shape = panel.h["designer_drawing"].image.shape
+        assert shape[1:] == (designer.DRAW_SIZE[0], 3) and shape[0] <= designer.DRAW_SIZE[1]
 
 
 def test_a_bad_edit_names_its_field_and_flies_nothing(app: App) -> None:
