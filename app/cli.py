@@ -333,6 +333,8 @@ def cmd_fly(args: argparse.Namespace) -> int:
     from physics import flight, shapes, sim
 
     kite = shapes.load(args.kite)
+    for w in kite.warnings:  # allowed, but probably not what the maker meant
+        print(f"takoage fly: warning: {w}", file=sys.stderr)
     wind_model = make_wind(args, args.line_length)
     ground, heading, note = _ground_for(args, wind_model)
     if note:

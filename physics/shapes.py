@@ -183,6 +183,8 @@ class KiteParams:
     bow_thickness: m, section height h of the bowing spar, for its bending stress σ = M·(h/2)/I
         (0.0 when no spar bows). bow_strength: Pa, its bending strength (inf when no spar bows).
     notes: provenance of the numbers, from the preset file.
+    warnings: what about the design is allowed but likely unintended (an asymmetric kite: it
+        flies banked or turns), in words (:func:`asymmetries`).
     """
 
     name: str
@@ -205,6 +207,7 @@ class KiteParams:
     bow_thickness: float = 0.0
     bow_strength: float = math.inf
     notes: str = field(default="", compare=False)
+    warnings: tuple[str, ...] = field(default=(), compare=False)
 
 
 # ----------------------------------------------------------------------------- mass properties
@@ -655,6 +658,11 @@ def from_dict(doc: dict[str, Any], name: str = "custom") -> KiteParams:
     span = float(hi[0] - lo[0])
     height = float(hi[1] - lo[1])
     bow = spars[bowing[0]] if bowing else None
+    centre = 0.5 * float(lo[0] + hi[0])  # m, sail frame: the centreline of the bounding box
+    spars_sail = [(s.p0, s.p1) for s in spars]  # still in the sail frame here
+    tails_sail = [
+        ((float(t.attach[0] + shift[0]), float(t.attach[1] + shift[1])), t.length) for t in tails
+    ]
     return KiteParams(
         name=kite_name,
         mass=float(mass),
@@ -676,7 +684,69 @@ def from_dict(doc: dict[str, Any], name: str = "custom") -> KiteParams:
         bow_thickness=bow.thickness if bow else 0.0,
         bow_strength=bow.strength if bow else math.inf,
         notes=notes,
+        warnings=asymmetries(rects, centre, bp, spars_sail, tails_sail, span),
     )
+
+
+#: Fraction of the span (or of the sail area) below which a mirror mismatch is not an asymmetry.
+SYMMETRY_TOLERANCE = 0.01
+
+
+def asymmetries(
+    rects: np.ndarray,
+    centre: float,
+    bridle: tuple[float, ...],
+    spars: list[tuple[tuple[float, float], tuple[float, float]]],
+    tails: list[tuple[tuple[float, float], float]],
+    span: float,
+) -> tuple[str, ...]:
+    """Warnings (words) for a design that is not mirror-symmetric about its centreline
+    x = ``centre`` (m, sail frame): the sail (rectangles (R, 4) m), the bridle point (3,) m, the
+    spars ((p0, p1) m pairs) and the tails ((attach, length) m pairs). An asymmetric kite is
+    allowed (some fly that way on purpose) but flies banked or turns."""
+    out = []
+    tol = SYMMETRY_TOLERANCE * span
+    mirror = rects.copy()
+    mirror[:, 0] = 2 * centre - rects[:, 2]
+    mirror[:, 2] = 2 * centre - rects[:, 0]
+    area = union_area(rects)
+    if union_area(np.vstack([rects, mirror])) - area > SYMMETRY_TOLERANCE * area:
+        out.append(
+            f"asymmetric kite: the sail is not mirror-symmetric about its centreline "
+            f"(x = {centre:.3g} m): it will fly banked or turn"
+        )
+    if abs(bridle[0] - centre) > tol:
+        out.append(
+            f"asymmetric kite: bridle.point x = {bridle[0]:.3g} m is off the centreline "
+            f"(x = {centre:.3g} m): it will fly to one side"
+        )
+
+    def unmatched(items: list[tuple[np.ndarray, float]]) -> bool:
+        left = list(items)
+        for p, size in items:
+            q = p.copy()
+            q[0::2] = 2 * centre - p[0::2]
+            hit = [
+                i
+                for i, (r, sz) in enumerate(left)
+                if (np.abs(r - q).max() <= tol or np.abs(r[[2, 3, 0, 1]] - q).max() <= tol)
+                and abs(sz - size) <= tol
+            ]
+            if not hit:
+                return True
+            left.pop(hit[0])
+        return False
+
+    spar_items = [(np.array([*a, *b], dtype=float), 0.0) for a, b in spars]
+    if unmatched(spar_items):
+        out.append("asymmetric kite: the spars are not mirror images about the centreline")
+    tail_items = [(np.array([*a, *a], dtype=float), float(n)) for a, n in tails]
+    if unmatched(tail_items):
+        out.append(
+            "asymmetric kite: the tails (where they hang, how long) are not mirror images about "
+            "the centreline"
+        )
+    return tuple(out)
 
 
 def _union_outline(rects: np.ndarray) -> np.ndarray:

@@ -144,10 +144,12 @@ def validate(doc: dict[str, Any]) -> tuple[shapes.KiteParams | None, str]:
         kite = shapes.from_dict(doc, str(doc.get("name", "design")))
     except (ValueError, TypeError, IndexError) as e:  # a field's error names the field
         return None, f"**Not valid:** {e}"
-    return kite, (
+    ok = (
         f"OK: {kite.area:.2f} m² sail, {kite.mass:.2f} kg, {len(kite.pitch_strips)} pitch + "
         f"{len(kite.roll_strips)} roll strips"
     )
+    # An asymmetric kite is allowed (a warning, not a refusal): say what it will do.
+    return kite, "  \n".join([ok, *(f"**Warning:** {w}" for w in kite.warnings)])
 
 
 def _box(rects: list[list[float]]) -> tuple[float, float, float, float] | None:

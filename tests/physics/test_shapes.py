@@ -6,6 +6,8 @@ import re
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from physics import shapes
 
@@ -371,3 +373,86 @@ def test_spar_strength_and_bow_fields():
     assert (k.bow_thickness, k.bow_strength) == (0.003, 150e6)
     k = shapes.from_dict(_doc(spar=[_spar()]))
     assert (k.bow_thickness, k.bow_strength, k.bow_ei) == (0.0, math.inf, math.inf)
+
+
+# ----------------------------------------------------------------------------- any union
+
+
+def _cell_moments(rects: np.ndarray) -> np.ndarray:
+    """Area, ∫x, ∫y, ∫x², ∫y², ∫xy (m², m³, m⁴) of the union of ``rects`` (R, 4), computed
+    independently of ``decompose``: the grid of every rectangle edge, each cell counted once if
+    its centre lies in any rectangle (exact for axis-aligned rectangles)."""
+    xs, ys = np.unique(rects[:, [0, 2]]), np.unique(rects[:, [1, 3]])
+    out = np.zeros(6)
+    for x0, x1 in itertools.pairwise(xs):
+        for y0, y1 in itertools.pairwise(ys):
+            cx, cy = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
+            inside = (
+                (rects[:, 0] < cx) & (cx < rects[:, 2]) & (rects[:, 1] < cy) & (cy < rects[:, 3])
+            )
+            if inside.any():
+                out += _rect_moments(x0, y0, x1, y1)
+    return out
+
+
+def _rect_moments(x0: float, y0: float, x1: float, y1: float) -> np.ndarray:
+    w, h = x1 - x0, y1 - y0
+    return np.array(
+        [
+            w * h,
+            h * (x1**2 - x0**2) / 2,
+            w * (y1**2 - y0**2) / 2,
+            h * (x1**3 - x0**3) / 3,
+            w * (y1**3 - y0**3) / 3,
+            (x1**2 - x0**2) * (y1**2 - y0**2) / 4,
+        ]
+    )
+
+
+rectangles = st.lists(
+    st.tuples(
+        st.integers(-20, 19), st.integers(-20, 19), st.integers(1, 15), st.integers(1, 15)
+    ).map(lambda r: (r[0] * 0.05, r[1] * 0.05, (r[0] + r[2]) * 0.05, (r[1] + r[3]) * 0.05)),
+    min_size=1,
+    max_size=8,
+)
+
+
+@settings(max_examples=300, deadline=None)
+@given(rectangles, st.booleans())
+def test_strips_conserve_area_and_first_and_second_moments(rects, offgrid) -> None:
+    """For any union of rectangles (overlapping, touching, apart), either decomposition's strips
+    tile it exactly: the same area, first moments (the centroid) and second moments (the plate's
+    inertia) as the union itself."""
+    r = np.array(rects, dtype=float)
+    if offgrid:  # edges off a common grid too
+        r = r * np.array([1.0, 1.0, 1.0 + 1e-3, 1.0 + 2e-3]) + 1e-4
+        r[:, 2] = np.maximum(r[:, 2], r[:, 0] + 0.01)
+        r[:, 3] = np.maximum(r[:, 3], r[:, 1] + 0.01)
+    want = _cell_moments(r)
+    for axis in (0, 1):
+        strips = shapes.decompose(r, axis)
+        got = sum((_rect_moments(*s) for s in strips), np.zeros(6))
+        np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12)
+        # Strips never overlap: their areas add up to the union's, not more.
+        assert got[0] == pytest.approx(shapes.union_area(r), rel=1e-12)
+
+
+def test_an_asymmetric_kite_loads_with_a_warning_not_a_refusal() -> None:
+    yakko = _yakko_doc()
+    assert shapes.from_dict(yakko).warnings == ()
+    yakko["sail"]["rectangles"][0][0] = -0.6  # the left sleeve longer
+    k = shapes.from_dict(yakko)
+    assert any("sail is not mirror-symmetric" in w for w in k.warnings)
+    yakko = _yakko_doc()
+    yakko["bridle"]["point"][0] = 0.1
+    assert any("bridle.point x" in w for w in shapes.from_dict(yakko).warnings)
+    yakko = _yakko_doc()
+    yakko["tail"][0]["length"] = 3.0
+    assert any("tails" in w for w in shapes.from_dict(yakko).warnings)
+
+
+def _yakko_doc() -> dict:
+    import tomllib
+
+    return tomllib.loads((shapes.PRESETS / "yakko.toml").read_text(encoding="utf-8"))
