@@ -100,6 +100,8 @@ def run(args: argparse.Namespace) -> int:
     except shapes.KiteFileError as e:
         _error(str(e))
         return 1
+    for w in kite.warnings:  # allowed, but probably not what the maker meant (as takoage fly)
+        print(f"{_PROG}: warning: {w}", file=sys.stderr)
     try:
         cond = ev.Conditions(
             wind_speed=args.wind,

@@ -74,6 +74,8 @@ def run(args: argparse.Namespace) -> int:
         kite = shapes.load(args.design)
     except shapes.KiteFileError as e:
         return _refuse(str(e), 1)
+    for w in kite.warnings:  # allowed, but probably not what the maker meant (as takoage fly)
+        print(f"takoage trim: warning: {w}", file=sys.stderr)
     result = trim.trim(
         kite,
         float(wind_speed),

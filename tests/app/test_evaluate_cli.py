@@ -115,3 +115,15 @@ def test_the_sub_command_plugs_into_a_parent_parser():
 def test_plain_maps_non_finite_numbers_to_null():
     v = evaluate_cli.plain({"a": math.nan, "b": [math.inf, 1.5], "c": ("x", -math.inf)})
     assert json.loads(json.dumps(v)) == {"a": None, "b": [None, 1.5], "c": ["x", None]}
+
+
+def test_an_asymmetric_kite_is_evaluated_with_its_warning_on_stderr(capsys, tmp_path):
+    # A yakko with its left sleeve 10 cm longer: allowed, but shapes warns (as takoage fly does).
+    path = tmp_path / "lopsided.toml"
+    yakko = (shapes.PRESETS / "yakko.toml").read_text()
+    path.write_text(yakko.replace("[-0.45, 0.45, 0.45, 0.75]", "[-0.55, 0.45, 0.45, 0.75]"))
+    assert shapes.load(path).warnings
+    rc = evaluate_cli.main([str(path), "--seconds", "6", "--seeds", "1", "--no-envelope"])
+    err = capsys.readouterr().err
+    assert rc == 0
+    assert "takoage evaluate: warning:" in err and "symmetric" in err

@@ -98,3 +98,14 @@ def test_a_bad_flag_exits_2(capsys):
     bad = argparse.Namespace(design="rectangular", wind=-1.0, json=False)
     assert trim_cli.run(bad) == 2
     assert "--wind must be a number within 0..15 m/s" in capsys.readouterr().err
+
+
+def test_an_asymmetric_kite_is_trimmed_with_its_warning_on_stderr(capsys, tmp_path):
+    # A yakko with its left sleeve 10 cm longer: allowed, but shapes warns (as takoage fly does).
+    path = tmp_path / "lopsided.toml"
+    yakko = (shapes.PRESETS / "yakko.toml").read_text()
+    path.write_text(yakko.replace("[-0.45, 0.45, 0.45, 0.75]", "[-0.55, 0.45, 0.45, 0.75]"))
+    assert shapes.load(path).warnings
+    code, out, err = _run(capsys, str(path), "--static", "--json")
+    assert code == 0 and json.loads(out)["can_fly"] in (True, False)
+    assert "takoage trim: warning:" in err and "symmetric" in err
