@@ -190,10 +190,13 @@ class Daemon:
         self.servo.server_gone(why)
         if self.session:
             self.log(f"unpaired: {why}")
+            self._next_hello = 0.0  # just lost: say hello at once
         else:
+            # Already unpaired (a refused or unanswered hello): keep the HELLO_EVERY schedule.
+            # Saying hello at once here would answer each "port unreachable" with another hello,
+            # one every tick while no server listens.
             self._say("refused", why)
         self.session, self.paired_kite = 0, None
-        self._next_hello = 0.0
 
     def _send(self, m: protocol.Message, now: float) -> None:
         assert self.link is not None
