@@ -581,7 +581,7 @@ class DeviceHub:
             model, s = dev.model, dev.state
             if model is None or s is None:
                 return
-            if now - dev.model_at > MODEL_STALE and not (paused and self.world.alive()):
+            if now - dev.model_at > MODEL_STALE and not (paused and self.world.alive):
                 return  # the physics has stopped: silence, and the device's watchdog acts
             dev.cmd_seq += 1
             seq = dev.cmd_seq

@@ -4,8 +4,12 @@ from __future__ import annotations
 
 import socket
 
+import numpy as np
+
+from app.device import protocol
 from app.device.backends.sim import SimDevice
 from app.device.daemon import HELLO_EVERY, Daemon
+from app.device.hub import DeviceHub, DeviceSource
 
 
 def _closed_udp_port() -> int:
@@ -27,3 +31,31 @@ def test_a_daemon_with_no_server_says_hello_every_half_second_not_every_tick() -
         d.close()
     assert d.link is not None
     assert d.link.sent <= 1.0 / HELLO_EVERY + 1, f"{d.link.sent} hellos in 1 s"
+
+
+class _PausedWorld:
+    """What the hub asks of a world that is paused with its physics thread running."""
+
+    paused = True
+    alive = True
+
+
+def test_a_paused_world_still_gets_its_device_commands() -> None:
+    """Paused, no block refreshes the line model, yet the physics is alive: the hub keeps
+    serving the frozen model (the line held still) rather than failing on each state (it
+    called ``world.alive``, a property, and counted every state as malformed)."""
+    hub = DeviceHub(_PausedWorld(), port=0)
+    try:
+        hello = protocol.Hello(
+            1, 1, 0.0, "sim", "x", 3.3, 0.88, 0.5, 0.002, (-1.0,) * 3, (1.0,) * 3, 1e3
+        )
+        dev = DeviceSource(hub, 7, hello, ("127.0.0.1", 9))
+        dev.kite = 0
+        z = (0.0, 0.0, 0.0)
+        dev.model = ((0.0, 0.0, -100.0), z, z, 0.1, 90.0, 1.0, 0.0, np.zeros(3))
+        dev.model_at = hub.clock() - 10.0  # made long ago: the pause began 10 s back
+        dev.state = protocol.State(1, 7, 1, 0.0, z, z, 0, 0.0, z, 0, "", 0.0, 1e3)
+        hub.send_cmd(dev)
+        assert [seq for seq, _ in dev.sent] == [1]
+    finally:
+        hub.sock.close()
