@@ -47,7 +47,7 @@ def test_a_paused_world_still_gets_its_device_commands() -> None:
     hub = DeviceHub(_PausedWorld(), port=0)
     try:
         hello = protocol.Hello(
-            1, 1, 0.0, "sim", "x", 3.3, 0.88, 0.5, 0.002, (-1.0,) * 3, (1.0,) * 3, 1e3
+            1, 1, 0.0, "sim", "x", 3.3, 0.88, 0.5, 0.002, (-1.0, -1.0, -1.0), (1.0, 1.0, 1.0), 1e3
         )
         dev = DeviceSource(hub, 7, hello, ("127.0.0.1", 9))
         dev.kite = 0
