@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -100,6 +101,8 @@ class BrowserPanel:
         self.drawn_fps: float | None = None  # measured in the browser (app.gui.panel)
         self._touched: dict[str, float] = {}
         self._shown: dict[tuple[str, str], Any] = {}
+        #: The Kite type dropdown's label of a kite file ("design: <name>") -> its path.
+        self._kite_paths: dict[str, str] = {}
         self._build()
         self._wire()
         camera.watch(client, self.rig)
@@ -130,7 +133,7 @@ class BrowserPanel:
             h["feedback_bar"] = g.add_progress_bar(0.0, color="orange")
             h["feedback_text"] = g.add_markdown("Hand feels 0.0 N")
             h["kite"] = g.add_dropdown(
-                "Kite type", self._kite_choices(s.kite), initial_value=s.kite
+                "Kite type", self._kite_choices(s.kite), initial_value=self._kite_label(s.kite)
             )
             h["tails"] = g.add_checkbox("Tails", s.tails)
             h["painting"] = g.add_dropdown(
@@ -242,10 +245,21 @@ class BrowserPanel:
                 hint="presets keep your kite framed; orbit freely, or pick Free",
             )
 
-    @staticmethod
-    def _kite_choices(current: str) -> tuple[str, ...]:
+    def _kite_choices(self, current: str, name: str = "") -> tuple[str, ...]:
+        """The presets, then a kite file (a Designer test flight's temporary one) as its label."""
         names = tuple(shapes.preset_names())
-        return names if current in names else (*names, current)
+        if current in names:
+            return names
+        self._kite_paths = {self._kite_label(current, name): current}
+        return (*names, self._kite_label(current, name))
+
+    @staticmethod
+    def _kite_label(current: str, name: str = "") -> str:
+        """What a person reads for a kite setting: a preset's name, or "design: <the kite's name>"
+        for a file (its path means nothing to them)."""
+        if current in shapes.preset_names():
+            return current
+        return f"design: {name or Path(current).stem}"
 
     # ------------------------------------------------------------------ callbacks
 
@@ -299,12 +313,14 @@ class BrowserPanel:
             return self._host_action(
                 key, lambda: self.owner.world.configure(**{key: self.h[key].value})
             )
-        return self._kite_action(
-            key,
-            lambda i: self.owner.world.configure(
-                kite_index=i, by=self.cid, **{key: self.h[key].value}
-            ),
-        )
+
+        def apply(i: int) -> None:
+            v = self.h[key].value
+            if key == "kite":
+                v = self._kite_paths.get(v, v)  # a design's label back to its file
+            self.owner.world.configure(kite_index=i, by=self.cid, **{key: v})
+
+        return self._kite_action(key, apply)
 
     def _host_action(self, key: str, fn: Callable[[], Any]) -> Callable[[Any], None]:
         """Run ``fn()`` if this browser controls the sky; refuse (and resync) otherwise."""
@@ -519,7 +535,9 @@ class BrowserPanel:
             if design is not None:
                 values["painting"] = design
         if "kite" in values:
-            self._show("kite", "options", self._kite_choices(values["kite"]))
+            name = snap.kites[shown].kite.name
+            self._show("kite", "options", self._kite_choices(values["kite"], name))
+            values["kite"] = self._kite_label(values["kite"], name)
         self._show("painting", "options", tuple(self.owner.painting_names()))
         for key, v in values.items():
             if not force and now - self._touched.get(key, -1e9) < TOUCH_HOLD:

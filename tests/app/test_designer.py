@@ -152,3 +152,21 @@ def test_evaluate_shows_the_figures_and_a_plot_without_blocking(app: App) -> Non
     assert panel.h["designer_plot"].visible
     t, elev = panel.h["designer_plot"].data
     assert t[-1] == pytest.approx(designer.EVAL_SECONDS, abs=0.05) and 0.0 < elev[-1] < 90.0
+
+
+def test_after_a_test_flight_kite_type_names_the_design_not_its_file(app: App) -> None:
+    cid, panel, notes = _browser(app)
+    assert wait_for(lambda: app.world.own_kite(cid) == 0)
+    browser_sets(app, cid, "designer_name", "my kaku")
+    browser_sets(app, cid, "designer_test_flight", None)
+    assert wait_for(lambda: app.world.snapshot().kites[0].kite.name == "my kaku")
+    panel.sync(force=True)
+    assert panel.h["kite"].value == "design: my kaku"
+    assert not any("/" in o or o.endswith(".toml") for o in panel.h["kite"].options)
+    path = app.world.kite_settings(0).kite
+    # Picking the label again maps back to the design's file (not an unknown kite "design: ...").
+    browser_sets(app, cid, "kite", "design: my kaku")
+    assert not any("Not applied" in n for n in notes), notes
+    assert app.world.kite_settings(0).kite == path
+    browser_sets(app, cid, "kite", "diamond")
+    assert wait_for(lambda: app.world.kite_settings(0).kite == "diamond")
