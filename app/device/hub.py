@@ -325,7 +325,10 @@ class DeviceHub:
             return self._prefs.setdefault(kite_id, Prefs())
 
     def _kite_id(self, kite: int) -> int:
-        return int(self.world.snapshot().kites[kite].id)
+        kites = self.world.snapshot().kites
+        if not 0 <= kite < len(kites):  # a negative index must not wrap to the last kite
+            raise IndexError(f"there is no kite {kite} (the sky has {len(kites)})")
+        return int(kites[kite].id)
 
     def code(self, kite: int) -> str:
         """The pairing code kite ``kite``'s panel shows (six digits, stable while it exists)."""

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import socket
+from types import SimpleNamespace
 
 import numpy as np
+import pytest
 
 from app.device import protocol
 from app.device.backends.sim import SimDevice
@@ -57,5 +59,26 @@ def test_a_paused_world_still_gets_its_device_commands() -> None:
         dev.state = protocol.State(1, 7, 1, 0.0, z, z, 0, 0.0, z, 0, "", 0.0, 1e3)
         hub.send_cmd(dev)
         assert [seq for seq, _ in dev.sent] == [1]
+    finally:
+        hub.sock.close()
+
+
+class _OneKiteWorld:
+    def snapshot(self) -> SimpleNamespace:
+        return SimpleNamespace(kites=[SimpleNamespace(id=4)])
+
+
+@pytest.mark.parametrize("kite", [1, -1])
+def test_settings_for_a_kite_that_is_not_there_say_so(kite: int) -> None:
+    """The panel shows the error's words: they name the kite (it said "tuple index out of
+    range"), and −1 is not quietly the last kite."""
+    hub = DeviceHub(_OneKiteWorld(), port=0)
+    try:
+        with pytest.raises(IndexError, match=f"no kite {kite} .the sky has 1"):
+            hub.set_prefs(kite, scale=2.0)
+        with pytest.raises(IndexError, match="no kite"):
+            hub.code(kite)
+        hub.set_prefs(0, scale=2.0, force_cap=0.0)  # a kite that is there takes them
+        assert hub.prefs_for(4).scale == 2.0 and hub.prefs_for(4).force_cap == 0.0
     finally:
         hub.sock.close()
