@@ -8,11 +8,14 @@ the CG, as a small PNG only this browser sees. A bad value (x1 < x0, a sail in t
 bridle behind the sail) shows the shapes module's message naming the field and touches nothing
 that flies.
 
-*Test flight* writes the draft to this session's temporary folder and flies it as this browser's
-kite (World.configure); a browser that flies none launches it. *Evaluate* flies it in the
-background (physics.design.evaluate, quick: one short seeded flight, no envelope) and shows the
-figures and the elevation over that flight. *Download* and *Upload* move the TOML; an upload that
-does not load is refused with the reason and the draft stays as it was.
+*Test flight* writes the draft to this session's temporary folder and flies it *instead of* this
+browser's kite (World.configure; a browser that flies none launches it as its own), or *beside*
+it: a browser flies one kite (World.set_owner frees any other it held), so the design flies
+beside as a free kite, the same one again on the next test flight while nobody has taken it.
+*Evaluate* flies it in the background (physics.design.evaluate, quick: one short seeded flight,
+no envelope) and shows the figures and the elevation over that flight. *Download* and *Upload*
+move the TOML; an upload that does not load is refused with the reason and the draft stays as it
+was.
 
 The frame follows the sail: when an edit moves an edge of the rectangles' bounding box, the spar
 ends, tail attachments and drawn-outline points at that edge (within EDGE_SNAP of the sail's size)
@@ -70,6 +73,8 @@ ROLL_RGB = (235, 120, 20)
 #: A point this close to an edge of the sail's box (a fraction of its largest side) moves with the
 #: edge: the yakko's hem spar sits 2 cm (2 %) above its hem.
 EDGE_SNAP = 0.05
+#: The test flight's choices: in place of this browser's kite, or a free kite beside it.
+FLY_AS = ("instead of your kite", "beside your kite")
 KEY = "designer_"
 """Prefix of the designer's widget keys in the browser panel's handle dict."""
 
@@ -271,6 +276,7 @@ class Designer:
         self._job: threading.Thread | None = None
         self._flights = 0
         self._dir: Path | None = None
+        self._beside_id: int | None = None  # the slot id of the free kite flying beside
         snap = self.world.snapshot()
         own = self.world.own_kite(self.cid)
         view = snap.kites[own if own is not None and own < len(snap.kites) else 0]
@@ -320,6 +326,11 @@ class Designer:
             h["spar_width"] = g.add_slider("Width (mm)", 0.5, 30.0, 0.5, 6.0)
             h["spar_thickness"] = g.add_slider("Thickness (mm)", 0.5, 30.0, 0.5, 3.0)
             h["spar_e"] = g.add_slider("Young's modulus (GPa)", 0.1, 300.0, 0.1, 18.0)
+        h["fly_as"] = g.add_dropdown(
+            "Test flight flies it",
+            FLY_AS,
+            hint="beside: a free kite next to yours (a browser flies one kite)",
+        )
         h["test_flight"] = g.add_button("Test flight", icon=viser.Icon.PLAYER_PLAY)
         h["evaluate"] = g.add_button(
             "Evaluate",
@@ -609,17 +620,37 @@ class Designer:
         return doc, kite
 
     def test_flight(self) -> None:
-        """Fly the draft as this browser's kite (launch it if this browser flies none)."""
+        """Fly the draft instead of this browser's kite (launch it if this browser flies none) or
+        beside it, as a free kite (FLY_AS; the module docstring)."""
         doc, _ = self._valid_copy()
         path = str(self._write(doc))
+        name = doc.get("name", "your design")
         index = self.world.own_kite(self.cid)
         if index is None:
             index = self.world.add_kite(path, owner=self.cid)
             self.panel.owner.refresh_roles()
+        elif self.h["fly_as"].value == FLY_AS[1]:
+            line = self.world.kite_settings(index).line_length
+            index = self._fly_beside(path, line)
+            self.panel.owner.refresh_roles()
+            self.panel.owner.nudge()
+            notify(self.client, "Test flight", f"kite {index} flies {name} beside yours (free).")
+            return
         else:
             self.world.configure(kite=path, tails=True, kite_index=index, by=self.cid)
         self.panel.owner.nudge()
-        notify(self.client, "Test flight", f"kite {index} flies {doc.get('name', 'your design')}.")
+        notify(self.client, "Test flight", f"kite {index} flies {name}.")
+
+    def _fly_beside(self, path: str, line_length: float) -> int:
+        """The free kite beside this browser's flies ``path``: the one this designer launched
+        last if it is still free, else a new one; its index."""
+        for i, k in enumerate(self.world.snapshot().kites):
+            if k.id == self._beside_id and k.owner is None:
+                self.world.configure(kite=path, tails=True, line_length=line_length, kite_index=i)
+                return i
+        index = self.world.add_kite(path, line_length=line_length)
+        self._beside_id = self.world.snapshot().kites[index].id
+        return index
 
     def evaluate(self) -> None:
         """Evaluate the draft in a background thread (one at a time; the button waits)."""

@@ -170,3 +170,21 @@ def test_after_a_test_flight_kite_type_names_the_design_not_its_file(app: App) -
     assert app.world.kite_settings(0).kite == path
     browser_sets(app, cid, "kite", "diamond")
     assert wait_for(lambda: app.world.kite_settings(0).kite == "diamond")
+
+
+def test_fly_beside_flies_the_design_as_a_free_kite_next_to_yours(app: App) -> None:
+    cid, _, notes = _browser(app)
+    assert wait_for(lambda: app.world.own_kite(cid) == 0)
+    mine = app.world.kite_settings(0).kite
+    browser_sets(app, cid, "designer_fly_as", designer.FLY_AS[1])
+    browser_sets(app, cid, "designer_name", "first")
+    browser_sets(app, cid, "designer_test_flight", None)
+    assert "beside yours" in notes[-1], notes
+    kites = app.world.snapshot().kites
+    assert len(kites) == 2 and kites[1].kite.name == "first" and kites[1].owner is None
+    assert app.world.own_kite(cid) == 0 and app.world.kite_settings(0).kite == mine
+    # Again: the same free kite flies the new draft (the sky does not fill up with drafts).
+    browser_sets(app, cid, "designer_name", "second")
+    browser_sets(app, cid, "designer_test_flight", None)
+    assert wait_for(lambda: app.world.snapshot().kites[-1].kite.name == "second")
+    assert app.world.n_kites == 2 and app.world.kite_settings(0).kite == mine
