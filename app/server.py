@@ -77,7 +77,8 @@ class App:
 
     fps: scene frames per second. host_code: classroom code (random if None).
     device_host, device_port: the UDP endpoint for haptic-device daemons (port 0: any free one,
-    see ``.devices.port``; None or < 0: no devices).
+    see ``.devices.port``; None or < 0: no devices). device_port_or_any: when device_port is
+    taken, any free one instead.
     """
 
     def __init__(
@@ -90,6 +91,7 @@ class App:
         verbose: bool = False,
         device_host: str = "127.0.0.1",
         device_port: int | None = 0,
+        device_port_or_any: bool = False,
     ) -> None:
         import viser
 
@@ -112,7 +114,13 @@ class App:
         self.devices = (
             None
             if device_port is None or device_port < 0
-            else DeviceHub(self.world, device_host, device_port, on_event=self._on_event)
+            else DeviceHub(
+                self.world,
+                device_host,
+                device_port,
+                on_event=self._on_event,
+                or_any=device_port_or_any,
+            )
         )
         self.classroom = gui.Classroom(host_code)
         self.scene = scene.KiteScene(self.server, self.world.snapshot())
@@ -264,14 +272,6 @@ def run(args: argparse.Namespace) -> int:
     if not -1 <= port <= 65535:
         print(f"takoage serve: error: --device-port must be -1..65535, got {port}", file=sys.stderr)
         return 2
-    if port == DEFAULT_PORT and args.device_port is None:
-        import socket
-
-        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
-            try:  # another server has the default: take any free port (printed below)
-                probe.bind((args.device_host, port))
-            except OSError:
-                port = 0
     try:
         app = App(
             settings,
@@ -281,6 +281,8 @@ def run(args: argparse.Namespace) -> int:
             host_code=args.host_code,
             device_host=args.device_host,
             device_port=port,
+            # Another server has the default: take any free port (printed below).
+            device_port_or_any=args.device_port is None,
         )
     except (ValueError, OSError) as e:
         print(f"takoage serve: error: {e}", file=sys.stderr)

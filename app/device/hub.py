@@ -259,7 +259,10 @@ def _is_loopback(address: Any) -> bool:
 
 class DeviceHub:
     """The device endpoint for ``world`` (app.world.World). host, port: where to listen (port 0:
-    any free one; see ``.port``). on_event(kind, message): told of pairings and lost devices
+    any free one; see ``.port``). or_any: when ``port`` is taken, listen on any free one
+    instead (``takoage serve``'s default port, so that a second server on one computer still
+    starts: deciding at bind time, not by a probe seconds before it, leaves no race between two
+    servers starting together). on_event(kind, message): told of pairings and lost devices
     (the app shows them to every browser). clock: s, monotonic."""
 
     def __init__(
@@ -269,6 +272,7 @@ class DeviceHub:
         port: int = protocol.DEFAULT_PORT,
         on_event: Callable[[str, str], None] | None = None,
         clock: Callable[[], float] = time.monotonic,
+        or_any: bool = False,
     ) -> None:
         self.world = world
         self.host = host
@@ -277,7 +281,12 @@ class DeviceHub:
         family = socket.AF_INET6 if ":" in host else socket.AF_INET
         self.sock = socket.socket(family, socket.SOCK_DGRAM)
         try:
-            self.sock.bind((host, int(port)))
+            try:
+                self.sock.bind((host, int(port)))
+            except OSError:
+                if not or_any or int(port) == 0:
+                    raise
+                self.sock.bind((host, 0))
         except OSError as e:
             self.sock.close()
             raise OSError(

@@ -82,3 +82,16 @@ def test_settings_for_a_kite_that_is_not_there_say_so(kite: int) -> None:
         assert hub.prefs_for(4).scale == 2.0 and hub.prefs_for(4).force_cap == 0.0
     finally:
         hub.sock.close()
+
+
+def test_a_second_server_takes_a_free_device_port_when_the_first_has_it() -> None:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as first:
+        first.bind(("127.0.0.1", 0))
+        taken = int(first.getsockname()[1])
+        with pytest.raises(OSError, match="--device-port"):
+            DeviceHub(_OneKiteWorld(), port=taken)
+        hub = DeviceHub(_OneKiteWorld(), port=taken, or_any=True)
+        try:
+            assert hub.port not in (0, taken)
+        finally:
+            hub.sock.close()
