@@ -127,6 +127,7 @@ class FakeOpenHaptics:
         self.next_frame_errors: list[int] = []  # raised by the next frame's end
         self.set_values: dict[int, list[float]] = {}
         self.enabled: list[int] = []
+        self.force_off: list[int] = []  # hdDisable calls
         self.forces: list[list[float]] = []
         self.in_frame = False
         self.frames = 0
@@ -143,6 +144,9 @@ class FakeOpenHaptics:
     # -- libHD, called directly through _lib_hd
     def hdEnable(self, cap: int) -> None:
         self.enabled.append(cap)
+
+    def hdDisable(self, cap: int) -> None:
+        self.force_off.append(cap)
 
     def hdGetBooleanv(self, code: int, out: Any) -> None:
         assert code == K.HD_CURRENT_INKWELL_SWITCH and self.in_frame
@@ -246,7 +250,13 @@ class FakeOpenHaptics:
         define.HDCallbackCode = ctypes.c_uint
         define.HDErrorInfo = HDErrorInfo
         lib = types.SimpleNamespace()
-        for name in ("hdEnable", "hdGetBooleanv", "hdCheckCalibration", "hdUpdateCalibration"):
+        for name in (
+            "hdEnable",
+            "hdDisable",
+            "hdGetBooleanv",
+            "hdCheckCalibration",
+            "hdUpdateCalibration",
+        ):
             setattr(lib, name, Fn(name, getattr(self, name), self.calls))
         for name in ("hdScheduleSynchronous", "hdScheduleAsynchronous", "hdUnschedule"):
             setattr(lib, name, Fn(name, getattr(self, name), self.calls))
@@ -528,6 +538,7 @@ def test_close_writes_zero_and_disables_the_device(fake: FakeOpenHaptics) -> Non
     d.close()
     assert fake.forces[-1] == [0.0, 0.0, 0.0]
     assert fake.stopped and fake.disabled and not fake.misuse
+    assert fake.force_off == [K.HD_FORCE_OUTPUT]  # force output off before the device closes
     assert d.read(0.1).reading.error == "device closed"
     d.write(np.ones(3), 0.1)  # after close: recorded, nothing sent
     assert fake.forces[-1] == [0.0, 0.0, 0.0]

@@ -224,6 +224,7 @@ class OmniDevice:
         )
         for fn, args, res in (
             ("hdEnable", [ctypes.c_uint], None),
+            ("hdDisable", [ctypes.c_uint], None),
             ("hdGetBooleanv", [ctypes.c_uint, ctypes.POINTER(ctypes.c_ubyte)], None),
             ("hdCheckCalibration", [], ctypes.c_uint),
             ("hdUpdateCalibration", [ctypes.c_uint], None),
@@ -588,6 +589,10 @@ class OmniDevice:
         if handle is None:
             return
         try:
+            try:  # force output off first: whatever happens next, the motors get no command
+                self._lib.hdDisable(self._d.HD_FORCE_OUTPUT)
+            except Exception:
+                pass
             if self._scheduler_on:
                 self._scheduler_on = False
                 self._hd.stop_scheduler()
