@@ -32,6 +32,12 @@ from physics.wind import fluid, frozen, gusts
 #: hand. In steady wind the elevation a kite settles at falls continuously with the wind, to 0°
 #: where its lift no longer carries it, so "stays up" needs a threshold; this one is a convention.
 FLYING_ELEVATION_DEG = 15.0
+#: m/s: a kite whose height falls faster than this over the judged flight (the least-squares slope
+#: of z over t) does not stay up, however high it still is: in still air, launched at 45° on a
+#: 200 m line, the rectangular kite glides down at 1.1-1.5 m/s and keeps above
+#: FLYING_ELEVATION_DEG for minutes (its elevation even grows as the line goes slack). A
+#: convention, like FLYING_ELEVATION_DEG; one settling to a lower elevation sinks slower.
+SINK_RATE_M_S = 0.5
 #: The scripted side gust: a uniform cross-wind velocity of this fraction of the mean wind (2 m/s
 #: at 5 m/s, the gust of tests/physics/test_flight.py), for SIDE_GUST_S, at a third of the flight.
 SIDE_GUST_FRACTION = 0.4
@@ -251,6 +257,14 @@ def airborne(log: np.ndarray, params: sim.SimParams) -> np.ndarray:
     return (_col(log, "elevation_deg") >= FLYING_ELEVATION_DEG) & high
 
 
+def sinking(log: np.ndarray) -> bool:
+    """Whether the kite's height falls faster than SINK_RATE_M_S over the rows of ``log`` (the
+    least-squares slope of its z, m, over t, s); False for fewer than two rows."""
+    if len(log) < 2 or float(np.ptp(_col(log, "t"))) <= 0.0:
+        return False
+    return float(np.polyfit(_col(log, "t"), _col(log, "z"), 1)[0]) < -SINK_RATE_M_S
+
+
 def _rms_about_mean(v: np.ndarray) -> float:
     return float(np.sqrt(np.mean((v - v.mean()) ** 2)))
 
@@ -370,7 +384,8 @@ def window_metrics(
 class FlightResult:
     """One seeded flight: its ``seed``, ``metrics`` (the :data:`METRICS` keys), ``status``
     (:func:`physics.flight.outcome`'s: ok, crashed, spar broken, tumbled, invariant broken),
-    ``outcome`` in words, ``flew`` (airborne for at least half of the window) and the seconds
+    ``outcome`` in words, ``flew`` (airborne for at least half of the window and not
+    :func:`sinking` over it) and the seconds
     ``simulated_s`` (both branches)."""
 
     seed: int
@@ -404,6 +419,7 @@ def fly_seed(params: sim.SimParams, air: Air, cond: Conditions, seed: int) -> Fl
     m["gust_recovery_s"] = recovery_time(ref.log, pushed.log, t_gust + SIDE_GUST_S)
     window = _col(log, "t") > t_gust + 1e-9
     flew = float(airborne(log, params)[window].sum()) >= 0.5 * rest / _ROW_S
+    flew = flew and not sinking(log[window])  # gliding down from a high launch is not flying
     out = flight.outcome(ref.state)
     return FlightResult(seed, m, str(out["status"]), str(out["outcome"]), flew, t_gust + 2.0 * rest)
 
@@ -503,8 +519,10 @@ def trial(
     means: list[float] = []
     held = 0.0
     last = judged[-1]
+    holds: list[np.ndarray] = []
     while not reason and held < MAX_HOLD_S - 1e-9:
         last = _fly(params, air_now, HOLD_BLOCK_S, st).log
+        holds.append(last)
         held += HOLD_BLOCK_S
         reason = judge(last, st, params, before, over, final=False)
         means.append(float(_col(last, "elevation_deg").mean()) if len(last) else math.nan)
@@ -517,6 +535,8 @@ def trial(
             break
     flown += held
     reason = reason or judge(last, st, params, before, over, final=True)
+    if not reason and holds and sinking(np.vstack(holds)):
+        reason = "does not stay up"  # settled in elevation, but gliding down a slackening line
     peaks = [float(_col(j, "tension_N").max()) for j in (*judged, last) if len(j)]
     el = float(_col(last, "elevation_deg").mean()) if len(last) else math.nan
     result = Trial(wind_speed, not reason, reason, el, max(peaks, default=math.nan), flown)
@@ -735,7 +755,9 @@ def _status(cond: Conditions, flights: list[FlightResult], env: Envelope | None)
         return f"cannot fly: {at} it tumbled in {which} (seed {flights[0].seed}: {why})"
     share = float(np.mean([f.metrics["airborne_fraction"] for f in flights]))
     which = "its only flight" if n == 1 else f"any of its {n} flights"
-    msg = f"cannot fly: {at} it did not stay up in {which} (airborne {100 * share:.0f} % of it)"
+    msg = f"cannot fly: {at} it did not stay up in {which} (airborne {100 * share:.0f} % of it"
+    # Airborne most of the time yet not flying: it was gliding down (:func:`sinking`).
+    msg += f", sinking faster than {SINK_RATE_M_S:g} m/s)" if share >= 0.5 else ")"
     if env is not None:
         if env.reason:
             msg += f"; {env.reason}"

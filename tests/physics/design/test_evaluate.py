@@ -70,6 +70,24 @@ def test_symmetric_kite_in_steady_wind_neither_rolls_nor_wanders():
     assert 0.0 < m["gust_recovery_s"] < 6.0
 
 
+def test_in_still_air_nothing_flies_however_long_the_line():
+    # Launched at 45° on a 200 m line, 141 m up, the kite glides down at ~1 m/s and stays above
+    # 15° elevation for minutes: airborne, but not flying.
+    cond = ev.Conditions(wind_speed=0.0, seconds=6, seeds=1, envelope=False, line_length=200.0)
+    e = ev.evaluate(shapes.load("rectangular"), cond)
+    assert e.metrics["airborne_fraction"].mean == 1.0 and not e.flights[0].flew
+    assert e.status.startswith("cannot fly") and "sinking" in e.status
+
+
+def test_a_breath_of_wind_on_a_long_line_does_not_stay_up():
+    # The envelope's trial at 0.3 m/s settles in elevation while it glides down its slack line.
+    k = shapes.load("rectangular")
+    params = sim.SimParams(kites=(k,), line=sim.LineParams(length=200.0))
+    air = ev.Air(ev.Conditions(wind_speed=0.3, line_length=200.0))
+    t, _ = ev.trial(params, air, 0.3)
+    assert not t.passed and t.reason == "does not stay up"
+
+
 def test_same_seed_same_figures_other_seed_other_flight(rect):
     k = shapes.load("rectangular")
     again = ev.evaluate(k, seconds=SHORT["seconds"], seeds=1, first_seed=1, envelope=False)
