@@ -191,14 +191,16 @@ class Trim:
         return bool(self.modes) and all(m.stable for m in self.modes)
 
     def as_dict(self) -> dict[str, object]:
-        """Plain numbers and strings (eigenvalues as [re, im]), for JSON."""
+        """Plain numbers and strings (eigenvalues as [re, im]), for JSON; ``dynamically_stable`` is
+        None when no modes were computed."""
         out: dict[str, object] = {
             k: getattr(self, k)
             for k in self.__dataclass_fields__
             if k not in ("modes", "notes", "linearisation")
         }
         out["notes"] = list(self.notes)
-        out["dynamically_stable"] = self.dynamically_stable
+        # No modes computed (with_modes off, or too many states): not known, rather than False.
+        out["dynamically_stable"] = self.dynamically_stable if self.modes else None
         out["modes"] = [
             {
                 "name": m.name,

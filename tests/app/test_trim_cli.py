@@ -109,3 +109,9 @@ def test_an_asymmetric_kite_is_trimmed_with_its_warning_on_stderr(capsys, tmp_pa
     code, out, err = _run(capsys, str(path), "--static", "--json")
     assert code == 0 and json.loads(out)["can_fly"] in (True, False)
     assert "takoage trim: warning:" in err and "symmetric" in err
+
+
+def test_without_modes_dynamic_stability_is_unknown_not_false(capsys):
+    code, out, _ = _run(capsys, "rectangular", "--static", "--json")
+    r = json.loads(out)
+    assert code == 0 and r["modes"] == [] and r["dynamically_stable"] is None
