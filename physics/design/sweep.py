@@ -339,6 +339,8 @@ def _parameter(p: Any, i: int, method: str, design: dict[str, Any], root: Path) 
             raise SweepFileError(f"{where}.steps goes with range, not values")
         if path == "terrain":
             values = [_terrain(v, f"{where}.values", root) for v in values]
+        for j, v in enumerate(values):
+            _environment(path, v, f"{where}.values[{j}]")
         return Parameter(path, values=tuple(values), integer=integer)
     if not (isinstance(rng, list) and len(rng) == 2 and all(_is_number(v) for v in rng)):
         raise SweepFileError(
@@ -347,6 +349,8 @@ def _parameter(p: Any, i: int, method: str, design: dict[str, Any], root: Path) 
     low, high = float(rng[0]), float(rng[1])
     if not low < high:
         raise SweepFileError(f"{where}.range must have low < high, got {rng!r}")
+    for j, v in enumerate((low, high)):
+        _environment(path, v, f"{where}.range[{j}]")
     if method == "grid":
         n = _int(p, "steps", where, 2, MAX_RUNS, 0) if "steps" in p else 0
         if n == 0:
@@ -354,6 +358,18 @@ def _parameter(p: Any, i: int, method: str, design: dict[str, Any], root: Path) 
     elif "steps" in p:
         raise SweepFileError(f"{where}.steps is for a grid; an LHS sample has [sample].samples")
     return Parameter(path, low=low, high=high, steps=n, integer=integer)
+
+
+def _environment(path: str, v: Any, where: str) -> None:
+    """An environment parameter's value checked as [evaluate]'s are (by Conditions alone), so a
+    wind of "fast" or 20 m/s is the sweep file's error, not a column of refused rows; a design
+    path's values are the runs' to refuse (a design that does not load is a result)."""
+    if path not in ENVIRONMENT:
+        return
+    try:
+        ev.Conditions(**{ENVIRONMENT[path]: v})
+    except (ValueError, TypeError) as e:
+        raise SweepFileError(f"{where}: {e}") from e
 
 
 def _terrain(v: Any, where: str, root: Path) -> str:

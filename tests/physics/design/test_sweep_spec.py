@@ -137,9 +137,6 @@ def test_a_refused_design_value_is_that_runs_row_not_an_exception():
     assert row["error"] == row["status"].removeprefix("refused: ")
     assert math.isnan(row["elevation_deg"])
     assert list(row) == sw.columns(spec)
-    spec = sw.from_dict(_doc(parameter=[{"path": "wind", "values": [40.0]}]))
-    row = sw.run_one(spec, sw.runs(spec)[0])
-    assert row["status"].startswith("refused: wind_speed must be a number within 0..15")
 
 
 BAD: list[tuple[dict[str, Any], str]] = [
@@ -159,6 +156,13 @@ BAD: list[tuple[dict[str, Any], str]] = [
     (
         {"parameter": [{"path": "wind", "values": [1]}, {"path": "wind", "values": [2]}]},
         r"parameter\[1\].path 'wind' is swept twice",
+    ),
+    # An environment value no run could fly is the file's error, as in [evaluate] (not a row).
+    ({"parameter": [{"path": "wind", "values": [5, 40.0]}]}, r"values\[1\]: wind_speed must be"),
+    ({"parameter": [{"path": "wind", "values": ["fast"]}]}, r"values\[0\]: wind_speed must be"),
+    (
+        {"parameter": [{"path": "line_length", "range": [10, 500], "steps": 2}]},
+        r"parameter\[0\].range\[1\]: line length must be within 5..200",
     ),
     ({"parameter": [{"path": "terrain", "values": ["moon"]}]}, r"a terrain is one of flat"),
     ({"parameter": [{"path": "terrain", "values": ["no.png"]}]}, r"no.png' does not exist"),
