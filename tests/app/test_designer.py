@@ -10,6 +10,8 @@ from typing import Any
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from app.gui import designer
 from app.server import App
@@ -188,3 +190,11 @@ def test_fly_beside_flies_the_design_as_a_free_kite_next_to_yours(app: App) -> N
     browser_sets(app, cid, "designer_test_flight", None)
     assert wait_for(lambda: app.world.snapshot().kites[-1].kite.name == "second")
     assert app.world.n_kites == 2 and app.world.kite_settings(0).kite == mine
+
+
+@given(st.text(), st.text(min_size=1))
+def test_any_name_and_key_survive_the_toml_round_trip(name: str, key: str) -> None:
+    # DEL (U+007F) among them: JSON leaves it raw, TOML forbids it raw (an uploaded file's escaped
+    # name made every later test flight and download fail to parse).
+    doc = {"name": name, "sail": {key: name, "n": [1, 2.5]}}
+    assert tomllib.loads(designer.to_toml(doc)) == doc
