@@ -308,7 +308,10 @@ def _prepare(args: argparse.Namespace, spec: Any, columns: list[str]) -> dict[in
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise SweepError(f"--out {out} is a file, not a directory")
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:  # a file on the way, no permission, a read-only place
+        raise SweepError(f"cannot create --out {out}: {e.strerror or e}") from e
     spec_file, results = out / SPEC, out / RESULTS
     if not args.resume:
         if spec_file.exists() or results.exists():

@@ -214,6 +214,14 @@ def test_a_bad_sweep_file_is_exit_1_naming_the_field(tmp_path, capsys):
     assert "--workers must be a whole number 0..256" in capsys.readouterr().err
 
 
+def test_an_out_that_cannot_be_made_is_exit_1_naming_it(sweep_file, tmp_path, capsys):
+    (tmp_path / "a file").write_text("")
+    for out in (tmp_path / "a file", tmp_path / "a file" / "sub"):
+        assert sweep_cli.main([str(sweep_file), "--out", str(out)]) == 1
+        err = capsys.readouterr().err
+        assert f"--out {out}" in err and "Traceback" not in err, err
+
+
 def test_the_envelope_and_an_lhs_map_are_plotted(tmp_path):
     # Rows as a sweep with the envelope on writes them (no flights: the plots are the subject).
     spec = sw.from_dict(
