@@ -284,11 +284,11 @@ class Daemon:
                     session=self.session,
                     seq=self._next_seq(),
                     t=now,
-                    pos=_vec(r.pos),
-                    vel=_vec(r.vel),
+                    pos=protocol.vec(r.pos),
+                    vel=protocol.vec(r.vel),
                     buttons=int(sample.buttons),
                     reel=float(min(max(sample.reel, -1.0), 1.0)),
-                    force=_vec(out.force),
+                    force=protocol.vec(out.force),
                     flags=int(out.flags),
                     error=r.error[:64],
                     echo_t=sv.cmd.t if sv.cmd is not None else 0.0,
@@ -436,11 +436,6 @@ class Daemon:
             "dropped": dropped,
             "kite": self.paired_kite,
         }
-
-
-def _vec(a: Any) -> tuple[float, float, float]:
-    x = np.asarray(a, dtype=float).reshape(3)
-    return (float(x[0]), float(x[1]), float(x[2]))
 
 
 SPIN_S = 3e-4

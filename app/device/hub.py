@@ -142,7 +142,6 @@ class DeviceSource:
         self.kite = -1
         self.wind_dir = 0.0
         self.home = np.zeros(3)
-        self.hand_world: np.ndarray | None = None
         self._reeling = False  # the device was reeling at the last block
         self.buttons = 0
         self.states_in: deque[float] = deque(maxlen=2000)
@@ -208,7 +207,6 @@ class DeviceSource:
             self.kite, self.kite_id, self.wind_dir = kite, kite_id, wind_dir_deg
             self.prefs = self.hub.prefs_for(kite_id)
             self.home = self.hub.world.hand_home(kite)
-            self.hand_world = np.asarray(end.hand, dtype=float)
             self.model = self._model(end)
             self.model_at = self.hub.clock()
         self.hub.send_cmd(self)
@@ -236,20 +234,15 @@ class DeviceSource:
         pull = float(np.linalg.norm(end.force))
         rest = length - pull / stiffness if stiffness > 0 else length
         return (
-            _vec(anchor),
-            _vec(ref),
-            _vec(np.clip(ref_vel, -1e5, 1e5)),
+            protocol.vec(anchor),
+            protocol.vec(ref),
+            protocol.vec(np.clip(ref_vel, -1e5, 1e5)),
             stiffness,
             float(np.clip(rest, -1e4, 1e4)),
             float(end.beta_f),
             damping,
             end.beta_f * (r.T @ np.asarray(end.force, dtype=float)),
         )
-
-
-def _vec(a: Any) -> tuple[float, float, float]:
-    x = np.asarray(a, dtype=float).reshape(3)
-    return (float(x[0]), float(x[1]), float(x[2]))
 
 
 def _is_loopback(address: Any) -> bool:

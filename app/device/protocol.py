@@ -24,6 +24,7 @@ import math
 from typing import Any
 
 import msgspec
+import numpy as np
 
 VERSION = 1
 """The protocol version in every message; a message of another version is refused."""
@@ -239,6 +240,12 @@ _VEL_MM = 1e6  # |mm/s|
 _FORCE_N = 100.0  # |N| of a reported or capped force, far above any desk device
 _STIFF = 100.0  # N/mm
 _TTL = (1e-3, 1.0)  # s
+
+
+def vec(a: Any) -> Vec:
+    """A message's 3-vector field from any (3,) array-like (numpy rows become plain floats)."""
+    x = np.asarray(a, dtype=float).reshape(3)
+    return (float(x[0]), float(x[1]), float(x[2]))
 
 
 def encode(message: Message) -> bytes:

@@ -20,12 +20,13 @@ def app() -> Iterator[App]:
         a.stop()
 
 
-def wait_for(cond: Callable[[], bool], timeout: float = 10.0) -> bool:
+def wait_for(cond: Callable[[], bool], timeout: float = 10.0, poll: float = 0.02) -> bool:
+    """Whether ``cond()`` came true within ``timeout`` s, looking every ``poll`` s."""
     end = time.monotonic() + timeout
     while time.monotonic() < end:
         if cond():
             return True
-        time.sleep(0.02)
+        time.sleep(poll)
     return cond()
 
 

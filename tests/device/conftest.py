@@ -13,6 +13,7 @@ from app.device.backends.sim import SimDevice
 from app.device.daemon import Daemon
 from app.device.hub import DeviceHub
 from app.world import Settings, World
+from tests.app.conftest import wait_for as app_wait_for
 
 
 @dataclass
@@ -33,12 +34,8 @@ class Sky:
 
 
 def wait_for(cond: Callable[[], bool], timeout: float = 10.0) -> bool:
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if cond():
-            return True
-        time.sleep(0.005)
-    return cond()
+    """tests.app.conftest.wait_for, looking every 5 ms: these tests time faults in ms."""
+    return app_wait_for(cond, timeout, poll=0.005)
 
 
 @pytest.fixture

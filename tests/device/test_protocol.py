@@ -8,6 +8,7 @@ import msgspec
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from msgspec.structs import replace
 
 from app.device import protocol
 
@@ -76,10 +77,6 @@ def test_every_message_round_trips_and_is_compact(m: protocol.Message) -> None:
     assert len(data) < 200  # well within one datagram, and MAX_PACKET
 
 
-def _fields(m: msgspec.Struct) -> dict:
-    return {f: getattr(m, f) for f in m.__struct_fields__}
-
-
 def _raw(m: protocol.Message) -> list:
     """The message as the plain msgpack array it is on the wire."""
     return msgspec.msgpack.decode(protocol.encode(m))
@@ -109,7 +106,7 @@ def test_bad_packets_are_refused_with_their_reason(data: bytes, reason: str) -> 
 def test_non_finite_numbers_are_refused(field: str, bad: float) -> None:
     value = getattr(STATE, field)
     value = (bad, 0.0, 0.0) if isinstance(value, tuple) else bad
-    data = protocol.encode(protocol.State(**{**_fields(STATE), field: value}))
+    data = protocol.encode(replace(STATE, **{field: value}))
     with pytest.raises(protocol.Refused) as e:
         protocol.decode(data)
     assert e.value.reason == "non-finite"
@@ -128,16 +125,14 @@ def test_non_finite_numbers_are_refused(field: str, bad: float) -> None:
     ],
 )
 def test_implausible_commands_are_refused(field: str, value: object) -> None:
-    data = protocol.encode(protocol.Cmd(**{**_fields(CMD), field: value}))
+    data = protocol.encode(replace(CMD, **{field: value}))
     with pytest.raises(protocol.Refused) as e:
         protocol.decode(data)
     assert e.value.reason == "range"
 
 
 def test_a_hello_with_an_inverted_workspace_is_refused() -> None:
-    data = protocol.encode(
-        protocol.Hello(**{**_fields(HELLO), "workspace_min": (80.0, -60.0, -35.0)})
-    )
+    data = protocol.encode(replace(HELLO, workspace_min=(80.0, -60.0, -35.0)))
     with pytest.raises(protocol.Refused, match="workspace"):
         protocol.decode(data)
 

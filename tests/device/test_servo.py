@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from msgspec.structs import replace
 
 from app.device import protocol, servo
 
@@ -70,14 +71,10 @@ def run(
     for i in range(n):
         t = t0 + (i + 1) * DT
         if feed is not None:
-            sv.accept(protocol.Cmd(**{**_fields(feed), "seq": sv.cmd_seq + 1, "echo_t": t}), t)
+            sv.accept(replace(feed, seq=sv.cmd_seq + 1, echo_t=t), t)
         out = sv.tick(t, reading)
         forces[i], flags[i] = out.force, out.flags
     return t, forces, flags
-
-
-def _fields(c: protocol.Cmd) -> dict:
-    return {f: getattr(c, f) for f in c.__struct_fields__}
 
 
 def ramped(config: servo.Config | None = None, feed: protocol.Cmd | None = None) -> servo.Servo:
@@ -122,7 +119,7 @@ def test_a_slack_line_does_not_push() -> None:
 def test_the_cap_holds_and_is_flagged() -> None:
     big = cmd(stiffness=0.4, rest=10.0)  # 8 N asked
     for cap, expect in ((1.0, 1.0), (3.3, 3.3), (9.0, 3.3)):  # never above the device's 3.3 N
-        c = protocol.Cmd(**{**_fields(big), "force_cap": cap})
+        c = replace(big, force_cap=cap)
         sv = ramped(feed=c)
         _, f, flags = run(sv, 0.2, 1.2, still(), c)
         mags = np.linalg.norm(f, axis=1)
@@ -147,7 +144,7 @@ def test_the_stiffness_limit_keeps_the_physics_force_at_the_reference() -> None:
 def test_the_slew_limit_bounds_every_change() -> None:
     c0 = cmd(slew=20.0, rest=30.0)  # no force
     sv = ramped(feed=c0)
-    c1 = protocol.Cmd(**{**_fields(c0), "rest": 20.0})  # 2 N at once
+    c1 = replace(c0, rest=20.0)  # 2 N at once
     _, f, flags = run(sv, 0.2, 1.2, still(), c1)
     steps = np.linalg.norm(np.diff(f, axis=0), axis=1)
     assert steps.max() <= 20.0 * DT + 1e-12
@@ -177,7 +174,7 @@ def test_every_fault_ramps_the_force_to_zero_fast_and_back_in_slowly(fault: str)
     elif fault == "deadman":
         reading = still(deadman=False)
     else:
-        feed = protocol.Cmd(**{**_fields(c), "enabled": False})
+        feed = replace(c, enabled=False)
     t, f, flags = run(sv, 0.1, 1.2, reading, feed)
     mags = np.linalg.norm(f, axis=1)
     ttl = c.ttl if fault == "silence" else 0.0
@@ -265,7 +262,7 @@ def test_random_commands_never_break_the_limits(plan: list[tuple[protocol.Cmd, i
     for c, ticks in plan:
         for _ in range(ticks):
             t += DT
-            sv.accept(protocol.Cmd(**{**_fields(c), "seq": sv.cmd_seq + 1, "echo_t": t}), t)
+            sv.accept(replace(c, seq=sv.cmd_seq + 1, echo_t=t), t)
             out = sv.tick(t, still((0.0, 0.0, 0.0)))
             mag = float(np.linalg.norm(out.force))
             assert mag <= min(c.force_cap, 3.3) + 1e-9
