@@ -130,7 +130,6 @@ class DeviceSource:
         self.state: protocol.State | None = None
         self.state_at = time.monotonic()  # s, hub clock: the newest state's arrival
         self.state_seq = -1
-        self.paired_at = self.state_at
         self.lost = False
         self.told_lost = False  # the browsers were told it is lost (and not yet that it is back)
         self.told_lost_at = -math.inf  # s hub clock

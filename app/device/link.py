@@ -101,8 +101,7 @@ class Link:
             self.sock.close()
             raise OSError(f"cannot reach the server at {address[0]}:{address[1]}: {e}") from e
         self.impairment = impairment if impairment and impairment.active else None
-        self.sent = 0
-        self.received = 0
+        self.sent = 0  # datagrams handed to the socket (tests count the hellos)
 
     def send(self, data: bytes, now: float) -> None:
         """Send ``data`` (never blocks; a full buffer drops it, as the network would)."""
@@ -132,7 +131,6 @@ class Link:
             except (BlockingIOError, InterruptedError):
                 break
             got.append(data)
-        self.received += len(got)
         imp = self.impairment
         if imp is None:
             return got

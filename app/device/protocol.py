@@ -44,7 +44,6 @@ TUG = 4
 """rising edge: a quick tug (as the browser's Tug button)."""
 RECENTRE = 8
 """rising edge: the device's present position becomes the flyer's home hand position."""
-BUTTON_NAMES = {REEL_IN: "reel in", REEL_OUT: "reel out", TUG: "tug", RECENTRE: "re-centre"}
 
 # ``state.flags`` bits: what limited or stopped the force this servo tick.
 CLAMPED = 1

@@ -96,11 +96,8 @@ class SimDevice:
                 raise ValueError(
                     f"unknown sim script {script!r}; choose one of {', '.join(SCRIPTS)}"
                 )
-            self.script_name = script
             buttons = buttons or BUTTON_SCRIPTS.get(script)
             script = SCRIPTS[script]
-        else:
-            self.script_name = getattr(script, "__name__", "custom")
         if not (mass > 0 and grip > 0):
             raise ValueError(f"the sim hand needs a positive mass and grip, got {mass}, {grip}")
         self.script = script
@@ -119,7 +116,6 @@ class SimDevice:
         self.over_force = 0  # ticks asked for more than the peak force
         self.stiffest = 0.0  # N/mm, the largest force slope asked for between ticks
         self.largest = 0.0  # N, the largest force asked for
-        self.writes = 0
         self._t0: float | None = None
         self._t = 0.0  # s since open, the state's time
         self._last_x = np.zeros(3)
@@ -165,7 +161,6 @@ class SimDevice:
             self.stiffest = max(self.stiffest, float(np.linalg.norm(f - self._last_f)) / dx)
         self._last_x, self._last_f = self.x.copy(), f.copy()
         self.applied = f
-        self.writes += 1
 
     def close(self) -> None:
         self.applied = np.zeros(3)
