@@ -65,6 +65,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="address devices connect to (default 127.0.0.1; off loopback they need a code)",
     )
     parser.add_argument(
+        "--fight",
+        action="store_true",
+        help="a kite fight: every browser's Fight folder opens expanded (docs/fighting.md)",
+    )
+    parser.add_argument(
         "--seconds-limit",
         type=float,
         default=0.0,
@@ -78,7 +83,7 @@ class App:
     fps: scene frames per second. host_code: classroom code (random if None).
     device_host, device_port: the UDP endpoint for haptic-device daemons (port 0: any free one,
     see ``.devices.port``; None or < 0: no devices). device_port_or_any: when device_port is
-    taken, any free one instead.
+    taken, any free one instead. fight: open every browser's Fight folder (a fighting lesson).
     """
 
     def __init__(
@@ -92,6 +97,7 @@ class App:
         device_host: str = "127.0.0.1",
         device_port: int | None = 0,
         device_port_or_any: bool = False,
+        fight: bool = False,
     ) -> None:
         import viser
 
@@ -124,7 +130,9 @@ class App:
         )
         self.classroom = gui.Classroom(host_code)
         self.scene = scene.KiteScene(self.server, self.world.snapshot())
-        self.panel = gui.ControlPanel(self.server, self.world, self.classroom, self.scene)
+        self.panel = gui.ControlPanel(
+            self.server, self.world, self.classroom, self.scene, fight=fight
+        )
         self._stop = threading.Event()
         self._nudged = threading.Event()
         self._eager_serial: int | None = None  # publish the first snapshot from this serial on
@@ -283,6 +291,7 @@ def run(args: argparse.Namespace) -> int:
             device_port=port,
             # Another server has the default: take any free port (printed below).
             device_port_or_any=args.device_port is None,
+            fight=bool(getattr(args, "fight", False)),
         )
     except (ValueError, OSError) as e:
         print(f"takoage serve: error: {e}", file=sys.stderr)

@@ -1,7 +1,8 @@
 """One browser's control panel (viser ``client.gui``): every browser gets its own, so a spectator
 sees the controls it may not use greyed out, toggles its own overlays and names itself.
 
-Folders, top to bottom: *You* (role, name, host code, hand-over), *Your kite* (its state and
+Folders, top to bottom: *You* (role, name, host code, hand-over), *Fight* (lobby, scoreboard,
+rounds, the fight's controls: app.gui.fight), *Your kite* (its state and
 "why" cue, relaunch, tug, reel, line length, βF, kite type, tails, painting, the hand on a touch
 screen), *Device* (a paired haptic device or gamepad: its rates, force and limits, the
 child-safe force cap, the hand's scale, re-centre), *Wind*, *Simulation* (the controller's),
@@ -121,6 +122,10 @@ class BrowserPanel:
             h["take_control"] = g.add_button("Take control")
             h["handover"] = g.add_dropdown("Hand control to", ("—",))
             h["give_control"] = g.add_button("Hand over")
+        with g.add_folder("Fight", expand_by_default=self.owner.fight.open):
+            from app.gui.fight import FightFolder  # imports this module: only once it is loaded
+
+            self.fight = FightFolder(self)
         with g.add_folder("Your kite"):
             h["state"] = g.add_markdown("")
             h["relaunch"] = g.add_button("Relaunch (walk back)", icon=viser.Icon.REFRESH)

@@ -26,6 +26,7 @@ from app import scene as scene_mod
 from app.gui import format as fmt
 from app.gui.browser import REEL_STEP, BrowserPanel, notify
 from app.gui.classroom import Classroom
+from app.gui.fight import FightPanel
 from app.world import World
 
 VIEWER_POLL = 2.0
@@ -92,6 +93,7 @@ class ControlPanel:
         world: World,
         classroom: Classroom,
         scene: scene_mod.KiteScene,
+        fight: bool = False,
     ) -> None:
         self.server = server
         self.world = world
@@ -111,6 +113,9 @@ class ControlPanel:
         from collections import deque
 
         self.refused: deque[tuple[int | None, int]] = deque(maxlen=100)
+        #: The fight (lobby, scoreboard, rounds) every browser's Fight folder shows; ``fight``
+        #: opens that folder expanded (takoage serve --fight).
+        self.fight = FightPanel(self, open=fight)
         gui = server.gui
         gui.configure_theme(control_width="medium", dark_mode=False)
 
@@ -206,6 +211,10 @@ class ControlPanel:
         forget = getattr(self.scene, "forget_client", None)
         if forget is not None:
             forget(client.client_id)
+        try:  # its fighting kite (and computer opponents) leave with it
+            self.fight.leave(client.client_id)
+        except Exception:
+            pass
         self.world.release(client.client_id)
         self.classroom.leave(client.client_id)
 
@@ -381,6 +390,10 @@ class ControlPanel:
     def on_frame(self, snap: Any) -> None:
         """After each scene frame: every browser's read-outs (as fast as the scene) and camera."""
         tables = {k.index: fmt.kite_table(k, self.classroom.name(k.owner)) for k in snap.kites}
+        try:
+            self.fight.on_frame(snap)
+        except Exception:  # the scoreboard must never stop the stream
+            pass
         for panel in self.panels():
             try:
                 panel.refresh_readouts(snap, tables)
@@ -397,6 +410,7 @@ class ControlPanel:
                 panel.sync()
             except Exception:
                 pass
+        self.fight.refresh_all()
 
     def refresh_plots(self) -> None:
         series = fmt.history_series(self.world.history)

@@ -1,0 +1,364 @@
+"""The scoreboard of a kite fight: per round and in total, per kite, the cuts it made, the kites it
+brought down and its time aloft, scored by one of two rule sets (docs/fighting.md "Scoring").
+
+Pure: no viser, no threads, no clock of its own. :meth:`Scoreboard.update` reads one snapshot at a
+time (an ``app.world.Snapshot``, or anything with ``t`` s, ``resets`` and ``kites``: KiteView-like
+objects with ``index``, ``id``, ``crashed``, ``touchdowns``, ``flight`` and the fight read-outs
+``cut``, ``cut_by`` (kite index or None), ``contact_force`` N and ``contact_with`` (kite index or
+None)). Facts are attributed by the kite's stable ``id`` (indices shift when a kite leaves) and
+named by the caller's ``name_of``.
+
+Rules:
+
+- **Sanjo** (the rokkaku battle of Shirone): 1 point for bringing a kite down — it touches the
+  ground while its line was in contact with yours within the last :data:`CONTACT_MEMORY_S` s — and
+  3 points for cutting its line. A cut kite's fall is the cut's, not a further point. The round
+  runs to its time limit; the most points win it.
+- **patang** (patang-bazi): a cut is a won pench, 1 point; a kite whose own line is cut is out of
+  the round; the last kite uncut wins it (or, at the time limit, the uncut kite with most cuts).
+
+What is seen: the app feeds one snapshot per scene frame (30 Hz by default), not every 8 ms block.
+A cut, a kite on the ground and a crossing that saws are states that last far longer than a frame;
+``touchdowns`` catches a touch-and-go that a frame missed.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+from typing import Any
+
+SANJO = "sanjo"
+PATANG = "patang"
+#: Rule set -> what a class reads in the dropdown.
+RULES = {
+    SANJO: "Sanjo: 1 a kite brought down, 3 a cut",
+    PATANG: "patang: 1 a pench won, last kite uncut wins",
+}
+SANJO_DOWN_POINTS = 1
+SANJO_CUT_POINTS = 3
+PATANG_CUT_POINTS = 1
+CONTACT_MEMORY_S = 3.0
+"""s: a kite touching the ground is "brought down" by the kite whose line touched its line last,
+if that was at most this long ago (the rule's "in the last few seconds"; a convention)."""
+ROUND_SECONDS = 180.0
+"""s simulated: the default time limit of a round."""
+#: Flight states (physics.states) that do not count as time aloft.
+NOT_ALOFT = ("crashed", "tumbled")
+
+
+@dataclass
+class Tally:
+    """One kite's figures. cuts: lines it cut. downs: kites it brought down (Sanjo's rule; counted
+    under patang too, for no point). aloft_s: s simulated in the air with a whole line. points:
+    by the round's rules. rounds_won: rounds it won (totals)."""
+
+    cuts: int = 0
+    downs: int = 0
+    aloft_s: float = 0.0
+    points: int = 0
+    rounds_won: int = 0
+
+    def plus(self, other: Tally) -> Tally:
+        return Tally(
+            self.cuts + other.cuts,
+            self.downs + other.downs,
+            self.aloft_s + other.aloft_s,
+            self.points + other.points,
+            self.rounds_won + other.rounds_won,
+        )
+
+
+@dataclass
+class _Track:
+    """What the board remembers of one kite this round (by its stable id)."""
+
+    cut: bool = False  # its line was cut at the last look
+    down: bool = False  # it was on the ground at the last look
+    touchdowns: int = 0
+    contacts: dict[int, float] = field(default_factory=dict)  # other kite id -> last contact, s
+    cut_by: int | None = None  # kite id that cut its line (this round's last cut)
+    cut_alone: bool = False  # its line parted under its own load
+    out: bool = False  # patang: its line was cut this round
+
+
+@dataclass(frozen=True)
+class Row:
+    """One kite's line of the scoreboard: round figures, total points and a status in words."""
+
+    kite_id: int
+    index: int
+    name: str
+    round: Tally
+    total: Tally
+    status: str
+
+
+def _view_fact(view: Any, name: str, default: Any) -> Any:
+    """A fight read-out of ``view``; the default where the physics does not give it (a world
+    without line contact: nothing is ever cut or touched)."""
+    v = getattr(view, name, default)
+    return default if v is None and default is not None else v
+
+
+class Scoreboard:
+    """Scores, rounds and the winner of a fight in one sky.
+
+    rules: SANJO or PATANG (from the next round when changed: :meth:`new_round`). round_seconds: s
+    simulated a round lasts (> 0). contact_memory_s: see CONTACT_MEMORY_S.
+    """
+
+    def __init__(
+        self,
+        rules: str = SANJO,
+        round_seconds: float = ROUND_SECONDS,
+        contact_memory_s: float = CONTACT_MEMORY_S,
+    ) -> None:
+        self.rules = check_rules(rules)
+        self.round_seconds = check_round_seconds(round_seconds)
+        self.contact_memory_s = float(contact_memory_s)
+        self.round = 1
+        self.over = False
+        self.winners: tuple[int, ...] = ()  # kite ids
+        self.outcome = ""  # how the round ended, in words
+        self._round: dict[int, Tally] = {}
+        self._past: dict[int, Tally] = {}  # the rounds before this one
+        self._tracks: dict[int, _Track] = {}
+        self._t0: float | None = None  # s: the round's first look
+        self._t: float | None = None  # s: the last look
+        self._resets: int | None = None  # the sky's reset count seen last
+        self._await_reset: int | None = None  # ignore looks until the sky's resets exceed this
+
+    # ------------------------------------------------------------------ rounds
+
+    def new_round(self, resets: int | None = None, rules: str | None = None) -> None:
+        """End this round (its figures stay in the totals) and start the next one, under ``rules``
+        if given. ``resets``: the sky's reset count now, when the caller is about to reset the sky
+        (app.world.World.reset): snapshots from before that reset are not counted."""
+        if rules is not None:
+            self.rules = check_rules(rules)
+        self._close()
+        self.round += 1
+        self.over = False
+        self.winners = ()
+        self.outcome = ""
+        self._round = {}
+        self._tracks = {}
+        self._t0 = self._t = None
+        self._await_reset = None if resets is None else int(resets)
+
+    def _close(self) -> None:
+        for kid, tally in self._round.items():
+            self._past[kid] = self._past.get(kid, Tally()).plus(tally)
+        self._round = {}
+
+    def elapsed(self) -> float:
+        """s simulated since the round began (0 before its first look)."""
+        if self._t0 is None or self._t is None:
+            return 0.0
+        return max(0.0, self._t - self._t0)
+
+    def time_left(self) -> float:
+        """s simulated until the time limit (0 once the round is over)."""
+        return 0.0 if self.over else max(0.0, self.round_seconds - self.elapsed())
+
+    def round_tally(self, kite_id: int) -> Tally:
+        return self._round.get(kite_id, Tally())
+
+    def total(self, kite_id: int) -> Tally:
+        """Every round so far, this one included."""
+        return self._past.get(kite_id, Tally()).plus(self.round_tally(kite_id))
+
+    # ------------------------------------------------------------------ looking at the sky
+
+    def update(self, snap: Any, name_of: Callable[[Any], str] | None = None) -> list[str]:
+        """Score one look at the sky (``snap``: see the module docstring); returns what happened, in
+        words, for every viewer ("Aiko cut Ken's line", "round 2 over: Aiko wins"). ``name_of``
+        names a kite view (default "kite i")."""
+        name = name_of or (lambda v: f"kite {v.index}")
+        events: list[str] = []
+        t = float(snap.t)
+        resets = int(getattr(snap, "resets", 0))
+        if self._await_reset is not None:
+            if resets <= self._await_reset:
+                return events  # the sky has not been reset for this round yet
+            self._await_reset = None
+        elif self._resets is not None and resets > self._resets and self._t is not None:
+            # Somebody reset the sky (Reset every kite, or a recovery): a reset sky is a new round.
+            self.new_round()
+            events.append(f"the sky was reset: round {self.round} begins")
+        self._resets = resets
+        if self._t0 is None:
+            self._t0 = t
+        dt = 0.0 if self._t is None else t - self._t
+        if dt < 0.0:  # the clock went back without a reset count (a relaunch of the lone kite)
+            dt = 0.0
+        self._t = t
+        if self.over:
+            return events
+        kites = tuple(snap.kites)
+        by_index = {int(v.index): v for v in kites}
+
+        def kite_id(index: Any) -> int | None:
+            if index is None:
+                return None
+            v = by_index.get(int(index))
+            return None if v is None else int(v.id)
+
+        names = {int(v.id): name(v) for v in kites}
+        for v in kites:
+            if int(v.id) not in self._tracks:  # first look this round: what it is is not news
+                self._tracks[int(v.id)] = _Track(
+                    cut=bool(_view_fact(v, "cut", False)),
+                    down=bool(v.crashed),
+                    touchdowns=int(v.touchdowns),
+                )
+        for v in kites:  # lines in contact touch each other: remember it on both
+            kid, other = int(v.id), kite_id(_view_fact(v, "contact_with", None))
+            if other is not None and other != kid and other in self._tracks:
+                if float(_view_fact(v, "contact_force", 0.0)) > 0.0:
+                    self._tracks[kid].contacts[other] = t
+                    self._tracks[other].contacts[kid] = t
+        for v in kites:
+            self._look(t, dt, v, int(v.id), self._tracks[int(v.id)], kite_id, names, events)
+        events += self._end_of_round(kites, names)
+        return events
+
+    def _look(
+        self,
+        t: float,
+        dt: float,
+        v: Any,
+        kid: int,
+        tr: _Track,
+        kite_id: Callable[[Any], int | None],
+        names: dict[int, str],
+        events: list[str],
+    ) -> None:
+        """One kite at one look: a cut, a touch of the ground, time aloft."""
+        cut = bool(_view_fact(v, "cut", False))
+        if cut and not tr.cut:
+            by = kite_id(_view_fact(v, "cut_by", None))
+            tr.cut_by, tr.cut_alone = (by, False) if by not in (None, kid) else (None, True)
+            if tr.cut_by is not None:
+                win = self._round.setdefault(tr.cut_by, Tally())
+                win.cuts += 1
+                win.points += SANJO_CUT_POINTS if self.rules == SANJO else PATANG_CUT_POINTS
+                events.append(f"{names.get(tr.cut_by, 'a kite')} cut {names[kid]}'s line")
+            else:
+                events.append(f"{names[kid]}'s line parted under its own load")
+            if self.rules == PATANG:
+                tr.out = True
+            tr.contacts.clear()  # its fall is the cut's, not a kite brought down
+        elif not cut and tr.cut:  # relaunched on a whole line
+            tr.cut_by, tr.cut_alone = None, False
+        tr.cut = cut
+        down = bool(v.crashed)
+        touchdowns = int(v.touchdowns)
+        came_down = (down and not tr.down) or touchdowns > tr.touchdowns
+        if came_down and not cut:
+            recent = {o: ts for o, ts in tr.contacts.items() if t - ts <= self.contact_memory_s}
+            if recent:
+                by = max(recent, key=lambda o: recent[o])  # the line that touched it last
+                win = self._round.setdefault(by, Tally())
+                win.downs += 1
+                if self.rules == SANJO:
+                    win.points += SANJO_DOWN_POINTS
+                events.append(f"{names.get(by, 'a kite')} brought {names[kid]} down")
+            tr.contacts.clear()  # one fall is one kite brought down, however it bounces
+        tr.down, tr.touchdowns = down, touchdowns
+        flight = str(getattr(v, "flight", "flying"))
+        if dt > 0.0 and not down and not cut and flight not in NOT_ALOFT:
+            self._round.setdefault(kid, Tally()).aloft_s += dt
+
+    def _end_of_round(self, kites: tuple[Any, ...], names: dict[int, str]) -> list[str]:
+        """Close the round at its time limit, or (patang) when one kite is left uncut."""
+        ids = [int(v.id) for v in kites]
+        uncut = [k for k in ids if not self._tracks[k].out]
+        if self.rules == PATANG and len(ids) >= 2 and len(uncut) <= 1:
+            self._finish(tuple(uncut), "last kite uncut" if uncut else "every line was cut")
+        elif self.elapsed() >= self.round_seconds:
+            if self.rules == PATANG:
+                best = max((self.round_tally(k).cuts for k in uncut), default=0)
+                self._finish(tuple(k for k in uncut if self.round_tally(k).cuts == best), "time")
+            else:
+                best = max((self.round_tally(k).points for k in ids), default=0)
+                self._finish(tuple(k for k in ids if self.round_tally(k).points == best), "time")
+        else:
+            return []
+        return [f"round {self.round} over: {self.winner_text(names)}"]
+
+    def _finish(self, winners: tuple[int, ...], how: str) -> None:
+        self.over = True
+        self.winners = winners
+        self.outcome = how
+        if len(winners) == 1:
+            self._round.setdefault(winners[0], Tally()).rounds_won += 1
+
+    def winner_text(self, names: dict[int, str]) -> str:
+        """Who won the round, in words ("" while it runs)."""
+        if not self.over:
+            return ""
+        if len(self.winners) == 1:
+            return f"{names.get(self.winners[0], 'a kite')} wins ({self.outcome})"
+        if not self.winners:
+            return f"nobody wins ({self.outcome})"
+        return "a draw between " + ", ".join(names.get(k, "a kite") for k in self.winners)
+
+    # ------------------------------------------------------------------ the board
+
+    def status(self, view: Any, names: dict[int, str]) -> str:
+        """Kite ``view``'s state in the fight, in words ("line cut by Aiko", "out: …")."""
+        tr = self._tracks.get(int(view.id))
+        if tr is not None and tr.cut:
+            why = (
+                "line parted under its own load"
+                if tr.cut_alone or tr.cut_by is None
+                else f"line cut by {names.get(tr.cut_by, 'a kite')}"
+            )
+        elif tr is not None and tr.out:
+            why = "relaunched"
+        elif bool(view.crashed):
+            why = "on the ground"
+        else:
+            why = str(getattr(view, "flight", "flying")).replace("_", " ")
+        if tr is not None and tr.out:
+            return f"out: {why}"
+        if self.over and int(view.id) in self.winners:
+            return f"wins · {why}"
+        return why
+
+    def rows(self, kites: Iterable[Any], name_of: Callable[[Any], str] | None = None) -> list[Row]:
+        """The board for the kites in the sky now (by index), with names from ``name_of``."""
+        name = name_of or (lambda v: f"kite {v.index}")
+        kites = sorted(kites, key=lambda v: int(v.index))
+        names = {int(v.id): name(v) for v in kites}
+        return [
+            Row(
+                kite_id=int(v.id),
+                index=int(v.index),
+                name=names[int(v.id)],
+                round=self.round_tally(int(v.id)),
+                total=self.total(int(v.id)),
+                status=self.status(v, names),
+            )
+            for v in kites
+        ]
+
+
+def check_rules(rules: str) -> str:
+    """A rule set's key (case and spaces forgiven); ValueError naming the choices."""
+    key = str(rules).strip().casefold()
+    for k, label in RULES.items():
+        if key in (k, label.casefold()):
+            return k
+    raise ValueError(f"unknown scoring rules {rules!r}: choose {' or '.join(RULES)}")
+
+
+def check_round_seconds(seconds: float) -> float:
+    """A round's time limit, s (finite, > 0)."""
+    s = float(seconds)
+    if not (math.isfinite(s) and s > 0.0):
+        raise ValueError(f"a round lasts a positive number of seconds, got {seconds}")
+    return s

@@ -1,0 +1,258 @@
+"""The fight's scoring rules on hand-made looks at a sky (no physics, no server): Sanjo's 1 for a
+kite brought down and 3 for a cut, patang's pench and last kite uncut, time aloft, rounds and
+totals, and the facts attributed by the kite's stable id while indices shift."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import pytest
+
+from app.fight import scoring
+from app.fight.scoring import PATANG, SANJO, Scoreboard
+
+
+@dataclass(frozen=True)
+class View:
+    """The KiteView fields the scoreboard reads (app.world.KiteView; docs/fighting.md)."""
+
+    index: int
+    id: int
+    owner: int | None = None
+    crashed: bool = False
+    touchdowns: int = 0
+    landed_at: float = float("nan")
+    flight: str = "flying"
+    cut: bool = False
+    cut_at: float = float("nan")
+    cut_by: int | None = None
+    contact_force: float = 0.0
+    contact_with: int | None = None
+    wear: float = 0.0
+
+
+@dataclass(frozen=True)
+class Sky:
+    t: float
+    kites: tuple[View, ...]
+    resets: int = 0
+
+
+NAMES = {0: "Aiko", 1: "Ken", 2: "Mei"}
+
+
+def name(v: View) -> str:
+    return NAMES[v.id]
+
+
+def fly(board: Scoreboard, kites: list[View], t0: float, t1: float, dt: float = 0.1) -> list:
+    """Looks every ``dt`` s from t0 to t1 at the same kites; every event said."""
+    said = []
+    n = round((t1 - t0) / dt)
+    for i in range(n + 1):
+        said += board.update(Sky(t0 + i * dt, tuple(kites)), name)
+    return said
+
+
+def test_sanjo_scores_3_for_a_cut_and_the_cut_kites_fall_is_not_a_down() -> None:
+    b = Scoreboard(SANJO)
+    a, k = View(0, 0), View(1, 1)
+    fly(b, [a, k], 0.0, 5.0)
+    rub = [a, dataclasses.replace(k, contact_with=0, contact_force=4.0)]
+    fly(b, rub, 5.1, 8.0)
+    cut = dataclasses.replace(k, cut=True, cut_at=8.1, cut_by=0, contact_with=None)
+    said = fly(b, [a, cut], 8.1, 9.0)
+    assert said == ["Aiko cut Ken's line"]
+    said = fly(b, [a, dataclasses.replace(cut, crashed=True, touchdowns=1)], 9.1, 10.0)
+    assert said == []  # the fall belongs to the cut
+    assert b.round_tally(0) == scoring.Tally(
+        cuts=1, downs=0, aloft_s=b.round_tally(0).aloft_s, points=3
+    )
+    assert b.round_tally(0).aloft_s == pytest.approx(10.0)
+    assert b.round_tally(1).points == 0
+    assert b.round_tally(1).aloft_s == pytest.approx(8.0)  # a cut line flies no more
+    rows = b.rows([a, cut], name)
+    assert [r.name for r in rows] == ["Aiko", "Ken"]
+    assert rows[1].status == "line cut by Aiko"
+
+
+def test_sanjo_scores_1_for_bringing_down_a_kite_touched_in_the_last_seconds() -> None:
+    b = Scoreboard(SANJO)
+    a, k = View(0, 0), View(1, 1)
+    fly(b, [dataclasses.replace(a, contact_with=1, contact_force=2.0), k], 0.0, 1.0)
+    # Ken comes down 2 s after the lines last touched: Aiko brought it down.
+    fly(b, [a, k], 1.1, 3.0)
+    said = fly(b, [a, dataclasses.replace(k, crashed=True, touchdowns=1)], 3.1, 4.0)
+    # Only Aiko's view named the contact (the line pressing hardest on it was Ken's): lines
+    # touch each other, so Ken's line touched Aiko's too.
+    assert said == ["Aiko brought Ken down"]
+    assert b.round_tally(0).downs == 1 and b.round_tally(0).points == 1
+    # A bounce on the grass is the same fall: no second point.
+    fly(b, [a, dataclasses.replace(k, crashed=False, touchdowns=1)], 4.1, 4.3)
+    fly(b, [a, dataclasses.replace(k, crashed=True, touchdowns=2)], 4.4, 4.6)
+    assert b.round_tally(0).downs == 1
+
+
+def test_a_kite_brought_down_is_credited_to_the_line_that_touched_it() -> None:
+    b = Scoreboard(SANJO)
+    a, k, m = View(0, 0), View(1, 1), View(2, 2)
+    fly(b, [a, dataclasses.replace(k, contact_with=2, contact_force=1.0), m], 0.0, 1.0)
+    fly(b, [a, dataclasses.replace(k, contact_with=0, contact_force=3.0), m], 1.1, 2.0)
+    said = fly(b, [a, dataclasses.replace(k, crashed=True, touchdowns=1), m], 2.1, 2.5)
+    assert said == ["Aiko brought Ken down"]  # the last line on it was Aiko's
+    assert b.round_tally(0).points == 1 and b.round_tally(2).points == 0
+
+
+def test_a_kite_down_long_after_the_last_touch_is_nobodys() -> None:
+    b = Scoreboard(SANJO)
+    a, k = View(0, 0), View(1, 1)
+    fly(b, [a, dataclasses.replace(k, contact_with=0, contact_force=3.0)], 0.0, 1.0)
+    fly(b, [a, k], 1.1, 1.0 + scoring.CONTACT_MEMORY_S + 0.5)
+    said = fly(b, [a, dataclasses.replace(k, crashed=True, touchdowns=1)], 5.0, 5.5)
+    assert said == [] and b.round_tally(0).points == 0
+    assert b.rows([a, dataclasses.replace(k, crashed=True)], name)[1].status == "on the ground"
+
+
+def test_a_touch_and_go_between_looks_still_counts() -> None:
+    b = Scoreboard(SANJO)
+    a, k = View(0, 0), View(1, 1)
+    fly(b, [a, dataclasses.replace(k, contact_with=0, contact_force=3.0)], 0.0, 1.0)
+    said = fly(b, [a, dataclasses.replace(k, touchdowns=1)], 1.1, 1.2)  # never seen crashed
+    assert said == ["Aiko brought Ken down"]
+
+
+def test_patang_a_pench_is_1_and_the_last_kite_uncut_wins_the_round() -> None:
+    b = Scoreboard(PATANG)
+    a, k, m = View(0, 0), View(1, 1), View(2, 2)
+    fly(b, [a, k, m], 0.0, 2.0)
+    k_cut = dataclasses.replace(k, cut=True, cut_by=0)
+    said = fly(b, [a, k_cut, m], 2.1, 3.0)
+    assert said == ["Aiko cut Ken's line"] and not b.over
+    assert b.rows([a, k_cut, m], name)[1].status == "out: line cut by Aiko"
+    # Ken relaunches on a whole line: still out of this round.
+    fly(b, [a, k, m], 3.1, 3.5)
+    assert b.rows([a, k, m], name)[1].status.startswith("out")
+    said = fly(b, [a, k, dataclasses.replace(m, cut=True, cut_by=1)], 3.6, 4.0)
+    assert said[0] == "Ken cut Mei's line"
+    assert said[1] == "round 1 over: Aiko wins (last kite uncut)"
+    assert b.over and b.winners == (0,)
+    assert dataclasses.astuple(b.round_tally(0)) == (1, 0, pytest.approx(3.6, abs=0.11), 1, 1)
+    assert b.round_tally(1).points == 1  # a pench is a pench, even by a kite that is out
+    assert b.rows([a, k, m], name)[0].status == "wins · flying"
+    assert b.time_left() == 0.0
+    fly(b, [a, k, m], 4.1, 6.0)  # after the round nothing more is counted
+    assert b.round_tally(0).aloft_s == pytest.approx(3.6, abs=0.11)
+
+
+def test_patang_at_the_time_limit_the_uncut_kite_with_most_cuts_wins() -> None:
+    b = Scoreboard(PATANG, round_seconds=10.0)
+    a, k, m = View(0, 0), View(1, 1), View(2, 2)
+    fly(b, [a, k, m], 0.0, 2.0)
+    fly(b, [a, k, dataclasses.replace(m, cut=True, cut_by=1)], 2.1, 5.0)
+    said = fly(b, [a, k, dataclasses.replace(m, cut=True, cut_by=1)], 5.1, 10.0)
+    assert said == ["round 1 over: Ken wins (time)"]
+
+
+def test_sanjo_round_ends_at_its_time_limit_with_a_draw_or_a_winner() -> None:
+    b = Scoreboard(SANJO, round_seconds=5.0)
+    a, k = View(0, 0), View(1, 1)
+    said = fly(b, [a, k], 0.0, 6.0)
+    assert said == ["round 1 over: a draw between Aiko, Ken"]
+    assert b.over and set(b.winners) == {0, 1}
+    b.new_round()
+    assert b.round == 2 and not b.over and b.time_left() == 5.0
+    fly(b, [a, k], 0.0, 1.0)
+    said = fly(b, [a, dataclasses.replace(k, cut=True, cut_by=0)], 1.1, 5.0)
+    assert said[-1] == "round 2 over: Aiko wins (time)"
+    assert b.total(0).rounds_won == 1 and b.total(0).points == 3
+
+
+def test_a_new_round_keeps_the_totals_and_ignores_the_sky_before_its_reset() -> None:
+    b = Scoreboard(SANJO)
+    a, k = View(0, 0), View(1, 1)
+    fly(b, [a, k], 0.0, 1.0)
+    b.update(Sky(1.1, (a, dataclasses.replace(k, cut=True, cut_by=0))), name)
+    assert b.total(0).points == 3
+    b.new_round(resets=0)  # the caller resets the sky next: resets will read 1
+    # A look from before the reset arrives: the old cut line must not score again.
+    b.update(Sky(1.2, (a, dataclasses.replace(k, cut=True, cut_by=0)), resets=0), name)
+    assert b.round_tally(0).points == 0 and b.elapsed() == 0.0
+    for i in range(11):
+        b.update(Sky(0.1 * i, (a, k), resets=1), name)
+    assert b.round == 2 and b.elapsed() == pytest.approx(1.0)
+    assert b.round_tally(0).points == 0 and b.total(0).points == 3
+    assert b.total(0).aloft_s == pytest.approx(1.1 + 1.0)
+
+
+def test_a_sky_reset_by_someone_else_begins_a_new_round() -> None:
+    b = Scoreboard(SANJO)
+    a = View(0, 0)
+    fly(b, [a], 0.0, 3.0)
+    said = b.update(Sky(0.0, (a,), resets=1), name)
+    assert said == ["the sky was reset: round 2 begins"]
+    assert b.round == 2 and b.total(0).aloft_s == pytest.approx(3.0)
+
+
+def test_facts_follow_the_kite_id_when_indices_shift() -> None:
+    """Kite 0 leaves: Ken (id 1) becomes index 0, Mei (id 2) index 1. A cut by index 0 is now
+    Ken's, and the tallies stay with the ids."""
+    b = Scoreboard(SANJO)
+    fly(b, [View(0, 0), View(1, 1), View(2, 2)], 0.0, 1.0)
+    ken, mei = View(0, 1), View(1, 2)
+    fly(b, [ken, mei], 1.1, 2.0)
+    said = fly(b, [ken, dataclasses.replace(mei, cut=True, cut_by=0)], 2.1, 2.5)
+    assert said == ["Ken cut Mei's line"]
+    assert b.round_tally(1).points == 3 and b.round_tally(0).points == 0
+    assert b.round_tally(0).aloft_s == pytest.approx(1.0)  # Aiko's second stays hers
+
+
+def test_a_line_parting_under_its_own_load_scores_for_nobody() -> None:
+    b = Scoreboard(SANJO)
+    a, k = View(0, 0), View(1, 1)
+    fly(b, [a, k], 0.0, 1.0)
+    said = fly(b, [a, dataclasses.replace(k, cut=True, cut_by=None)], 1.1, 1.5)
+    assert said == ["Ken's line parted under its own load"]
+    assert b.round_tally(0).points == 0
+    assert b.rows([a, dataclasses.replace(k, cut=True)], name)[1].status == (
+        "line parted under its own load"
+    )
+
+
+def test_a_kite_on_the_ground_or_tumbled_is_not_aloft() -> None:
+    b = Scoreboard(SANJO)
+    fly(b, [View(0, 0, crashed=True, flight="crashed")], 0.0, 2.0)
+    fly(b, [View(0, 0, flight="tumbled")], 2.1, 3.0)
+    fly(b, [View(0, 0, flight="stalled")], 3.1, 4.0)
+    assert b.round_tally(0).aloft_s == pytest.approx(1.0)
+
+
+def test_a_world_without_fight_read_outs_scores_time_aloft_only() -> None:
+    """Until the physics gives cut and contact read-outs, a KiteView without them is read as a
+    whole line touched by nobody."""
+
+    @dataclass(frozen=True)
+    class Plain:
+        index: int
+        id: int
+        crashed: bool = False
+        touchdowns: int = 0
+        flight: str = "flying"
+
+    b = Scoreboard(SANJO)
+    for i in range(11):
+        assert b.update(Sky(0.1 * i, (Plain(0, 0), Plain(1, 1))), name) == []  # type: ignore[arg-type]
+    assert b.round_tally(0).aloft_s == pytest.approx(1.0) and b.round_tally(0).points == 0
+
+
+def test_rules_and_round_lengths_are_checked_by_name() -> None:
+    assert scoring.check_rules(" Patang ") == PATANG
+    assert scoring.check_rules(scoring.RULES[SANJO]) == SANJO
+    with pytest.raises(ValueError, match="sanjo or patang"):
+        scoring.check_rules("sumo")
+    for bad in (0.0, -1.0, float("nan"), float("inf")):
+        with pytest.raises(ValueError, match="positive number of seconds"):
+            Scoreboard(round_seconds=bad)
+    b = Scoreboard(SANJO)
+    b.new_round(rules="patang")
+    assert b.rules == PATANG
