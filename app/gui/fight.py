@@ -128,18 +128,20 @@ class FightPanel:
             rows = self.board.rows(snap.kites, self.name_of)
         views = {v.id: v for v in snap.kites}
         out = [
-            "| player | kite | cuts | brought down | aloft | points (total) | status |",
+            "| player | kite | cuts | downs | aloft | points (total) | status |",
             "|---|---|---|---|---|---|---|",
         ]
         for r in rows:
             v = views[r.kite_id]
             who = f"**{r.name}** (you)" if me is not None and v.owner == me else r.name
             line = getattr(v.settings, "line_material", None)
-            kite = f"{r.index} · {v.kite.name}" + (f" · {line}" if line else "")
+            kite = f"{r.index}" + (f", {line}" if line else "")
             out.append(
                 f"| {who} | {kite} | {r.round.cuts} | {r.round.downs} | "
                 f"{r.round.aloft_s:.0f} s | {r.round.points} ({r.total.points}) | {r.status} |"
             )
+        out.append("")
+        out.append("*downs*: kites brought down; figures for this round, points (all rounds)")
         return "\n".join(out)
 
     def own_text(self, cid: int) -> str:
@@ -175,6 +177,9 @@ class FightPanel:
         with self._lock:
             p = self.lobby.join(cid, name, also_taken=others)
         room.set_name(cid, p.name)  # the same name in the kite lists and hand-overs
+        for panel in self.control.panels():
+            if panel.cid == cid:
+                panel._set("name", p.name)  # and in the You folder
         self.control.refresh_roles()
         index = self.lobby.kite_index(cid)
         return f"You fight as {p.name} with kite {index}. Step across to cross a line, then saw."
@@ -340,6 +345,7 @@ class FightFolder:
         g = panel.client.gui
         h = self.h
         h["round"] = g.add_markdown("")
+        h["board"] = g.add_markdown("")
         h["me"] = g.add_markdown("")
         h["name"] = g.add_text("Fighter name", "", hint="shown on the scoreboard; at most 24")
         h["join"] = g.add_button("Join as player")
@@ -351,7 +357,6 @@ class FightFolder:
         h["material"] = g.add_dropdown(
             "Your line", line_materials(), hint="manja saws fast; hemp is strong"
         )
-        h["board"] = g.add_markdown("")
         h["rules"] = g.add_dropdown(
             "Scoring", tuple(scoring.RULES.values()), hint="the host's; from the next round"
         )

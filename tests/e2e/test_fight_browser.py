@@ -1,0 +1,151 @@
+"""A kite fight in headless Chromium, as a class sees it: two pages join the fight by name, each
+page's scoreboard lists both kites, and the first page — on manja line — saws the second page's
+line through with its Fight controls (step across until the lines touch, then pull and let out)
+until the second page's scoreboard says its line was cut. The two pages side by side are saved as
+/tmp/fight_two_pages.png.
+
+The cut needs the physics' line contact (docs/fighting.md, "App read-outs": KiteView.cut); in a
+sky without it the test skips after the join. Every wait is bounded (software WebGL on a loaded
+2-core machine is slow to draw, but the server decides the fight, not the page's frame rate).
+"""
+
+from __future__ import annotations
+
+import io
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from app.server import App
+from app.world import KiteView, Settings
+from tests.e2e.test_browser import ARGS, CHROMIUM, SLOW, VIEWPORT, _wait
+
+pytestmark = [pytest.mark.e2e, pytest.mark.timeout(900)]
+
+SHOT = Path("/tmp/fight_two_pages.png")
+SAW_SECONDS = 300.0
+"""s (wall) the sawing may take before the test gives up."""
+
+
+@pytest.fixture
+def app() -> Iterator[App]:
+    a = App(Settings(kite="rectangular", wind_speed=6.0), host="127.0.0.1", port=0, fight=True)
+    a.start()
+    try:
+        yield a
+    finally:
+        a.stop()
+
+
+def _open(browser: object, app: App) -> object:
+    page = browser.new_page(viewport=VIEWPORT)  # type: ignore[attr-defined]
+    page.set_default_timeout(SLOW * 1000)
+    page.goto(f"http://127.0.0.1:{app.port}", timeout=SLOW * 1000)
+    page.wait_for_selector("canvas", timeout=SLOW * 1000)
+    return page
+
+
+def _field(page: object, label: str) -> object:
+    """The input right after the widget label ``label`` in the panel."""
+    return page.get_by_text(label, exact=True).first.locator("xpath=following::input[1]")  # type: ignore[attr-defined]
+
+
+def _press(page: object, label: str) -> None:
+    page.get_by_role("button", name=label).first.click(timeout=SLOW * 1000)  # type: ignore[attr-defined]
+
+
+def _join(page: object, name: str) -> None:
+    box = _field(page, "Fighter name")
+    box.fill(name)  # type: ignore[attr-defined]
+    box.press("Tab")  # type: ignore[attr-defined]
+    _press(page, "Join as player")
+
+
+def _text(page: object) -> str:
+    return str(page.inner_text("body"))  # type: ignore[attr-defined]
+
+
+def _view(app: App, cid: int) -> KiteView:
+    i = app.world.own_kite(cid)
+    assert i is not None
+    return app.world.snapshot().kites[i]
+
+
+def test_two_pages_join_and_one_saws_the_others_line_through(app: App) -> None:
+    if not Path(CHROMIUM).exists():
+        pytest.skip("Debian chromium is not installed (.ci/run installs it)")
+    sync_api = pytest.importorskip("playwright.sync_api")
+    with sync_api.sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+        try:
+            one = _open(browser, app)
+            assert _wait(lambda: len(app.panel._views) == 1)
+            (a,) = app.panel._views
+            two = _open(browser, app)
+            assert _wait(lambda: len(app.panel._views) == 2)
+            (b,) = set(app.panel._views) - {a}
+
+            _join(one, "Aiko")
+            assert _wait(lambda: app.panel.fight.lobby.player(a) is not None, 60.0)
+            _join(two, "Ken")
+            assert _wait(lambda: app.panel.fight.lobby.player(b) is not None, 60.0)
+            assert app.world.n_kites == 2 and app.world.own_kite(b) == 1
+            # Each page's scoreboard lists both players, and each page's scene both kites.
+            for page in (one, two):
+                assert _wait(lambda pg=page: "Aiko" in _text(pg) and "Ken" in _text(pg), 60.0)
+            assert _wait(lambda: sorted(app.scene.kites) == [0, 1], 30.0)
+
+            # Aiko flies manja, picked in her page's Your line dropdown.
+            _field(one, "Your line").click()  # type: ignore[attr-defined]
+            one.get_by_role("option", name="manja").click()  # type: ignore[attr-defined]
+            assert _wait(lambda: any("line" in t for t in _notes(one)), 30.0), _notes(one)
+            if not hasattr(_view(app, a), "cut"):
+                pytest.skip("this sky has no line contact yet (KiteView.cut: docs/fighting.md)")
+            assert _wait(
+                lambda: getattr(_view(app, a).settings, "line_material", "") == "manja", 30.0
+            )
+
+            # Saw: step across toward Ken's flyer (+Y, Aiko's left) until the lines touch, then
+            # pull (khench) and let out (dheel) in turn until Ken's line parts.
+            steps = pulls = 0
+            end = time.monotonic() + SAW_SECONDS
+            while time.monotonic() < end and not _view(app, b).cut:
+                va, vb = _view(app, a), _view(app, b)
+                touching = va.contact_with == vb.index or vb.contact_with == va.index
+                if not touching and va.hand[1] < vb.hand[1] + 6.0:
+                    _press(one, "Step across ←")
+                    steps += 1
+                    time.sleep(1.0)
+                elif touching:
+                    _press(one, "Pull (khench)" if pulls % 2 == 0 else "Let out (dheel)")
+                    pulls += 1
+                    time.sleep(0.5)
+                else:
+                    time.sleep(0.5)  # across: wait for the lines to fall together
+            vb = _view(app, b)
+            print(f"steps across {steps}, pulls/let-outs {pulls}, Ken's wear {vb.wear:.2f}")
+            assert vb.cut, f"Ken's line held for {SAW_SECONDS:.0f} s of sawing (wear {vb.wear})"
+            assert vb.cut_by == app.world.own_kite(a)
+            assert _wait(lambda: "line cut by Aiko" in _text(two), 60.0)
+            assert "line cut by Aiko" in _text(one)
+            time.sleep(1.0)
+            shots = [
+                Image.open(io.BytesIO(pg.screenshot(timeout=SLOW * 1000)))  # type: ignore[attr-defined]
+                for pg in (one, two)
+            ]
+            both = Image.new("RGB", (sum(s.width for s in shots), max(s.height for s in shots)))
+            both.paste(shots[0], (0, 0))
+            both.paste(shots[1], (shots[0].width, 0))
+            both.save(SHOT)
+            assert np.asarray(both).std() > 10.0
+        finally:
+            browser.close()
+
+
+def _notes(page: object) -> list[str]:
+    """The notification texts the page shows now."""
+    return [str(t) for t in page.locator(".mantine-Notification-root").all_inner_texts()]  # type: ignore[attr-defined]
