@@ -20,11 +20,9 @@ The controls a mouse (or a test) can press, each on the browser's own kite:
 
 from __future__ import annotations
 
-import csv
 import math
 import threading
 from collections.abc import Callable
-from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -46,18 +44,17 @@ LET_OUT = 5.0
 STRENGTHS = ("easy", "medium", "hard")
 ROUND_RANGE = (30.0, 600.0)
 """s simulated: the round-length slider's ends."""
-MATERIALS_CSV = Path(__file__).resolve().parents[2] / "physics" / "data" / "line_materials.csv"
 FALLBACK_MATERIALS = ("cotton", "braided polyester", "manja", "hemp")
 
 
 def line_materials() -> tuple[str, ...]:
-    """The physics' line materials by name (physics/data/line_materials.csv), in file order."""
+    """The physics' line materials by name (physics.fight.materials), or the four it ships with
+    where that module is not installed."""
     try:
-        with MATERIALS_CSV.open(newline="") as f:
-            rows = csv.DictReader(line for line in f if not line.startswith("#"))
-            names = tuple(r["name"] for r in rows if r.get("name"))
-        return names or FALLBACK_MATERIALS
-    except (OSError, KeyError, csv.Error):
+        from physics.fight import materials
+
+        return tuple(materials.names()) or FALLBACK_MATERIALS
+    except Exception:
         return FALLBACK_MATERIALS
 
 
@@ -422,7 +419,13 @@ class FightFolder:
         self._show("round", "content", round_text)
         self._show("board", "content", board)
         self._show("me", "content", self.fight.own_text(cid))
-        flies = self.fight.world.own_kite(cid) is not None
+        index = self.fight.world.own_kite(cid)
+        flies = index is not None
+        snap = self.fight.world.snapshot()
+        if index is not None and index < len(snap.kites):  # the line it flies on now
+            line = getattr(snap.kites[index].settings, "line_material", None)
+            if line in self.h["material"].options and self.h["material"].value != line:
+                self.h["material"].value = line  # a refused pick goes back
         for key in ("left", "right", "pull", "let_out", "material"):
             self._show(key, "disabled", not flies)
         for key in ("rules", "round_s", "new_round"):

@@ -1,8 +1,8 @@
 """A kite fight in headless Chromium, as a class sees it: two pages join the fight by name, each
 page's scoreboard lists both kites, and the first page — on manja line — saws the second page's
-line through with its Fight controls (step across until the lines touch, then pull and let out)
-until the second page's scoreboard says its line was cut. The two pages side by side are saved as
-/tmp/fight_two_pages.png.
+line through with its Fight controls (step across until the lines touch, then let out while they
+do) until the second page's scoreboard says its line was cut. The two pages side by side are
+saved as /tmp/fight_two_pages.png.
 
 The cut needs the physics' line contact (docs/fighting.md, "App read-outs": KiteView.cut); in a
 sky without it the test skips after the join. Every wait is bounded (software WebGL on a loaded
@@ -110,24 +110,26 @@ def test_two_pages_join_and_one_saws_the_others_line_through(app: App) -> None:
             )
 
             # Saw: step across toward Ken's flyer (+Y, Aiko's left) until the lines touch, then
-            # pull (khench) and let out (dheel) in turn until Ken's line parts.
+            # let out (dheel) while they do: Aiko's line runs over one spot of Ken's. (A khench
+            # on manja in a 6 m/s wind can part one's own line under the pull's load.)
             steps = pulls = 0
             end = time.monotonic() + SAW_SECONDS
-            while time.monotonic() < end and not _view(app, b).cut:
+            while time.monotonic() < end and not (_view(app, b).cut or _view(app, a).cut):
                 va, vb = _view(app, a), _view(app, b)
                 touching = va.contact_with == vb.index or vb.contact_with == va.index
-                if not touching and va.hand[1] < vb.hand[1] + 6.0:
+                if touching:
+                    _press(one, "Let out (dheel)")
+                    pulls += 1
+                    time.sleep(0.5)
+                elif va.hand[1] < vb.hand[1] + 6.0:
                     _press(one, "Step across ←")
                     steps += 1
                     time.sleep(1.0)
-                elif touching:
-                    _press(one, "Pull (khench)" if pulls % 2 == 0 else "Let out (dheel)")
-                    pulls += 1
-                    time.sleep(0.5)
                 else:
                     time.sleep(0.5)  # across: wait for the lines to fall together
+            assert not _view(app, a).cut, f"Aiko's own line was cut first: {_view(app, a).outcome}"
             vb = _view(app, b)
-            print(f"steps across {steps}, pulls/let-outs {pulls}, Ken's wear {vb.wear:.2f}")
+            print(f"steps across {steps}, let-outs {pulls}, Ken's wear {vb.wear:.2f}")
             assert vb.cut, f"Ken's line held for {SAW_SECONDS:.0f} s of sawing (wear {vb.wear})"
             assert vb.cut_by == app.world.own_kite(a)
             assert _wait(lambda: "line cut by Aiko" in _text(two), 60.0)
