@@ -1,0 +1,192 @@
+"""The computer opponent in the app: an :class:`app.world.InputSource` that flies one kite of the
+shared sky with :class:`physics.fight.opponent.Controller`.
+
+Once a block, on the physics thread, it reads :meth:`app.world.World.snapshot` (taken after the
+last block), builds the controller's :class:`~physics.fight.opponent.Observation` for its kite and
+its target, and hands the world the controller's hand target and reel rate. It knows its kite
+and its target by their stable slot ids, so kites added or removed elsewhere do not confuse it.
+
+Target: the kite given to :func:`add_computer`, or with none (or once that one is cut or gone)
+the nearest other kite whose line is whole, chosen again whenever its target is cut or removed.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import weakref
+from typing import Any
+
+import numpy as np
+
+from app import world as world_mod
+from physics import wind
+from physics.fight import opponent
+
+#: Strengths a computer opponent can fly at.
+STRENGTHS = tuple(opponent.STRENGTHS)
+
+#: Every computer source by world (weakly: a world that goes takes its entries with it).
+_SOURCES: weakref.WeakKeyDictionary[world_mod.World, list[ComputerSource]] = (
+    weakref.WeakKeyDictionary()
+)
+
+#: The app's limits for every flyer (app.world), for the controller.
+LIMITS = opponent.Limits(
+    reach=world_mod.HAND_REACH,
+    z_range=world_mod.HAND_Z_RANGE,
+    reel_max=world_mod.REEL_RATE_MAX,
+    length_range=world_mod.LINE_LENGTH_RANGE,
+)
+
+
+def _cut(view: Any) -> bool:
+    return bool(getattr(view, "cut", False))
+
+
+def _held_line(view: Any) -> np.ndarray:
+    """The part of a kite's line its flyer holds (n, 3) m, hand first."""
+    pieces = getattr(view, "string_pieces", None)
+    return np.asarray(pieces[0] if pieces else view.string, dtype=float)
+
+
+class ComputerSource:
+    """Steers kite ``kite_id`` (a stable slot id) of ``world`` as a computer opponent.
+
+    strength: a name in :data:`STRENGTHS`. target_id: slot id of the kite to fight (None: the
+    nearest). seed: for the controller's aim. Thread-safe: the world calls it on its physics
+    thread, read-outs (``phase``, ``target``) may come from any thread.
+    """
+
+    name = "computer"
+
+    def __init__(
+        self,
+        world: world_mod.World,
+        kite_id: int,
+        strength: str = "medium",
+        target_id: int | None = None,
+        seed: int = 0,
+    ) -> None:
+        if strength not in STRENGTHS:
+            raise ValueError(f"unknown strength {strength!r}; choose one of {list(STRENGTHS)}")
+        self.world = world
+        self.kite_id = int(kite_id)
+        self.strength = strength
+        self.wanted = target_id
+        self.controller = opponent.Controller(strength, seed=seed, limits=LIMITS)
+        self._lock = threading.Lock()
+        self._target_id: int | None = None
+        self._reel: float | None = None
+        self._t_reel = math.nan
+
+    # ------------------------------------------------------------------ read-outs
+
+    @property
+    def phase(self) -> str:
+        """The controller's phase (physics.fight.opponent.PHASES)."""
+        with self._lock:
+            return self.controller.state.phase
+
+    @property
+    def target(self) -> int | None:
+        """Slot id of the kite it fights now (None: none)."""
+        with self._lock:
+            return self._target_id
+
+    # ------------------------------------------------------------------ choosing a target
+
+    def _choose(self, snap: world_mod.Snapshot, me: world_mod.KiteView) -> Any:
+        """The KiteView it fights: the wanted one while it is there and whole, else the nearest
+        other kite with a whole line (None if there is none)."""
+        others = [k for k in snap.kites if k.id != me.id and not _cut(k)]
+        for pick in (self.wanted, self._target_id):
+            hit = next((k for k in others if k.id == pick), None)
+            if hit is not None:
+                return hit
+        if not others:
+            return None
+        return min(others, key=lambda k: float(np.linalg.norm(k.pos - me.pos)))
+
+    # ------------------------------------------------------------------ InputSource
+
+    def hand_target(self, t: float) -> np.ndarray | None:
+        snap = self.world.snapshot()
+        me = next((k for k in snap.kites if k.id == self.kite_id), None)
+        if me is None:
+            return None  # its kite has gone
+        target = self._choose(snap, me)
+        obs = opponent.Observation(
+            hand=me.hand,
+            launch=me.launch,
+            kite=me.pos,
+            line=_held_line(me),
+            line_length=me.line_length,
+            tension=me.tension,
+            wind_dir=wind.direction_vector(snap.settings.wind_dir_deg),
+            cut=_cut(me),
+            target=-1 if target is None else target.index,
+            target_kite=np.full(3, np.nan) if target is None else target.pos,
+            target_line=np.zeros((0, 3)) if target is None else _held_line(target),
+            contact_force=float(getattr(me, "contact_force", 0.0)),
+            contact_with=int(_index_or(getattr(me, "contact_with", None))),
+        )
+        with self._lock:
+            self._target_id = None if target is None else target.id
+            hand, reel = self.controller.act(t, obs)
+            self._reel, self._t_reel = reel, t
+        return hand
+
+    def reel_rate(self, t: float, line_length: float) -> float | None:
+        with self._lock:
+            return self._reel if self._t_reel == t else None
+
+    def on_feedback(self, t: np.ndarray, hand_force: np.ndarray, tension: np.ndarray) -> None:
+        pass
+
+
+def _index_or(v: int | None) -> int:
+    return -1 if v is None else int(v)
+
+
+def add_computer(
+    world: world_mod.World,
+    strength: str = "medium",
+    target: int | None = None,
+    seed: int = 0,
+) -> int:
+    """Launch a kite flown by a computer opponent of ``strength`` (one of :data:`STRENGTHS`) that
+    fights kite ``target`` (an index now; None: the nearest other kite); returns its kite index.
+    ValueError for an unknown strength or target, or a sky that is full."""
+    if strength not in STRENGTHS:
+        raise ValueError(f"unknown strength {strength!r}; choose one of {list(STRENGTHS)}")
+    snap = world.snapshot()
+    target_id = None
+    if target is not None:
+        if not (0 <= int(target) < len(snap.kites)):
+            raise ValueError(f"there is no kite {target} to fight (the sky has {len(snap.kites)})")
+        target_id = snap.kites[int(target)].id
+    index = world.add_kite(owner=None)
+    kite_id = world.snapshot().kites[index].id
+    source = ComputerSource(world, kite_id, strength, target_id, seed)
+    world.register_source(source, index)
+    _SOURCES.setdefault(world, []).append(source)
+    return index
+
+
+def remove_computer(world: world_mod.World, kite_index: int) -> None:
+    """Take the computer opponent flying kite ``kite_index`` out of the sky (its source is
+    unregistered and its kite removed). ValueError if no computer flies that kite."""
+    source = computer_of(world, kite_index)
+    if source is None:
+        raise ValueError(f"kite {kite_index} is not flown by a computer")
+    world.unregister_source(source)
+    _SOURCES[world].remove(source)
+    index = next((k.index for k in world.snapshot().kites if k.id == source.kite_id), None)
+    if index is not None:
+        world.remove_kite(index)
+
+
+def computer_of(world: world_mod.World, kite_index: int) -> ComputerSource | None:
+    """The computer opponent steering kite ``kite_index`` now, or None."""
+    return next((s for s in _SOURCES.get(world, []) if world.steered_kite(s) == kite_index), None)

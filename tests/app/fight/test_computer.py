@@ -1,0 +1,78 @@
+"""The computer opponent in the app (app.fight.computer): it launches its own kite with no owner,
+steers it through the world's input-source hook within the flyer's limits, fights the nearest kite
+(or the one named) and picks another when its target leaves, and goes away with its kite."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from app import world as world_mod
+from app.fight import computer
+from app.world import Settings, World
+
+pytestmark = pytest.mark.timeout(300)
+
+
+def _blocks(w: World, seconds: float) -> int:
+    return round(seconds / w.block_span())
+
+
+def test_add_and_remove_a_computer_opponent() -> None:
+    w = World(Settings(wind_speed=5.0, line_length=25.0))
+    assert computer.STRENGTHS == ("easy", "medium", "hard")
+    with pytest.raises(ValueError, match=r"easy.*medium.*hard"):
+        computer.add_computer(w, "brutal")
+    with pytest.raises(ValueError, match="no kite 3"):
+        computer.add_computer(w, "hard", target=3)
+    i = computer.add_computer(w, "hard", seed=3)
+    w.run_blocks(1)  # the snapshot names a kite's source from the next block on
+    s = w.snapshot()
+    assert i == 1 and len(s.kites) == 2
+    assert s.kites[i].owner is None and s.kites[i].source == "computer"
+    src = computer.computer_of(w, i)
+    assert src is not None and computer.computer_of(w, 0) is None
+    with pytest.raises(ValueError, match="not flown by a computer"):
+        computer.remove_computer(w, 0)
+    computer.remove_computer(w, i)
+    assert w.n_kites == 1 and w.steered_kite(src) is None
+
+
+def test_it_flies_within_the_flyers_limits_and_goes_for_the_nearest_kite() -> None:
+    w = World(Settings(wind_speed=5.0, line_length=25.0))
+    i = computer.add_computer(w, "hard")
+    src = computer.computer_of(w, i)
+    assert src is not None
+    home = w.hand_home(i)
+    phases = set()
+    for _ in range(24):  # 12 s: the climb and most of the walk round kite 0's flyer
+        w.run_blocks(_blocks(w, 0.5))
+        k = w.snapshot().kites[i]
+        phases.add(src.phase)
+        assert math.hypot(*(k.hand[:2] - home[:2])) <= world_mod.HAND_REACH + 1e-9
+        assert world_mod.HAND_Z_RANGE[0] <= k.hand[2] <= world_mod.HAND_Z_RANGE[1]
+    assert src.target == w.snapshot().kites[0].id
+    assert {"climb", "cross"} <= phases
+    # It walked round kite 0's flyer: across the wind past kite 0's hand (10 m away).
+    assert w.failures == 0 and src.phase in ("cross", "saw")
+    k = w.snapshot().kites[i]
+    assert k.status == 0 and k.pos[2] > 10.0, k.outcome
+
+
+def test_it_picks_another_target_when_its_target_goes() -> None:
+    w = World(Settings(wind_speed=5.0, line_length=25.0))
+    w.add_kite(line_length=25.0)  # kite 1
+    i = computer.add_computer(w, "easy", target=0)
+    src = computer.computer_of(w, i)
+    assert src is not None
+    ids = [k.id for k in w.snapshot().kites]
+    w.run_blocks(5)
+    assert src.target == ids[0]  # the one named, though kite 1 stands nearer
+    w.remove_kite(0)
+    w.run_blocks(5)
+    assert src.target == ids[1]
+    j = computer.computer_of(w, 1)
+    assert j is src
+    np.testing.assert_array_equal(w.snapshot().kites[1].launch, w.hand_home(1))
