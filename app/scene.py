@@ -283,6 +283,15 @@ def segments(nodes: np.ndarray, max_segments: int | None = None) -> np.ndarray:
     return np.stack([nodes[:-1], nodes[1:]], axis=1).astype(np.float32)
 
 
+def string_segments(view: Any, max_segments: int | None = None) -> np.ndarray:
+    """Line segments (N, 2, 3) float32 m of a kite's string (a KiteView): its pieces, each
+    resampled as in :func:`segments`, so a cut line shows its gap."""
+    pieces = getattr(view, "string_pieces", ()) or (view.string,)
+    out = [segments(p, max_segments) for p in pieces]
+    out = [o for o in out if len(o)]
+    return np.concatenate(out) if out else np.zeros((1, 2, 3), np.float32)
+
+
 def chain_segments(snap: Snapshot, kind: int, max_segments: int | None = None) -> np.ndarray:
     """Line segments (N, 2, 3) float32 m of every chain of ``kind`` (physics.tether.KIND_*) of
     every kite in ``snap``, each resampled as in :func:`segments`."""
@@ -629,7 +638,7 @@ class KiteNodes:
         self._build_sail()
         self.string = sc.add_line_segments(
             self.names["string"],
-            segments(view.string, STRING_RENDER_SEGMENTS),
+            string_segments(view, STRING_RENDER_SEGMENTS),
             (250, 250, 250),
             thickness=2.0,
             thickness_units="screen",
@@ -740,7 +749,7 @@ class KiteNodes:
         if self.scene.show_strips:
             for h in self.strips:
                 h.scale = scale
-        self.string.points = segments(view.string, STRING_RENDER_SEGMENTS)
+        self.string.points = string_segments(view, STRING_RENDER_SEGMENTS)
         self._update_tails(view)
         self.hand_position = np.asarray(view.hand, dtype=float).copy()
         self.hand.position = tuple(float(v) for v in view.hand)

@@ -58,6 +58,7 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 
 from physics import shapes, sim, states, tether, wind
+from physics.fight import materials
 
 # Limits every setter clamps to (SI units). A value outside is clamped, never refused, so a GUI
 # at its extremes always gives the physics something it accepts (dt is the exception: a dt the
@@ -149,13 +150,15 @@ class Settings:
 class KiteSettings:
     """One kite's settings. kite: preset name or .toml path. tails: fly with the preset's tails.
     line_length: m, the target the line reels toward. beta_f: force-feedback gain βF (0–2).
-    design: painting name for the scene ("" = the scene's default)."""
+    design: painting name for the scene ("" = the scene's default). line_material: what its line
+    is made of (physics.fight.materials: strength, abrasiveness, friction)."""
 
     kite: str = "rectangular"
     tails: bool = True
     line_length: float = 30.0
     beta_f: float = 1.0
     design: str = ""
+    line_material: str = "braided polyester"
 
 
 @dataclass(frozen=True)
@@ -174,6 +177,12 @@ class KiteView:
     spar_broken; spar_stress Pa; crashed: on the ground now; touchdowns: times it came down since
     its launch; landed_at s: when it last did (NaN before any); reach_max (bridle distance / rest
     length, max so far); reach_clamps (steps the reach invariant had to be enforced).
+    Fights (docs/fighting.md): cut: its line has parted; cut_at s (NaN while whole); cut_by: the
+    kite index whose line wore it through (None: it parted under its own load, or whole);
+    contact_force N: the normal force other lines put on its line in the last step; contact_with:
+    the kite index whose line pressed hardest (None); wear: the largest fraction (0..1) of a
+    segment's strength its line has lost; string_pieces: its string as (n, 3) m polylines, hand
+    first (two once cut).
     flight: its flight state, one of physics.states.STATES ("flying", "launching", "crashed",
     "stalled", "overpowered", "tumbled"; thresholds in physics.states); cue: a short "why" for a
     teacher ("" while it flies normally).
@@ -222,6 +231,13 @@ class KiteView:
     reach_clamps: int
     flight: str
     cue: str
+    cut: bool = False
+    cut_at: float = math.nan
+    cut_by: int | None = None
+    contact_force: float = 0.0
+    contact_with: int | None = None
+    wear: float = 0.0
+    string_pieces: tuple[np.ndarray, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -452,9 +468,30 @@ _KITE_ROWS = (
     "kite_pos kite_vel kite_quat kite_omega line_length hand tension tension_peak hand_force "
     "aero_force lift alpha airspeed area_ratio bow crashed touchdowns landed_at ground_at "
     "kite_status status_time status_reason "
-    "spar_stress spar_broken spar_broke_at reach reach_max reach_clamps"
+    "spar_stress spar_broken spar_broke_at reach reach_max reach_clamps "
+    "cut_seg cut_at cut_by contact_force contact_with"
 ).split()
-_NODE_ROWS = ("node_pos", "node_vel", "node_mass", "node_area", "seg_rest")
+_NODE_ROWS = (
+    "node_pos",
+    "node_vel",
+    "node_mass",
+    "node_area",
+    "seg_rest",
+    "seg_wear",
+    "seg_strength",
+    "seg_tension",
+    "seg_worn_by",
+)
+
+
+def _wear(md: Any, st: sim.SimState, k: int) -> float:
+    """The largest fraction (0..1) of a segment's strength kite ``k``'s line has lost."""
+    c = int(md.k_string[k])
+    s0, cnt = int(md.c_start[c]), int(st.chain_count[c])
+    if cnt < 2:
+        return 0.0
+    frac = st.seg_wear[s0 : s0 + cnt - 1] / st.seg_strength[s0 : s0 + cnt - 1]
+    return float(min(max(np.max(frac), 0.0), 1.0))
 
 
 def carry_over(
@@ -488,6 +525,13 @@ def carry_over(
                 ]
             new.chain_count[cn] = cnt
             new.chain_pull[cn] = old.chain_pull[co]
+    # Kite indices in the fight read-outs follow the kites to their new places (−1: gone).
+    where = np.full(len(old_params.kites) + 1, -1, dtype=np.int64)
+    for b, a in keep.items():
+        where[a] = b
+    for name in ("cut_by", "contact_with", "seg_worn_by"):
+        arr = getattr(new, name)
+        arr[:] = np.where(arr >= 0, where[np.clip(arr, 0, len(where) - 1)], -1)
     new.t[:] = old.t
 
 
@@ -623,8 +667,13 @@ class World:
         at = {sl.id: sl.settings.line_length for sl in slots} | (lengths or {})
         return sim.SimParams(
             kites=tuple(kites),
-            line=sim.LineParams(length=at[slots[0].id]),
-            lines=tuple(sim.LineParams(length=at[sl.id]) for sl in slots),
+            line=sim.LineParams.of_material(
+                slots[0].settings.line_material, length=at[slots[0].id]
+            ),
+            lines=tuple(
+                sim.LineParams.of_material(sl.settings.line_material, length=at[sl.id])
+                for sl in slots
+            ),
             hands=tuple(sl.launch for sl in slots),
             terrain=hf,
             terrain_heading_deg=heading,
@@ -717,7 +766,7 @@ class World:
         return slots[int(kite_index)]
 
     def _clean(self, changes: dict[str, Any]) -> dict[str, Any]:
-        names = {f.name for f in dataclasses.fields(Settings)} | {"design"}
+        names = {f.name for f in dataclasses.fields(Settings)} | {"design", "line_material"}
         clean: dict[str, Any] = {}
         for k, v in changes.items():
             if k not in names:
@@ -751,6 +800,8 @@ class World:
                 v = bool(v)
             elif k == "design":
                 v = str(v)
+            elif k == "line_material":
+                v = materials.get(str(v)).name  # the message names the choices
             clean[k] = v
         return clean
 
@@ -787,7 +838,7 @@ class World:
         or a dt beyond the physics' stability bound for these kites (the message names it);
         PermissionError if ``by`` (a client id) does not own that kite and asks to change it."""
         clean = self._clean(changes)
-        kite = {k: v for k, v in clean.items() if k in (*KITE_FIELDS, "design")}
+        kite = {k: v for k, v in clean.items() if k in (*KITE_FIELDS, "design", "line_material")}
         sky = {k: v for k, v in clean.items() if k not in kite}
         with self._lock:
             slot = self._slot(0 if kite_index is None else kite_index)
@@ -927,15 +978,24 @@ class World:
         tails: bool = True,
         beta_f: float = 1.0,
         design: str = "",
+        line_material: str = "braided polyester",
     ) -> int:
         """Launch one more kite; returns its index. Its flyer stands LAUNCH_SPACING m from the
         others across the wind (the nearest free place). The other kites fly on undisturbed.
         Raises ValueError for a bad preset, a full sky (MAX_KITES) or a dt the new kite cannot
         run at."""
         c = self._clean(
-            {"kite": preset, "line_length": line_length, "beta_f": beta_f, "tails": tails}
+            {
+                "kite": preset,
+                "line_length": line_length,
+                "beta_f": beta_f,
+                "tails": tails,
+                "line_material": line_material,
+            }
         )
-        ks = KiteSettings(c["kite"], c["tails"], c["line_length"], c["beta_f"], str(design))
+        ks = KiteSettings(
+            c["kite"], c["tails"], c["line_length"], c["beta_f"], str(design), c["line_material"]
+        )
         if self.n_kites >= MAX_KITES:
             raise ValueError(f"the sky holds at most {MAX_KITES} kites")
         self._prospective({}, {}, extra=ks)
@@ -1214,7 +1274,11 @@ class World:
             relaunch = {sl.id for sl in slots}
         for sl in slots:
             ks = changed_kites.get(sl.id)
-            if ks is not None and (ks.kite != sl.settings.kite or ks.tails != sl.settings.tails):
+            if ks is not None and (
+                ks.kite != sl.settings.kite
+                or ks.tails != sl.settings.tails
+                or ks.line_material != sl.settings.line_material
+            ):
                 relaunch.add(sl.id)
         if new.dt != old.dt or relaunch:
             # Build the new sky first: a dt or kite the physics refuses raises here, before
@@ -1469,6 +1533,11 @@ class World:
                 self._on_event(
                     "kite", f"kite {k}: its spar broke at t = {st.spar_broke_at[k]:.2f} s"
                 )
+            if st.line_cut(k) and "cut" not in sl.told:
+                sl.told.add("cut")
+                by = int(st.cut_by[k])
+                how = f"by kite {by}" if by >= 0 else "under its own pull"
+                self._on_event("kite", f"kite {k}'s line was cut {how} at t = {st.cut_at[k]:.2f} s")
             if sl.relaunch_at is not None and st.time >= sl.relaunch_at:
                 due.add(sl.id)
         if due:
@@ -1577,6 +1646,13 @@ class World:
                     reach_clamps=int(st.reach_clamps[k]),
                     flight=flight,
                     cue=cue,
+                    cut=bool(st.cut_seg[k] >= 0),
+                    cut_at=float(st.cut_at[k]),
+                    cut_by=int(st.cut_by[k]) if st.cut_by[k] >= 0 and st.cut_seg[k] >= 0 else None,
+                    contact_force=float(st.contact_force[k]),
+                    contact_with=int(st.contact_with[k]) if st.contact_with[k] >= 0 else None,
+                    wear=_wear(md, st, k),
+                    string_pieces=sim.line_pieces(self.params, st, k),
                 )
             )
         with self._lock:

@@ -37,6 +37,7 @@ import numba as nb
 import numpy as np
 
 from physics import aero, contact, kite, tether, wind
+from physics.fight import contact as fight_contact
 from physics.shapes import KiteParams
 
 #: The reach invariant: no kite's bridle is ever farther from its hand than its line's rest
@@ -96,7 +97,13 @@ class LineParams:
     axial_damping: N s per unit strain rate (eq. 5's kd = this / segment length). Braided line
         has internal friction but no published kd; 450 N s is chosen (tuning, not a measurement)
         so that the kite's bounce on the elastic line (≈ 5 Hz at 30 m) dies out.
-    material: a name for read-outs (later: abrasiveness in line-on-line contact).
+    material: the line's material (physics.fight.materials; ``of_material`` fills the fields below
+        from it).
+    strength: N, breaking load of fresh line; a segment parts when its strength less its wear
+        falls below its tension. strength_cv: the strength's coefficient of variation from
+        segment to segment (weak spots; drawn with initial_state's seed).
+    abrasiveness: 1/m, the strength (N) this line takes off a line it rubs, per newton of normal
+        force and metre of sliding (Archard). friction: Coulomb coefficient of line on line.
     """
 
     length: float = 30.0
@@ -109,6 +116,28 @@ class LineParams:
     axial_stiffness: float = 1500.0
     axial_damping: float = 450.0
     material: str = "braided polyester"
+    strength: float = 200.0
+    strength_cv: float = 0.04
+    abrasiveness: float = 0.5
+    friction: float = 0.2
+
+    @classmethod
+    def of_material(cls, material: str, **overrides: Any) -> LineParams:
+        """A line of ``material`` (physics.fight.materials: its diameter, mass, strength,
+        abrasiveness and friction); ``overrides`` set any other field (length, …)."""
+        from physics.fight import materials
+
+        m = materials.get(material)
+        fields = {
+            "material": m.name,
+            "diameter": m.diameter,
+            "mass_per_length": m.mass_per_length,
+            "strength": m.strength,
+            "strength_cv": m.strength_cv,
+            "abrasiveness": m.abrasiveness,
+            "friction": m.friction,
+        }
+        return cls(**(fields | overrides))
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.min_length) and 0.5 <= self.min_length):
@@ -131,10 +160,21 @@ class LineParams:
                 f"a {self.max_length:g} m line of {self.segment_length:g} m segments would need "
                 f"{self.segments_for(self.max_length)} segments (at most 5000): use longer ones"
             )
-        for name in ("diameter", "mass_per_length", "cd", "axial_stiffness", "axial_damping"):
+        for name in (
+            "diameter",
+            "mass_per_length",
+            "cd",
+            "axial_stiffness",
+            "axial_damping",
+            "strength",
+        ):
             v = getattr(self, name)
-            if not (v > 0 and (math.isfinite(v) or name == "axial_stiffness")):
+            if not (v > 0 and (math.isfinite(v) or name in ("axial_stiffness", "strength"))):
                 raise ValueError(f"line {name} must be > 0, got {v}")
+        for name, hi in (("abrasiveness", 1e3), ("friction", 2.0), ("strength_cv", 0.5)):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and 0 <= v <= hi):
+                raise ValueError(f"line {name} must be within 0..{hi:g}, got {v}")
 
     def segments_for(self, length: float) -> int:
         """Number of segments of a line of ``length`` m (≥ MIN_SEGMENTS)."""
@@ -169,6 +209,9 @@ class SimParams:
         be the same heightfield the wind flows over (``wind_model.terrain()``).
     terrain_heading_deg: direction (deg from +X toward +Y) the terrain's own +x axis points in
         the world, about the z axis through the origin (a fluid wind's ``heading_deg``).
+    line_contact: lines of different kites touch, rub, wear and part (physics.fight.contact);
+        False lets them pass through each other (nothing wears; a line still parts under a load
+        beyond its strength).
     """
 
     kites: tuple[KiteParams, ...]
@@ -185,6 +228,7 @@ class SimParams:
     ground_mu: float = 0.5
     terrain: Any = None
     terrain_heading_deg: float = 0.0
+    line_contact: bool = True
 
     def __post_init__(self) -> None:
         if not self.kites:
@@ -245,11 +289,12 @@ class Model(NamedTuple):
     of a kite-held end; c_seg (C,) m target segment length; c_min_seg (C,) fewest segments;
     c_mu (C,) kg/m; c_width (C,) m drag width (line diameter, tail width); c_cd (C,);
     c_drag (C,) DRAG_CROSS / DRAG_FULL; c_compliance (C,) 1/N = 4/EA (0 inextensible);
-    c_damping (C,) s = D/EA; c_len_min, c_len_max (C,) m reeling limits.
+    c_damping (C,) s = D/EA; c_len_min, c_len_max (C,) m reeling limits; c_strength (C,) N,
+    c_abrasive (C,) 1/m, c_friction (C,) line-on-line Coulomb coefficient (strings).
     Ground: ground_h (gx, gy) m heights; ground_meta (6,) x0, y0, dx, dy m, cos and sin of the
     terrain's heading; ground_top m the highest ground. Air: rho kg/m³, g m/s², model (aero
     model code). Projection: iterations, tol. mu: Coulomb friction on the ground.
-    stretch_bound: the reach invariant's strain.
+    stretch_bound: the reach invariant's strain. line_contact: 1 when lines touch (physics.fight).
     """
 
     k_mass: np.ndarray
@@ -287,6 +332,9 @@ class Model(NamedTuple):
     c_damping: np.ndarray
     c_len_min: np.ndarray
     c_len_max: np.ndarray
+    c_strength: np.ndarray
+    c_abrasive: np.ndarray
+    c_friction: np.ndarray
     ground_h: np.ndarray
     ground_meta: np.ndarray
     ground_top: float
@@ -299,6 +347,7 @@ class Model(NamedTuple):
     tol: float
     mu: float
     stretch_bound: float
+    line_contact: int
 
 
 class KernelState(NamedTuple):
@@ -341,6 +390,15 @@ class KernelState(NamedTuple):
     reach_max: np.ndarray
     reach_clamps: np.ndarray
     projection_iters: np.ndarray
+    cut_seg: np.ndarray
+    cut_at: np.ndarray
+    cut_by: np.ndarray
+    contact_force: np.ndarray
+    contact_with: np.ndarray
+    seg_wear: np.ndarray
+    seg_strength: np.ndarray
+    seg_tension: np.ndarray
+    seg_worn_by: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -398,7 +456,7 @@ def _pack(p: SimParams) -> Packed:
         n: []
         for n in (
             "start cap kind kite end0 end1 attach seg min_seg mu width cd drag compliance "
-            "damping len_min len_max"
+            "damping len_min len_max strength abrasive friction"
         ).split()
     }
     k_string = []
@@ -432,6 +490,9 @@ def _pack(p: SimParams) -> Packed:
             damping=0.0 if math.isinf(ea) else ln.axial_damping / ea,
             len_min=ln.min_length,
             len_max=ln.max_length,
+            strength=ln.strength,
+            abrasive=ln.abrasiveness,
+            friction=ln.friction,
         )
         for t in k.tails:
             add(
@@ -451,6 +512,9 @@ def _pack(p: SimParams) -> Packed:
                 damping=0.0,
                 len_min=t.length,
                 len_max=t.length,
+                strength=math.inf,
+                abrasive=0.0,
+                friction=0.0,
             )
     heading = math.radians(p.terrain_heading_deg)
     if p.terrain is None:
@@ -511,6 +575,9 @@ def _pack(p: SimParams) -> Packed:
         c_damping=floats(ch["damping"]),
         c_len_min=floats(ch["len_min"]),
         c_len_max=floats(ch["len_max"]),
+        c_strength=floats(ch["strength"]),
+        c_abrasive=floats(ch["abrasive"]),
+        c_friction=floats(ch["friction"]),
         ground_h=ground_h,
         ground_meta=ground_meta,
         ground_top=float(ground_h.max()),
@@ -523,6 +590,7 @@ def _pack(p: SimParams) -> Packed:
         tol=float(p.projection_tol),
         mu=float(p.ground_mu),
         stretch_bound=STRETCH_BOUND,
+        line_contact=int(p.line_contact),
     )
     packed = Packed(model=model, n_nodes=m, dt_max=0.0)
     object.__setattr__(packed, "dt_max", _dt_bound(p, model, WIND_SPEED_MAX).dt)
@@ -670,6 +738,16 @@ class SimState:
     reach_max: (K,) its largest value so far; reach_clamps: (K,) int, steps in which the reach
     invariant had to be enforced (0 in a sound flight); projection_iters: (1,) int, the most
     Gauss–Newton iterations any projection took in the last advance() call.
+    Fights (physics.fight, docs/fighting.md): cut_seg: (K,) int, −1 while the kite's line is
+    whole, else the index from the hand (0 = the hand's segment) of the segment that parted (the
+    line is then two pieces: nodes 0..cut_seg held by the hand, the rest on the kite); cut_at:
+    (K,) s when it parted (NaN while whole); cut_by: (K,) int the kite whose line last wore the
+    parted segment (−1: it parted under its own load); contact_force: (K,) N the normal force
+    other lines put on the kite's line in the last step; contact_with: (K,) int the kite whose
+    line pressed hardest (−1: none). seg_wear: (M,) N strength the segment from row i to i + 1
+    has lost (Archard wear); seg_strength: (M,) N its fresh strength; seg_tension: (M,) N its
+    tension in the last step (strings); seg_worn_by: (M,) int the kite whose line last wore it
+    (−1: none).
     """
 
     t: np.ndarray
@@ -709,6 +787,15 @@ class SimState:
     reach_max: np.ndarray
     reach_clamps: np.ndarray
     projection_iters: np.ndarray
+    cut_seg: np.ndarray
+    cut_at: np.ndarray
+    cut_by: np.ndarray
+    contact_force: np.ndarray
+    contact_with: np.ndarray
+    seg_wear: np.ndarray
+    seg_strength: np.ndarray
+    seg_tension: np.ndarray
+    seg_worn_by: np.ndarray
 
     def copy(self) -> SimState:
         return SimState(**{k: v.copy() for k, v in self.__dict__.items()})
@@ -724,6 +811,10 @@ class SimState:
     def tumbled(self, kite_index: int = 0) -> bool:
         return bool(self.kite_status[kite_index] == KITE_TUMBLED)
 
+    def line_cut(self, kite_index: int = 0) -> bool:
+        """Whether kite ``kite_index``'s line has parted."""
+        return bool(self.cut_seg[kite_index] >= 0)
+
     def outcome(self, kite_index: int = 0) -> str:
         """What became of kite ``kite_index`` in words ("flying", "crashed at ...", ...)."""
         k = kite_index
@@ -731,6 +822,10 @@ class SimState:
             why = TUMBLE_REASONS.get(int(self.status_reason[k]), "it left any flight")
             return f"this kite cannot fly: it tumbled at t = {self.status_time[k]:.2f} s ({why})"
         parts = []
+        if self.cut_seg[k] >= 0:
+            by = int(self.cut_by[k])
+            how = f"by kite {by}'s line" if by >= 0 else "under its own load"
+            parts.append(f"its line was cut at t = {self.cut_at[k]:.2f} s ({how})")
         if self.spar_broken[k]:
             parts.append(f"its spar broke at t = {self.spar_broke_at[k]:.2f} s")
         if self.crashed[k]:
@@ -799,6 +894,19 @@ def chains(params: SimParams, state: SimState) -> tuple[Chain, ...]:
         Chain(int(m.c_kind[c]), int(m.c_kite[c]), int(m.c_start[c]), int(state.chain_count[c]))
         for c in range(len(m.c_start))
     )
+
+
+def line_pieces(params: SimParams, state: SimState, k: int) -> tuple[np.ndarray, ...]:
+    """Kite ``k``'s string as polylines (n, 3) m, hand first: one while whole; two once cut (the
+    hand's piece, then the kite's)."""
+    m = params.packed.model
+    c = int(m.k_string[k])
+    s0, cnt = int(m.c_start[c]), int(state.chain_count[c])
+    nodes = state.node_pos[s0 : s0 + cnt]
+    cut = int(state.cut_seg[k])
+    if cut < 0:
+        return (nodes.copy(),)
+    return nodes[: cut + 1].copy(), nodes[cut + 1 :].copy()
 
 
 def feedback(state: SimState, inputs: Inputs) -> np.ndarray:
@@ -879,11 +987,13 @@ def initial_state(
     wind_dir_deg: float = 0.0,
     elevation_deg: float = 45.0,
     pitch_deg: float = 60.0,
+    seed: int = 0,
 ) -> SimState:
     """Kites launched downwind of their flyers, at rest, on straight lines just short of taut.
 
     wind_dir_deg: direction the wind blows toward (the kites start downwind). elevation_deg: of the
-    hand→kite direction. pitch_deg: attitude (90° − α in a level wind).
+    hand→kite direction. pitch_deg: attitude (90° − α in a level wind). seed: draws the lines'
+    weak spots (each segment's strength, LineParams.strength_cv).
     """
     pk = params.packed
     md = pk.model
@@ -932,7 +1042,17 @@ def initial_state(
         reach_max=np.zeros(k_n),
         reach_clamps=np.zeros(k_n, dtype=np.int64),
         projection_iters=np.zeros(1, dtype=np.int64),
+        cut_seg=np.full(k_n, -1, dtype=np.int64),
+        cut_at=np.full(k_n, np.nan),
+        cut_by=np.full(k_n, -1, dtype=np.int64),
+        contact_force=np.zeros(k_n),
+        contact_with=np.full(k_n, -1, dtype=np.int64),
+        seg_wear=np.zeros(m),
+        seg_strength=np.full(m, np.inf),
+        seg_tension=np.zeros(m),
+        seg_worn_by=np.full(m, -1, dtype=np.int64),
     )
+    rng = np.random.default_rng(seed)
     for i, kp in enumerate(params.kites):
         length = params.line_of(i).length
         # Nearly taut: a slack start lets the kite run downwind and snatch the line tight.
@@ -949,6 +1069,11 @@ def initial_state(
             b = st.kite_pos[ki] + rot @ md.c_attach[c]
             st.node_pos[s0 : s0 + cnt] = a + np.linspace(0, 1, cnt)[:, None] * (b - a)
             st.seg_rest[s0 : s0 + cnt] = length / nseg
+            ln = params.line_of(ki)
+            # Weak spots: each segment's strength drawn about the line's (at least a fifth of it).
+            st.seg_strength[s0 : s0 + md.c_cap[c]] = ln.strength * np.maximum(
+                0.2, 1.0 + ln.strength_cv * rng.standard_normal(md.c_cap[c])
+            )
         else:
             cnt = int(md.c_cap[c])
             seg = float(md.c_seg[c])
@@ -1166,6 +1291,19 @@ def _advance(n_steps, dt, md, wf, hand_end, reel_rate, st, record, tr_t, tr_forc
     reeled = np.zeros(k_n)
     flying = np.ones(k_n, dtype=np.bool_)
     every = np.ones(k_n, dtype=np.bool_)
+    # Line-on-line contact's scratch (physics.fight.contact).
+    fx_rows = np.zeros(m_n, dtype=np.int64)
+    fx_seg0 = np.zeros(k_n + 1, dtype=np.int64)
+    fx_kite = np.zeros(k_n, dtype=np.int64)
+    fx_line = np.zeros((3, k_n))  # radius m, friction, abrasiveness 1/m of each line
+    fx_w = np.zeros(m_n)
+    fx_box = np.zeros((2, m_n, 3))
+    fx_pairs = np.zeros((fight_contact.MAX_PAIRS, 2), dtype=np.int64)
+    fx_lam = np.zeros(fight_contact.MAX_PAIRS)
+    fx_push = np.zeros((m_n, 3))
+    fx_force = np.zeros(k_n)
+    fx_pair_force = np.zeros((k_n, k_n))
+    fx_worn = np.full(m_n, -1, dtype=np.int64)
     # Speed beyond which a kite has tumbled, from the wind's mean speed.
     v_limit = SPEED_LIMIT_BASE + SPEED_LIMIT_PER_WIND * abs(wf.base[wind.B_SPEED])
     for ki in range(k_n):
@@ -1207,6 +1345,11 @@ def _advance(n_steps, dt, md, wf, hand_end, reel_rate, st, record, tr_t, tr_forc
         for c in range(c_n):
             if flying[md.c_kite[c]]:
                 _shorten(md, st, c, dt, inv_m, x_start, lam, work, active)
+        # Lines of different kites touch, rub and wear; a segment weaker than its pull parts.
+        if md.line_contact:
+            _line_contact(md, st, x_start, dt, flying, fx_rows, fx_seg0, fx_kite, fx_line, fx_w,
+                          fx_box, fx_pairs, fx_lam, fx_push, fx_force, fx_pair_force, fx_worn)
+        _part_lines(md, st, flying, t + dt)
         _finish_chains(md, st, x_start, dt, hand_vel, flying)
         _ground_contact(md, st, flying, t + dt)
         # 8. The invariants: reach, spar stress, a kite's speed and spin.
@@ -1308,6 +1451,8 @@ def _held_pull(md, st, ki, top, force, moment):
     dz = st.kite_pos[ki, 2] + rw[2] - st.hand[ki, 2]
     if math.sqrt(dx * dx + dy * dy + dz * dz) < st.line_length[ki] * (1.0 - 1e-6):
         return 0.0, ux, uy, uz  # slack: a line does not push, and holds nothing until taut
+    if st.cut_seg[ki] >= 0:
+        return 0.0, ux, uy, uz  # a cut line holds nothing
     # The bridle's acceleration under the loads alone (at rest: no centripetal term).
     ia = md.k_inv_inertia[ki]
     w0 = ia[0, 0] * moment[0] + ia[0, 1] * moment[1] + ia[0, 2] * moment[2]
@@ -1335,7 +1480,7 @@ def _move_hands(md, st, frac, dt, hand_start, hand_end, hand_vel, reel_rate, fly
             st.hand[ki, a] = hand_start[ki, a] + (hand_end[ki, a] - hand_start[ki, a]) * frac
         c = md.k_string[ki]
         n0 = md.c_start[c]
-        if reel_rate[ki] != 0.0 and flying[ki]:
+        if reel_rate[ki] != 0.0 and flying[ki] and st.cut_seg[ki] < 0:
             new_len = min(
                 max(st.line_length[ki] + reel_rate[ki] * dt, md.c_len_min[c]), md.c_len_max[c]
             )
@@ -1371,7 +1516,13 @@ def _resegment(md, st, c):
             for a in range(3):
                 st.node_pos[i, a] = st.node_pos[i - 1, a]
                 st.node_vel[i, a] = st.node_vel[i - 1, a]
-            st.seg_rest[i] = st.seg_rest[i - 1]
+            _move_segment(st, i - 1, i)
+        # The far part of the old hand segment is the line that was out (it keeps its wear and
+        # strength); the part at the hand is fresh line off the reel.
+        _move_segment(st, n0, n0 + 1)
+        st.seg_wear[n0] = 0.0
+        st.seg_worn_by[n0] = -1
+        st.seg_strength[n0] = md.c_strength[c]
         f = (r0 - seg) / r0
         for a in range(3):
             st.node_pos[n0 + 1, a] = st.node_pos[n0, a] + f * (
@@ -1385,13 +1536,17 @@ def _resegment(md, st, c):
         st.chain_count[c] = cnt + 1
         _chain_masses(md, c, st.seg_rest, st.chain_count, st.node_mass, st.node_area)
     elif r0 < 0.5 * seg and cnt - 1 > md.c_min_seg[c]:
-        # Line goes onto the reel: the node next to the hand goes with it.
-        st.seg_rest[n0] = r0 + st.seg_rest[n0 + 1]
+        # Line goes onto the reel: the node next to the hand goes with it. The merged segment is
+        # as weak as the weaker of the two.
+        r1 = st.seg_rest[n0 + 1]
+        if st.seg_strength[n0 + 1] - st.seg_wear[n0 + 1] < st.seg_strength[n0] - st.seg_wear[n0]:
+            _move_segment(st, n0 + 1, n0)
         for i in range(n0 + 1, n0 + cnt - 1):
             for a in range(3):
                 st.node_pos[i, a] = st.node_pos[i + 1, a]
                 st.node_vel[i, a] = st.node_vel[i + 1, a]
-            st.seg_rest[i] = st.seg_rest[i + 1]
+            _move_segment(st, i + 1, i)
+        st.seg_rest[n0] = r0 + r1
         st.chain_count[c] = cnt - 1
         _chain_masses(md, c, st.seg_rest, st.chain_count, st.node_mass, st.node_area)
     else:
@@ -1403,6 +1558,17 @@ def _resegment(md, st, c):
         st.node_area[n0] = w * h0
         st.node_mass[n0 + 1] = mu * h1
         st.node_area[n0 + 1] = w * h1
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def _move_segment(st, src, dst):
+    """Segment row ``src``'s rest length, wear and strength to row ``dst`` (the line's material
+    moves with its rows as line comes off or goes onto the reel)."""
+    st.seg_rest[dst] = st.seg_rest[src]
+    st.seg_wear[dst] = st.seg_wear[src]
+    st.seg_worn_by[dst] = st.seg_worn_by[src]
+    st.seg_strength[dst] = st.seg_strength[src]
+    st.seg_tension[dst] = st.seg_tension[src]
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
@@ -1591,12 +1757,42 @@ def _shorten(md, st, c, dt, inv_m, x_start, lam, work, active):
     """Phase 7 for chain ``c``. A bridle end moves in the projection with the kite's effective
     mass along the top segment, and its displacement is applied to the kite as an impulse (action
     and reaction in one solve); a pinned kite end's pull acts next step. Tensions at both ends come
-    from the multipliers."""
+    from the multipliers. A cut string is two chains: the hand's piece (rows up to the parted
+    segment) and the kite's piece, each projected on its own (the parted segment holds nothing).
+    """
     s0 = md.c_start[c]
     cnt = st.chain_count[c]
     ki = md.c_kite[c]
+    string = md.c_kind[c] == tether.KIND_STRING
+    cut = st.cut_seg[ki] if string else -1
+    if cut < 0:
+        _project_piece(md, st, c, s0, cnt, True, True, dt, inv_m, x_start, lam, work, active)
+        return
+    st.seg_tension[s0 + cut] = 0.0
+    _project_piece(md, st, c, s0, cut + 1, True, False, dt, inv_m, x_start, lam, work, active)
+    _project_piece(
+        md, st, c, s0 + cut + 1, cnt - cut - 1, False, True, dt, inv_m, x_start, lam, work, active
+    )
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def _project_piece(md, st, c, s0, cnt, low_end, high_end, dt, inv_m, x_start, lam, work, active):
+    """Project rows s0 .. s0 + cnt of chain ``c`` (all of it, or one piece of a cut string);
+    ``low_end`` / ``high_end``: the piece holds the chain's first / last node and so its end's
+    coupling (hand or kite end below, bridle above)."""
+    ki = md.c_kite[c]
     top = s0 + cnt - 1
-    bridle = md.c_end1[c] == END_BRIDLE
+    bridle = high_end and md.c_end1[c] == END_BRIDLE
+    if cnt < 2:
+        # A piece of one node holds no segment: nothing pulls on what holds it.
+        if bridle:
+            st.tension[ki] = 0.0
+            for a in range(3):
+                st.chain_pull[c, a] = 0.0
+        if low_end and md.c_end0[c] == END_HAND:
+            for a in range(3):
+                st.hand_force[ki, a] = 0.0
+        return
     rb = md.c_attach[c]
     w_eff = 0.0
     px0 = py0 = pz0 = 0.0
@@ -1630,6 +1826,11 @@ def _shorten(md, st, c, dt, inv_m, x_start, lam, work, active):
         active,
     )
     st.projection_iters[0] = max(st.projection_iters[0], iters)
+    if md.c_kind[c] == tether.KIND_STRING:
+        for j in range(cnt - 1):
+            st.seg_tension[s0 + j] = tether.segment_tension(
+                float(lam[j]), st.seg_rest[s0 + j], _seg_len(st.node_pos, s0 + j), dt
+            )
     if bridle:
         jx = (st.node_pos[top, 0] - px0) / (w_eff * dt)
         jy = (st.node_pos[top, 1] - py0) / (w_eff * dt)
@@ -1654,10 +1855,121 @@ def _shorten(md, st, c, dt, inv_m, x_start, lam, work, active):
         e = _seg_len(st.node_pos, top - 1)
         st.tension[ki] = tether.segment_tension(float(lam[cnt - 2]), st.seg_rest[top - 1], e, dt)
         st.tension_peak[ki] = max(st.tension_peak[ki], st.tension[ki])
-    if md.c_end0[c] == END_HAND:
+    if low_end and md.c_end0[c] == END_HAND:
         tether.end_pull(st.node_pos, lam, s0, st.seg_rest[s0], dt, st.hand_force[ki])
-    elif md.c_end0[c] == END_KITE:
+    elif low_end and md.c_end0[c] == END_KITE:
         tether.end_pull(st.node_pos, lam, s0, st.seg_rest[s0], dt, st.chain_pull[c])
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def _line_contact(
+    md,
+    st,
+    x_start,
+    dt,
+    flying,
+    rows,
+    seg0,
+    line_kite,
+    line,
+    w,
+    box,
+    pairs,
+    lam,
+    push,
+    force,
+    pair_force,
+    worn_by,
+):
+    """Phase 7b (physics.fight.contact): the strings of the flying kites as lines of segments
+    (a cut string without its parted segment), the hand's and the bridle's nodes held; contact,
+    friction and wear between every two of them. Writes contact_force and contact_with."""
+    n_lines = 0
+    k = 0
+    for ki in range(st.kite_pos.shape[0]):
+        st.contact_force[ki] = 0.0
+        st.contact_with[ki] = -1
+        if not flying[ki]:
+            continue
+        c = md.k_string[ki]
+        s0 = md.c_start[c]
+        cnt = st.chain_count[c]
+        seg0[n_lines] = k
+        line_kite[n_lines] = ki
+        line[0, n_lines] = 0.5 * md.c_width[c]
+        line[1, n_lines] = md.c_friction[c]
+        line[2, n_lines] = md.c_abrasive[c]
+        for i in range(cnt - 1):
+            if i != st.cut_seg[ki]:
+                rows[k] = s0 + i
+                k += 1
+        for i in range(cnt):
+            n = s0 + i
+            w[n] = 1.0 / st.node_mass[n] if st.node_mass[n] > 0.0 else 0.0
+            push[n, 0] = push[n, 1] = push[n, 2] = 0.0
+        w[s0] = 0.0  # the hand holds it
+        w[s0 + cnt - 1] = 0.0  # the bridle holds it
+        n_lines += 1
+    seg0[n_lines] = k
+    if n_lines < 2:
+        return
+    for a in range(n_lines):
+        force[a] = 0.0
+        for b in range(n_lines):
+            pair_force[a, b] = 0.0
+    for j in range(k):
+        worn_by[rows[j]] = -1
+    fight_contact.collide(
+        st.node_pos,
+        x_start,
+        w,
+        rows[:k],
+        seg0[: n_lines + 1],
+        line[0, :n_lines],
+        line[1, :n_lines],
+        line[2, :n_lines],
+        dt,
+        st.seg_wear,
+        worn_by,
+        push,
+        force[:n_lines],
+        pair_force[:n_lines, :n_lines],
+        box[0],
+        box[1],
+        pairs,
+        lam,
+    )
+    for j in range(k):
+        r = rows[j]
+        if worn_by[r] >= 0:
+            st.seg_worn_by[r] = line_kite[worn_by[r]]
+    for a in range(n_lines):
+        ki = line_kite[a]
+        st.contact_force[ki] = force[a]
+        best = 0.0
+        for b in range(n_lines):
+            if pair_force[a, b] > best:
+                best = pair_force[a, b]
+                st.contact_with[ki] = line_kite[b]
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def _part_lines(md, st, flying, t):
+    """A string segment whose strength less its wear is below its tension (or gone) parts: the
+    line is cut there at ``t`` s (the most overloaded segment, if several)."""
+    for ki in range(st.kite_pos.shape[0]):
+        if not flying[ki] or st.cut_seg[ki] >= 0:
+            continue
+        c = md.k_string[ki]
+        s0 = md.c_start[c]
+        best = fight_contact.weakest(
+            st.seg_strength, st.seg_wear, st.seg_tension, s0, st.chain_count[c] - 1
+        )
+        if best >= 0:
+            st.cut_seg[ki] = best
+            st.cut_at[ki] = t
+            r = s0 + best
+            st.cut_by[ki] = st.seg_worn_by[r] if st.seg_wear[r] > 0.0 else -1
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
@@ -1856,7 +2168,8 @@ def _invariants(md, st, enforce):
         length = st.line_length[ki]
         r = d / length
         limit = 1.0 + md.stretch_bound
-        if enforce and r > limit and st.kite_status[ki] == KITE_FLYING and d > 0.0:
+        free = st.cut_seg[ki] >= 0  # a cut line holds the kite no longer
+        if enforce and r > limit and st.kite_status[ki] == KITE_FLYING and d > 0.0 and not free:
             st.reach_clamps[ki] += 1
             shift = (d - limit * length) / d
             ux, uy, uz = dx / d, dy / d, dz / d

@@ -155,7 +155,9 @@ def test_a_line_snapping_taut_is_softened_by_its_elasticity():
     peaks = {}
     for ea in (1500.0, math.inf):
         p = sim.SimParams(
-            kites=(shapes.load("rectangular"),), line=sim.LineParams(axial_stiffness=ea)
+            # Unbreakable: the inextensible line's snatch would part a real one (physics.fight).
+            kites=(shapes.load("rectangular"),),
+            line=sim.LineParams(axial_stiffness=ea, strength=math.inf),
         )
         st = sim.initial_state(p)
         w = wind.AnalyticWind(5.0)
