@@ -480,6 +480,7 @@ _NODE_ROWS = (
     "seg_wear",
     "seg_strength",
     "seg_tension",
+    "seg_load",
     "seg_worn_by",
 )
 

@@ -5,7 +5,14 @@ from __future__ import annotations
 
 import importlib
 
-MODULES = ("bench_physics", "fluid_bench", "load_bench", "latency_bench", "haptics_bench")
+MODULES = (
+    "bench_physics",
+    "fluid_bench",
+    "load_bench",
+    "latency_bench",
+    "haptics_bench",
+    "fight_bench",
+)
 """The benchmarks ``run_all`` runs, in order."""
 
 

@@ -22,26 +22,17 @@ import psutil
 from app import probe
 from bench import serving
 
-SERVER = """
+SERVER = (
+    """
 import sys, time
 from app.server import App
 from app.world import Settings
 # Gusty wind keeps the kite moving: viser skips a pose that is allclose to the last one, so a kite
 # hanging still in steady wind would send (and this benchmark would count) almost no frames.
 app = App(Settings(gust_intensity=0.15), port=int(sys.argv[1]), fps=60.0).start()
-print("READY", flush=True)
-t0 = time.perf_counter(); sim0 = app.world.snapshot().t
-try:
-    for line in sys.stdin:
-        if line.strip() == "RATE":
-            t1 = time.perf_counter(); sim1 = app.world.snapshot().t
-            print(f"RATE {(sim1 - sim0) / (t1 - t0):.4f}", flush=True)
-            t0, sim0 = t1, sim1
-        elif line.strip() == "STOP":
-            break
-finally:
-    app.stop()
 """
+    + serving.RATE_LOOP
+)
 
 
 async def _clients(url: str, n: int, seconds: float) -> list[probe.ProbeStats]:

@@ -14,6 +14,26 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 
 
+#: Python run in a server script after ``app`` (an app.server.App) has started: prints READY,
+#: then answers each RATE line on stdin with the physics' real-time factor since the last one,
+#: and stops the app on STOP or end of input.
+RATE_LOOP = """
+import time
+print("READY", flush=True)
+t0 = time.perf_counter(); sim0 = app.world.snapshot().t
+try:
+    for line in sys.stdin:
+        if line.strip() == "RATE":
+            t1 = time.perf_counter(); sim1 = app.world.snapshot().t
+            print(f"RATE {(sim1 - sim0) / (t1 - t0):.4f}", flush=True)
+            t0, sim0 = t1, sim1
+        elif line.strip() == "STOP":
+            break
+finally:
+    app.stop()
+"""
+
+
 def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))

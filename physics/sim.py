@@ -38,6 +38,7 @@ import numpy as np
 
 from physics import aero, contact, kite, tether, wind
 from physics.fight import contact as fight_contact
+from physics.fight import coupled as fight_coupled
 from physics.shapes import KiteParams
 
 #: The reach invariant: no kite's bridle is ever farther from its hand than its line's rest
@@ -58,6 +59,11 @@ MIN_SEGMENTS = 4
 #: overstates the bow (the elastica stiffens and the sail, tied to the spar's tips, holds it), so
 #: the deflection is clamped there. A broken spar sits at the limit.
 BOW_LIMIT = 0.2
+#: s over which a line segment's tension is averaged for parting (SimState.seg_load).
+PART_SECONDS = 0.02
+#: Line pairs closer than this (m) beyond their radii join a step's contacts (they may meet
+#: within the projection: a line moves at most a few mm in a 1 ms step).
+CONTACT_MARGIN = 2e-3
 #: The gust/wind speed the default dt bound is stated for (the app's maximum), m/s.
 WIND_SPEED_MAX = 15.0
 
@@ -398,6 +404,7 @@ class KernelState(NamedTuple):
     seg_wear: np.ndarray
     seg_strength: np.ndarray
     seg_tension: np.ndarray
+    seg_load: np.ndarray
     seg_worn_by: np.ndarray
 
 
@@ -747,7 +754,7 @@ class SimState:
     line pressed hardest (−1: none). seg_wear: (M,) N strength the segment from row i to i + 1
     has lost (Archard wear); seg_strength: (M,) N its fresh strength; seg_tension: (M,) N its
     tension in the last step (strings); seg_worn_by: (M,) int the kite whose line last wore it
-    (−1: none).
+    (−1: none); seg_load: (M,) N its tension averaged over PART_SECONDS (what it parts under).
     """
 
     t: np.ndarray
@@ -795,6 +802,7 @@ class SimState:
     seg_wear: np.ndarray
     seg_strength: np.ndarray
     seg_tension: np.ndarray
+    seg_load: np.ndarray
     seg_worn_by: np.ndarray
 
     def copy(self) -> SimState:
@@ -1050,6 +1058,7 @@ def initial_state(
         seg_wear=np.zeros(m),
         seg_strength=np.full(m, np.inf),
         seg_tension=np.zeros(m),
+        seg_load=np.zeros(m),
         seg_worn_by=np.full(m, -1, dtype=np.int64),
     )
     rng = np.random.default_rng(seed)
@@ -1291,19 +1300,8 @@ def _advance(n_steps, dt, md, wf, hand_end, reel_rate, st, record, tr_t, tr_forc
     reeled = np.zeros(k_n)
     flying = np.ones(k_n, dtype=np.bool_)
     every = np.ones(k_n, dtype=np.bool_)
-    # Line-on-line contact's scratch (physics.fight.contact).
-    fx_rows = np.zeros(m_n, dtype=np.int64)
-    fx_seg0 = np.zeros(k_n + 1, dtype=np.int64)
-    fx_kite = np.zeros(k_n, dtype=np.int64)
-    fx_line = np.zeros((3, k_n))  # radius m, friction, abrasiveness 1/m of each line
-    fx_w = np.zeros(m_n)
-    fx_box = np.zeros((2, m_n, 3))
-    fx_pairs = np.zeros((fight_contact.MAX_PAIRS, 2), dtype=np.int64)
-    fx_lam = np.zeros(fight_contact.MAX_PAIRS)
-    fx_push = np.zeros((m_n, 3))
-    fx_force = np.zeros(k_n)
-    fx_pair_force = np.zeros((k_n, k_n))
-    fx_worn = np.full(m_n, -1, dtype=np.int64)
+    # Line-on-line contact's scratch (physics.fight).
+    fx = _fight_scratch(k_n, m_n, c_n)
     # Speed beyond which a kite has tumbled, from the wind's mean speed.
     v_limit = SPEED_LIMIT_BASE + SPEED_LIMIT_PER_WIND * abs(wf.base[wind.B_SPEED])
     for ki in range(k_n):
@@ -1341,15 +1339,11 @@ def _advance(n_steps, dt, md, wf, hand_end, reel_rate, st, record, tr_t, tr_forc
         # 6. Move the joints of the string and tails with the kite.
         _move_joints(md, st, inv_m, flying)
         _reel_reference(md, st, x_start, reeled)
-        # 7. Shorten: T_string is the shortening's constraint force, applied to the kite.
-        for c in range(c_n):
-            if flying[md.c_kite[c]]:
-                _shorten(md, st, c, dt, inv_m, x_start, lam, work, active)
-        # Lines of different kites touch, rub and wear; a segment weaker than its pull parts.
-        if md.line_contact:
-            _line_contact(md, st, x_start, dt, flying, fx_rows, fx_seg0, fx_kite, fx_line, fx_w,
-                          fx_box, fx_pairs, fx_lam, fx_push, fx_force, fx_pair_force, fx_worn)
-        _part_lines(md, st, flying, t + dt)
+        # 7. Shorten: T_string is the shortening's constraint force, applied to the kite. Lines
+        # that touch are shortened together, held apart, and rub (physics.fight).
+        _shorten(md, st, dt, inv_m, x_start, lam, work, active, flying, fx)
+        # A segment weaker than its pull parts.
+        _part_lines(md, st, flying, t + dt, dt)
         _finish_chains(md, st, x_start, dt, hand_vel, flying)
         _ground_contact(md, st, flying, t + dt)
         # 8. The invariants: reach, spar stress, a kite's speed and spin.
@@ -1569,6 +1563,7 @@ def _move_segment(st, src, dst):
     st.seg_worn_by[dst] = st.seg_worn_by[src]
     st.seg_strength[dst] = st.seg_strength[src]
     st.seg_tension[dst] = st.seg_tension[src]
+    st.seg_load[dst] = st.seg_load[src]
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
@@ -1752,34 +1747,341 @@ def _reel_reference(md, st, x_start, reeled):
             x_start[n0, 2] = st.node_pos[n0, 2] - reeled[ki] * ez / e
 
 
-@nb.njit(cache=True, error_model="numpy", inline="always")
-def _shorten(md, st, c, dt, inv_m, x_start, lam, work, active):
-    """Phase 7 for chain ``c``. A bridle end moves in the projection with the kite's effective
-    mass along the top segment, and its displacement is applied to the kite as an impulse (action
-    and reaction in one solve); a pinned kite end's pull acts next step. Tensions at both ends come
-    from the multipliers. A cut string is two chains: the hand's piece (rows up to the parted
-    segment) and the kite's piece, each projected on its own (the parted segment holds nothing).
-    """
-    s0 = md.c_start[c]
-    cnt = st.chain_count[c]
-    ki = md.c_kite[c]
-    string = md.c_kind[c] == tether.KIND_STRING
-    cut = st.cut_seg[ki] if string else -1
-    if cut < 0:
-        _project_piece(md, st, c, s0, cnt, True, True, dt, inv_m, x_start, lam, work, active)
-        return
-    st.seg_tension[s0 + cut] = 0.0
-    _project_piece(md, st, c, s0, cut + 1, True, False, dt, inv_m, x_start, lam, work, active)
-    _project_piece(
-        md, st, c, s0 + cut + 1, cnt - cut - 1, False, True, dt, inv_m, x_start, lam, work, active
+class FightScratch(NamedTuple):
+    """Line-on-line contact's scratch for one advance() call (K kites, M node rows, C chains,
+    P = physics.fight.coupled.MAX_CONTACTS). Lines: rows (M,) segment rows, seg0 (K + 1,),
+    line_kite (K,), props (3, K) radius m / friction / abrasiveness 1/m, box (2, M, 3), pairs.
+    Contacts: node (P, 4), s, t, r, fric (P,), n (P, 3), line (P, 2), dirs (3P, 3), mu (3P,).
+    Coupled solve: lam_rows (M,), work (8, M), active (M,), ycol (3P, M), touched (M,) bool.
+    Pieces: piece (2C, 5) int start / count / low end / high end / chain, held (2C, 4) w_eff and
+    the bridle's start position, ch (2, 2C) int, chp (2, 2C) compliance / damping. Read-outs:
+    push (M, 3) N, force (K,) N, pair_force (K, K) N, worn (M,) int, rubbing (K, K) N m."""
+
+    rows: np.ndarray
+    seg0: np.ndarray
+    line_kite: np.ndarray
+    props: np.ndarray
+    box: np.ndarray
+    pairs: np.ndarray
+    node: np.ndarray
+    s: np.ndarray
+    t: np.ndarray
+    r: np.ndarray
+    fric: np.ndarray
+    n: np.ndarray
+    line: np.ndarray
+    dirs: np.ndarray
+    mu: np.ndarray
+    lam_rows: np.ndarray
+    work: np.ndarray
+    active: np.ndarray
+    ycol: np.ndarray
+    touched: np.ndarray
+    piece: np.ndarray
+    held: np.ndarray
+    ch: np.ndarray
+    chp: np.ndarray
+    push: np.ndarray
+    force: np.ndarray
+    pair_force: np.ndarray
+    worn: np.ndarray
+    rubbing: np.ndarray
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _fight_scratch(k_n, m_n, c_n):
+    cap = fight_coupled.MAX_CONTACTS
+    return FightScratch(
+        np.zeros(m_n, dtype=np.int64),
+        np.zeros(k_n + 1, dtype=np.int64),
+        np.zeros(k_n, dtype=np.int64),
+        np.zeros((3, k_n)),
+        np.zeros((2, m_n, 3)),
+        np.zeros((fight_contact.MAX_PAIRS, 2), dtype=np.int64),
+        np.zeros((cap, 4), dtype=np.int64),
+        np.zeros(cap),
+        np.zeros(cap),
+        np.zeros(cap),
+        np.zeros(cap),
+        np.zeros((cap, 3)),
+        np.zeros((cap, 2), dtype=np.int64),
+        np.zeros((3 * cap, 3)),
+        np.zeros(3 * cap),
+        np.zeros(m_n),
+        np.zeros((8, m_n)),
+        np.zeros(m_n, dtype=np.bool_),
+        np.empty((3 * cap, m_n)),
+        np.zeros(m_n, dtype=np.bool_),
+        np.zeros((2 * c_n, 5), dtype=np.int64),
+        np.zeros((2 * c_n, 4)),
+        np.zeros((2, 2 * c_n), dtype=np.int64),
+        np.zeros((2, 2 * c_n)),
+        np.zeros((m_n, 3)),
+        np.zeros(k_n),
+        np.zeros((k_n, k_n)),
+        np.full(m_n, -1, dtype=np.int64),
+        np.zeros((k_n, k_n)),
     )
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
+def _shorten(md, st, dt, inv_m, x_start, lam, work, active, flying, fx):
+    """Phase 7: every chain of a flying kite, or each piece of a cut string (the hand's piece, up
+    to the parted segment, and the kite's), is projected onto its segment lengths. A bridle end
+    moves in the projection with the kite's effective mass along the top segment, and its
+    displacement is applied to the kite as an impulse (action and reaction in one solve); a
+    pinned kite end's pull acts next step. Tensions at both ends come from the multipliers.
+
+    Lines of different kites that touch (physics.fight.contact.detect, on the masses' new
+    positions) are projected together with their contacts (physics.fight.coupled), and rub
+    (physics.fight.contact.rub: wear, contact_force, contact_with)."""
+    n_ct = _find_contacts(md, st, x_start, inv_m, flying, fx) if md.line_contact else 0
+    n_pc = 0
+    for c in range(md.c_start.shape[0]):
+        ki = md.c_kite[c]
+        if not flying[ki]:
+            continue
+        s0 = md.c_start[c]
+        cnt = st.chain_count[c]
+        cut = st.cut_seg[ki] if md.c_kind[c] == tether.KIND_STRING else -1
+        if cut < 0:
+            n_pc = _add_piece(fx.piece, n_pc, s0, cnt, 1, 1, c)
+        else:
+            st.seg_tension[s0 + cut] = 0.0
+            n_pc = _add_piece(fx.piece, n_pc, s0, cut + 1, 1, 0, c)
+            n_pc = _add_piece(fx.piece, n_pc, s0 + cut + 1, cnt - cut - 1, 0, 1, c)
+    m = 0
+    for i in range(n_pc):
+        s0, cnt, low, high, c = _piece(fx.piece, i)
+        involved = False
+        if n_ct > 0:
+            for r in range(s0, s0 + cnt):
+                involved = involved or fx.touched[r]
+        if not involved:
+            _project_piece(md, st, c, s0, cnt, low, high, dt, inv_m, x_start, lam, work, active)
+            continue
+        # Touching: projected below, with the others it touches and the contacts.
+        fx.piece[m, :] = fx.piece[i, :]
+        _piece_pre(md, st, c, s0, cnt, high, inv_m, fx.held[m])
+        fx.ch[0, m] = s0
+        fx.ch[1, m] = cnt
+        fx.chp[0, m] = md.c_compliance[c] / (dt * dt)
+        fx.chp[1, m] = md.c_damping[c] / dt
+        m += 1
+    if m > 0:
+        iters = fight_coupled.project(
+            st.node_pos,
+            inv_m,
+            st.seg_rest,
+            x_start,
+            fx.ch[0, :m],
+            fx.ch[1, :m],
+            fx.chp[0, :m],
+            fx.chp[1, :m],
+            md.iterations,
+            md.tol,
+            fx.node,
+            fx.s,
+            fx.t,
+            fx.n,
+            fx.r,
+            fx.fric,
+            n_ct,
+            fx.dirs,
+            fx.lam_rows,
+            fx.mu,
+            fx.work,
+            fx.active,
+            fx.ycol,
+        )
+        st.projection_iters[0] = max(st.projection_iters[0], iters)
+        for i in range(m):
+            s0, cnt, low, high, c = _piece(fx.piece, i)
+            _piece_post(md, st, c, s0, cnt, low, high, dt, fx.lam_rows[s0:], fx.held[i])
+    if n_ct > 0:
+        _rub(md, st, x_start, dt, n_ct, fx)
+    for i in range(st.node_pos.shape[0] if n_ct > 0 else 0):
+        fx.touched[i] = False
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def _piece(piece, i):
+    """Piece i's (first row, nodes, holds the low end, holds the high end, chain)."""
+    return piece[i, 0], piece[i, 1], piece[i, 2] == 1, piece[i, 3] == 1, piece[i, 4]
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def _add_piece(piece, n, s0, cnt, low, high, c):
+    piece[n, 0] = s0
+    piece[n, 1] = cnt
+    piece[n, 2] = low
+    piece[n, 3] = high
+    piece[n, 4] = c
+    return n + 1
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def _find_contacts(md, st, x_start, inv_m, flying, fx):
+    """The strings of the flying kites as lines of segments (a cut string without its parted
+    segment), and the contacts between them now (physics.fight.contact.detect); marks the
+    touched rows. Returns the number of contacts."""
+    n_lines = 0
+    k = 0
+    for ki in range(st.kite_pos.shape[0]):
+        st.contact_force[ki] = 0.0
+        st.contact_with[ki] = -1
+        if not flying[ki]:
+            continue
+        c = md.k_string[ki]
+        s0 = md.c_start[c]
+        cnt = st.chain_count[c]
+        fx.seg0[n_lines] = k
+        fx.line_kite[n_lines] = ki
+        fx.props[0, n_lines] = 0.5 * md.c_width[c]
+        fx.props[1, n_lines] = md.c_friction[c]
+        fx.props[2, n_lines] = md.c_abrasive[c]
+        for i in range(cnt - 1):
+            if i != st.cut_seg[ki]:
+                fx.rows[k] = s0 + i
+                k += 1
+        n_lines += 1
+    fx.seg0[n_lines] = k
+    if n_lines < 2:
+        return 0
+    n_ct, _ = fight_contact.detect(
+        st.node_pos,
+        x_start,
+        inv_m,
+        fx.rows[:k],
+        fx.seg0[: n_lines + 1],
+        fx.props[0, :n_lines],
+        CONTACT_MARGIN,
+        fx.box[0],
+        fx.box[1],
+        fx.pairs,
+        fx.node,
+        fx.s,
+        fx.t,
+        fx.n,
+        fx.r,
+        fx.line,
+    )
+    for p in range(n_ct):
+        la, lb = fx.line[p, 0], fx.line[p, 1]
+        fx.fric[p] = math.sqrt(fx.props[1, la] * fx.props[1, lb])
+        for q in range(4):
+            fx.touched[fx.node[p, q]] = True
+    return n_ct
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def _rub(md, st, x_start, dt, n_ct, fx):
+    """Wear and the contact read-outs after the coupled projection (physics.fight.contact.rub)."""
+    k_n = st.kite_pos.shape[0]
+    for a in range(k_n):
+        fx.force[a] = 0.0
+        for b in range(k_n):
+            fx.pair_force[a, b] = 0.0
+    for p in range(n_ct):
+        for q in range(4):
+            fx.worn[fx.node[p, q]] = -1
+    fight_contact.rub(
+        st.node_pos,
+        x_start,
+        fx.node,
+        fx.s,
+        fx.t,
+        fx.n,
+        fx.line,
+        fx.mu,
+        fx.dirs,
+        n_ct,
+        fx.props[2],
+        dt,
+        st.seg_wear,
+        fx.worn,
+        fx.push,
+        fx.force,
+        fx.pair_force,
+        fx.rubbing,
+    )
+    for p in range(n_ct):
+        for q in (0, 2):
+            r = fx.node[p, q]
+            if fx.worn[r] >= 0:
+                st.seg_worn_by[r] = fx.line_kite[fx.worn[r]]
+    for a in range(k_n):
+        if fx.force[a] <= 0.0:
+            continue
+        ki = fx.line_kite[a]
+        st.contact_force[ki] = fx.force[a]
+        best = 0.0
+        for b in range(k_n):
+            if fx.pair_force[a, b] > best:
+                best = fx.pair_force[a, b]
+                st.contact_with[ki] = fx.line_kite[b]
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def _project_piece(md, st, c, s0, cnt, low_end, high_end, dt, inv_m, x_start, lam, work, active):
-    """Project rows s0 .. s0 + cnt of chain ``c`` (all of it, or one piece of a cut string);
-    ``low_end`` / ``high_end``: the piece holds the chain's first / last node and so its end's
-    coupling (hand or kite end below, bridle above)."""
+    """Project rows s0 .. s0 + cnt of chain ``c`` (all of it, or one piece of a cut string) on
+    its own; ``low_end`` / ``high_end``: the piece holds the chain's first / last node and so
+    its end's coupling (hand or kite end below, bridle above)."""
+    held = np.zeros(4)
+    _piece_pre(md, st, c, s0, cnt, high_end, inv_m, held)
+    if cnt >= 2:
+        iters = tether.project_chain(
+            st.node_pos,
+            inv_m,
+            s0,
+            cnt,
+            st.seg_rest,
+            md.iterations,
+            md.tol,
+            lam,
+            md.c_compliance[c] / (dt * dt),
+            md.c_damping[c] / dt,
+            x_start,
+            work,
+            active,
+        )
+        st.projection_iters[0] = max(st.projection_iters[0], iters)
+    _piece_post(md, st, c, s0, cnt, low_end, high_end, dt, lam, held)
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def _piece_pre(md, st, c, s0, cnt, high_end, inv_m, held):
+    """Before a piece's projection: its bridle end (if it holds it) moves with the kite's
+    effective mass along the top segment. held (4,) out: that inverse mass (1/kg; 0 for none)
+    and the bridle node's position (m) before the projection."""
+    held[0] = 0.0
+    if not (high_end and md.c_end1[c] == END_BRIDLE) or cnt < 2:
+        return
+    ki = md.c_kite[c]
+    top = s0 + cnt - 1
+    ux = st.node_pos[top - 1, 0] - st.node_pos[top, 0]
+    uy = st.node_pos[top - 1, 1] - st.node_pos[top, 1]
+    uz = st.node_pos[top - 1, 2] - st.node_pos[top, 2]
+    ln = math.sqrt(ux * ux + uy * uy + uz * uz)
+    if ln > 1e-12:
+        ux /= ln
+        uy /= ln
+        uz /= ln
+    w_eff = kite.inverse_mass_at(
+        st.kite_quat[ki], md.c_attach[c], ux, uy, uz, md.k_mass[ki], md.k_inv_inertia[ki]
+    )
+    inv_m[top] = w_eff
+    held[0] = w_eff
+    held[1] = st.node_pos[top, 0]
+    held[2] = st.node_pos[top, 1]
+    held[3] = st.node_pos[top, 2]
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def _piece_post(md, st, c, s0, cnt, low_end, high_end, dt, lam, held):
+    """After a piece's projection (its multipliers ``lam`` from the piece's first segment): the
+    segments' tensions, the bridle's impulse on the kite and the string's tension there, the
+    pull on the hand or on a kite-held end."""
     ki = md.c_kite[c]
     top = s0 + cnt - 1
     bridle = high_end and md.c_end1[c] == END_BRIDLE
@@ -1793,54 +2095,22 @@ def _project_piece(md, st, c, s0, cnt, low_end, high_end, dt, inv_m, x_start, la
             for a in range(3):
                 st.hand_force[ki, a] = 0.0
         return
-    rb = md.c_attach[c]
-    w_eff = 0.0
-    px0 = py0 = pz0 = 0.0
-    if bridle:
-        ux = st.node_pos[top - 1, 0] - st.node_pos[top, 0]
-        uy = st.node_pos[top - 1, 1] - st.node_pos[top, 1]
-        uz = st.node_pos[top - 1, 2] - st.node_pos[top, 2]
-        ln = math.sqrt(ux * ux + uy * uy + uz * uz)
-        if ln > 1e-12:
-            ux /= ln
-            uy /= ln
-            uz /= ln
-        w_eff = kite.inverse_mass_at(
-            st.kite_quat[ki], rb, ux, uy, uz, md.k_mass[ki], md.k_inv_inertia[ki]
-        )
-        inv_m[top] = w_eff
-        px0, py0, pz0 = st.node_pos[top, 0], st.node_pos[top, 1], st.node_pos[top, 2]
-    iters = tether.project_chain(
-        st.node_pos,
-        inv_m,
-        s0,
-        cnt,
-        st.seg_rest,
-        md.iterations,
-        md.tol,
-        lam,
-        md.c_compliance[c] / (dt * dt),
-        md.c_damping[c] / dt,
-        x_start,
-        work,
-        active,
-    )
-    st.projection_iters[0] = max(st.projection_iters[0], iters)
     if md.c_kind[c] == tether.KIND_STRING:
         for j in range(cnt - 1):
             st.seg_tension[s0 + j] = tether.segment_tension(
                 float(lam[j]), st.seg_rest[s0 + j], _seg_len(st.node_pos, s0 + j), dt
             )
     if bridle:
-        jx = (st.node_pos[top, 0] - px0) / (w_eff * dt)
-        jy = (st.node_pos[top, 1] - py0) / (w_eff * dt)
-        jz = (st.node_pos[top, 2] - pz0) / (w_eff * dt)
+        w_eff = held[0]
+        jx = (st.node_pos[top, 0] - held[1]) / (w_eff * dt)
+        jy = (st.node_pos[top, 1] - held[2]) / (w_eff * dt)
+        jz = (st.node_pos[top, 2] - held[3]) / (w_eff * dt)
         kite.apply_impulse(
             ki,
             jx,
             jy,
             jz,
-            rb,
+            md.c_attach[c],
             md.k_mass[ki],
             md.k_inv_inertia[ki],
             st.kite_pos,
@@ -1862,108 +2132,27 @@ def _project_piece(md, st, c, s0, cnt, low_end, high_end, dt, inv_m, x_start, la
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
-def _line_contact(
-    md,
-    st,
-    x_start,
-    dt,
-    flying,
-    rows,
-    seg0,
-    line_kite,
-    line,
-    w,
-    box,
-    pairs,
-    lam,
-    push,
-    force,
-    pair_force,
-    worn_by,
-):
-    """Phase 7b (physics.fight.contact): the strings of the flying kites as lines of segments
-    (a cut string without its parted segment), the hand's and the bridle's nodes held; contact,
-    friction and wear between every two of them. Writes contact_force and contact_with."""
-    n_lines = 0
-    k = 0
+def _part_lines(md, st, flying, t, dt):
+    """A string segment whose strength less its wear is below the load it carries (or is gone)
+    parts: the line is cut there at ``t`` s (the most overloaded segment, if several). The load
+    is the segment's tension averaged over PART_SECONDS (seg_load): a line parts under a pull
+    it carries, not under one step's spike (a line going taut round another line's crossing
+    answers with one; fibres take milliseconds to fail)."""
+    keep = math.exp(-dt / PART_SECONDS)
     for ki in range(st.kite_pos.shape[0]):
-        st.contact_force[ki] = 0.0
-        st.contact_with[ki] = -1
         if not flying[ki]:
             continue
         c = md.k_string[ki]
         s0 = md.c_start[c]
-        cnt = st.chain_count[c]
-        seg0[n_lines] = k
-        line_kite[n_lines] = ki
-        line[0, n_lines] = 0.5 * md.c_width[c]
-        line[1, n_lines] = md.c_friction[c]
-        line[2, n_lines] = md.c_abrasive[c]
-        for i in range(cnt - 1):
-            if i != st.cut_seg[ki]:
-                rows[k] = s0 + i
-                k += 1
-        for i in range(cnt):
-            n = s0 + i
-            w[n] = 1.0 / st.node_mass[n] if st.node_mass[n] > 0.0 else 0.0
-            push[n, 0] = push[n, 1] = push[n, 2] = 0.0
-        w[s0] = 0.0  # the hand holds it
-        w[s0 + cnt - 1] = 0.0  # the bridle holds it
-        n_lines += 1
-    seg0[n_lines] = k
-    if n_lines < 2:
-        return
-    for a in range(n_lines):
-        force[a] = 0.0
-        for b in range(n_lines):
-            pair_force[a, b] = 0.0
-    for j in range(k):
-        worn_by[rows[j]] = -1
-    fight_contact.collide(
-        st.node_pos,
-        x_start,
-        w,
-        rows[:k],
-        seg0[: n_lines + 1],
-        line[0, :n_lines],
-        line[1, :n_lines],
-        line[2, :n_lines],
-        dt,
-        st.seg_wear,
-        worn_by,
-        push,
-        force[:n_lines],
-        pair_force[:n_lines, :n_lines],
-        box[0],
-        box[1],
-        pairs,
-        lam,
-    )
-    for j in range(k):
-        r = rows[j]
-        if worn_by[r] >= 0:
-            st.seg_worn_by[r] = line_kite[worn_by[r]]
-    for a in range(n_lines):
-        ki = line_kite[a]
-        st.contact_force[ki] = force[a]
-        best = 0.0
-        for b in range(n_lines):
-            if pair_force[a, b] > best:
-                best = pair_force[a, b]
-                st.contact_with[ki] = line_kite[b]
-
-
-@nb.njit(cache=True, error_model="numpy", inline="always")
-def _part_lines(md, st, flying, t):
-    """A string segment whose strength less its wear is below its tension (or gone) parts: the
-    line is cut there at ``t`` s (the most overloaded segment, if several)."""
+        for r in range(s0, s0 + st.chain_count[c] - 1):
+            st.seg_load[r] = keep * st.seg_load[r] + (1.0 - keep) * st.seg_tension[r]
     for ki in range(st.kite_pos.shape[0]):
         if not flying[ki] or st.cut_seg[ki] >= 0:
             continue
         c = md.k_string[ki]
         s0 = md.c_start[c]
         best = fight_contact.weakest(
-            st.seg_strength, st.seg_wear, st.seg_tension, s0, st.chain_count[c] - 1
+            st.seg_strength, st.seg_wear, st.seg_load, s0, st.chain_count[c] - 1
         )
         if best >= 0:
             st.cut_seg[ki] = best

@@ -125,56 +125,27 @@ def project_chain(
     gz = work[5]
     it = 0
     while it < iterations:
-        worst = 0.0
-        for j in range(nseg):
-            a = start + j
-            r = rest[a]
-            ex = pos[a + 1, 0] - pos[a, 0]
-            ey = pos[a + 1, 1] - pos[a, 1]
-            ez = pos[a + 1, 2] - pos[a, 2]
-            c = (ex * ex + ey * ey + ez * ez) / r - r
-            gx[j] = 2.0 * ex / r
-            gy[j] = 2.0 * ey / r
-            gz[j] = 2.0 * ez / r
-            comp = compliance_per_m * r
-            # One-sided: only a stretched segment (or one already pulling) is held.
-            act = c > 0.0 or lam[j] > 0.0
-            active[j] = act
-            if act:
-                rj = c - comp * lam[j]
-                if damping > 0.0:
-                    # γ ∇C·Δx: the constraint's change over the step, so the damper resists
-                    # stretching.
-                    dcx = (pos[a + 1, 0] - prev[a + 1, 0]) - (pos[a, 0] - prev[a, 0])
-                    dcy = (pos[a + 1, 1] - prev[a + 1, 1]) - (pos[a, 1] - prev[a, 1])
-                    dcz = (pos[a + 1, 2] - prev[a + 1, 2]) - (pos[a, 2] - prev[a, 2])
-                    rj += damping * (gx[j] * dcx + gy[j] * dcy + gz[j] * dcz)
-                rhs[j] = rj
-                worst = max(worst, abs(rj) / (2.0 * r))
-            else:
-                rhs[j] = 0.0
+        worst = assemble(
+            pos,
+            inv_mass,
+            rest,
+            prev,
+            lam,
+            start,
+            nseg,
+            0,
+            compliance_per_m,
+            damping,
+            diag,
+            off,
+            rhs,
+            gx,
+            gy,
+            gz,
+            active,
+        )
         if worst < tol:
             break
-        for j in range(nseg):
-            a = start + j
-            if active[j]:
-                gg = gx[j] * gx[j] + gy[j] * gy[j] + gz[j] * gz[j]
-                diag[j] = (1.0 + damping) * (inv_mass[a] + inv_mass[a + 1]) * gg + (
-                    compliance_per_m * rest[a]
-                )
-                if diag[j] <= 0.0:
-                    diag[j] = 1.0
-                    rhs[j] = 0.0
-            else:
-                diag[j] = 1.0
-            if j < nseg - 1 and active[j] and active[j + 1]:
-                off[j] = (
-                    -(1.0 + damping)
-                    * inv_mass[a + 1]
-                    * (gx[j] * gx[j + 1] + gy[j] * gy[j + 1] + gz[j] * gz[j + 1])
-                )
-            else:
-                off[j] = 0.0
         # Thomas algorithm (symmetric tridiagonal, diagonally dominant for a chain).
         for j in range(1, nseg):
             m = off[j - 1] / diag[j - 1]
@@ -188,17 +159,100 @@ def project_chain(
             if lam[j] + dl < 0.0:  # never push
                 dl = -lam[j]
             lam[j] += dl
-            a = start + j
-            wa = inv_mass[a]
-            wb = inv_mass[a + 1]
-            pos[a, 0] += wa * gx[j] * dl
-            pos[a, 1] += wa * gy[j] * dl
-            pos[a, 2] += wa * gz[j] * dl
-            pos[a + 1, 0] -= wb * gx[j] * dl
-            pos[a + 1, 1] -= wb * gy[j] * dl
-            pos[a + 1, 2] -= wb * gz[j] * dl
+            shorten(pos, inv_mass, start + j, gx[j], gy[j], gz[j], dl)
         it += 1
     return it
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def assemble(
+    pos,
+    inv_mass,
+    rest,
+    prev,
+    lam,
+    start,
+    nseg,
+    at,
+    compliance_per_m,
+    damping,
+    diag,
+    off,
+    rhs,
+    gx,
+    gy,
+    gz,
+    active,
+):
+    """One Gauss–Newton step of :func:`project_chain` for the segments of rows start .. start +
+    nseg: each segment's gradient (gx, gy, gz), whether it holds (active: one-sided), its
+    right-hand side and the tridiagonal matrix (diag, off: above the diagonal), written at
+    ``at + j`` of those arrays (lam read there too). Returns the largest residual (strain)."""
+    worst = 0.0
+    for j in range(nseg):
+        a = start + j
+        k = at + j
+        r = rest[a]
+        ex = pos[a + 1, 0] - pos[a, 0]
+        ey = pos[a + 1, 1] - pos[a, 1]
+        ez = pos[a + 1, 2] - pos[a, 2]
+        c = (ex * ex + ey * ey + ez * ez) / r - r
+        gx[k] = 2.0 * ex / r
+        gy[k] = 2.0 * ey / r
+        gz[k] = 2.0 * ez / r
+        comp = compliance_per_m * r
+        # One-sided: only a stretched segment (or one already pulling) is held.
+        act = c > 0.0 or lam[k] > 0.0
+        active[k] = act
+        if act:
+            rj = c - comp * lam[k]
+            if damping > 0.0:
+                # γ ∇C·Δx: the constraint's change over the step, so the damper resists
+                # stretching.
+                dcx = (pos[a + 1, 0] - prev[a + 1, 0]) - (pos[a, 0] - prev[a, 0])
+                dcy = (pos[a + 1, 1] - prev[a + 1, 1]) - (pos[a, 1] - prev[a, 1])
+                dcz = (pos[a + 1, 2] - prev[a + 1, 2]) - (pos[a, 2] - prev[a, 2])
+                rj += damping * (gx[k] * dcx + gy[k] * dcy + gz[k] * dcz)
+            rhs[k] = rj
+            worst = max(worst, abs(rj) / (2.0 * r))
+        else:
+            rhs[k] = 0.0
+    for j in range(nseg):
+        a = start + j
+        k = at + j
+        if active[k]:
+            gg = gx[k] * gx[k] + gy[k] * gy[k] + gz[k] * gz[k]
+            diag[k] = (1.0 + damping) * (inv_mass[a] + inv_mass[a + 1]) * gg + (
+                compliance_per_m * rest[a]
+            )
+            if diag[k] <= 0.0:
+                diag[k] = 1.0
+                rhs[k] = 0.0
+        else:
+            diag[k] = 1.0
+        if j < nseg - 1 and active[k] and active[k + 1]:
+            off[k] = (
+                -(1.0 + damping)
+                * inv_mass[a + 1]
+                * (gx[k] * gx[k + 1] + gy[k] * gy[k + 1] + gz[k] * gz[k + 1])
+            )
+        else:
+            off[k] = 0.0
+    return worst
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def shorten(pos, inv_mass, a, gx, gy, gz, dl):
+    """Move the two nodes of segment a (rows a, a + 1) by its multiplier step dl (kg m) along
+    its gradient (gx, gy, gz), each by its inverse mass."""
+    wa = inv_mass[a]
+    wb = inv_mass[a + 1]
+    pos[a, 0] += wa * gx * dl
+    pos[a, 1] += wa * gy * dl
+    pos[a, 2] += wa * gz * dl
+    pos[a + 1, 0] -= wb * gx * dl
+    pos[a + 1, 1] -= wb * gy * dl
+    pos[a + 1, 2] -= wb * gz * dl
 
 
 @nb.njit(cache=True, error_model="numpy")

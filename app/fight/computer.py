@@ -145,6 +145,71 @@ class ComputerSource:
         pass
 
 
+class HookAssist(ComputerSource):
+    """A player's assist: walks the player's own kite ``kite_id`` round the target's flyer, as
+    the hard computer opponent does, until the two lines touch; from then on it holds the hand
+    still and leaves the reel to the player (``done``), and the caller unregisters it
+    (:func:`unhook`). For a mouse player, for whom walking round a flyer by clicks is slow."""
+
+    name = "hook assist"
+
+    def __init__(
+        self, world: world_mod.World, kite_id: int, target_id: int | None = None, seed: int = 0
+    ) -> None:
+        super().__init__(world, kite_id, "hard", target_id, seed)
+        self.done = False
+        self._hold: np.ndarray | None = None
+
+    def hand_target(self, t: float) -> np.ndarray | None:
+        if self.done:
+            return self._hold
+        hand = super().hand_target(t)
+        snap = self.world.snapshot()
+        me = next((k for k in snap.kites if k.id == self.kite_id), None)
+        if me is None or _cut(me):
+            self.done = True
+            return hand
+        with self._lock:
+            target_id = self._target_id
+        target = next((k for k in snap.kites if k.id == target_id), None)
+        touching = target is not None and getattr(me, "contact_with", None) == target.index
+        if touching:
+            self.done = True
+            self._hold = np.asarray(me.hand, dtype=float).copy()
+            return self._hold
+        return hand
+
+    def reel_rate(self, t: float, line_length: float) -> float | None:
+        # Done: the line is held at the length it has (the player's target length is the one
+        # before the walk; reeling back to it under contact would be a khench nobody asked for).
+        return 0.0 if self.done else super().reel_rate(t, line_length)
+
+
+def hook(world: world_mod.World, kite_index: int, target: int | None = None, seed: int = 0):
+    """Start a :class:`HookAssist` on kite ``kite_index`` against kite ``target`` (None: the
+    nearest); returns it. ValueError if a source already steers that kite."""
+    snap = world.snapshot()
+    if not (0 <= int(kite_index) < len(snap.kites)):
+        raise ValueError(f"there is no kite {kite_index} (the sky has {len(snap.kites)})")
+    target_id = None
+    if target is not None:
+        if not (0 <= int(target) < len(snap.kites)) or int(target) == int(kite_index):
+            raise ValueError(f"there is no other kite {target} to hook")
+        target_id = snap.kites[int(target)].id
+    assist = HookAssist(world, snap.kites[int(kite_index)].id, target_id, seed)
+    world.register_source(assist, int(kite_index))
+    return assist
+
+
+def unhook(world: world_mod.World, assist: HookAssist) -> None:
+    """Hand the kite back to its player: the hand marker stays where the assist left it and the
+    line keeps the length it has now."""
+    index = next((k.index for k in world.snapshot().kites if k.id == assist.kite_id), None)
+    if index is not None:
+        world.configure(kite_index=index, line_length=world.snapshot().kites[index].line_length)
+    world.unregister_source(assist)
+
+
 def _index_or(v: int | None) -> int:
     return -1 if v is None else int(v)
 

@@ -12,6 +12,10 @@ The controls a mouse (or a test) can press, each on the browser's own kite:
 
 - *Step across ←/→*: the hand marker moves :data:`STEP_ACROSS` m across the wind, ← to the flyer's
   left (facing downwind, as the *Hand across* slider's +), so its line swings over another's.
+- *Hook their line*: an assist (app.fight.computer.HookAssist) walks the hand round the nearest
+  flyer, as the hard computer opponent does, until the lines touch, then gives the kite back:
+  walking round another flyer is how one line comes to lie on another (walking past it carries
+  the line metres over or under theirs).
 - *Pull (khench)*: a quick tug and :data:`PULL_IN` m of line pulled in at the reel's top rate —
   the line slides fast across the line it lies on.
 - *Let out (dheel)*: :data:`LET_OUT` m of line paid out under load — fresh line runs over the
@@ -78,6 +82,7 @@ class FightPanel:
         self._lock = threading.RLock()
         self._computers: dict[int, tuple[str, int | None]] = {}  # kite id -> strength, added by
         self._seed = 0
+        self._hooks: dict[int, Any] = {}  # client id -> its hook assist (app.fight.computer)
 
     # ------------------------------------------------------------------ names
 
@@ -250,6 +255,35 @@ class FightPanel:
         hand = np.asarray(snap.kites[index].hand, dtype=float)
         self.world.set_hand(hand + math.copysign(STEP_ACROSS, sign) * side, index, by=cid)
 
+    def hook(self, cid: int) -> str:
+        """Start the hook assist on ``cid``'s kite (app.fight.computer.HookAssist): it walks the
+        hand round the nearest flyer until the lines touch, then gives the kite back."""
+        index = self._own(cid)
+        with self._lock:
+            if cid in self._hooks:
+                return "Already walking round to hook a line."
+        assist = _computer().hook(self.world, index, seed=cid)
+        with self._lock:
+            self._hooks[cid] = assist
+        return "Walking round the nearest flyer to drop your line on theirs…"
+
+    def _release_hooks(self) -> None:
+        """Hand back every kite whose hook assist is done (its line touches, or it was cut)."""
+        with self._lock:
+            done = [(c, a) for c, a in self._hooks.items() if a.done]
+            for c, _ in done:
+                self._hooks.pop(c)
+        for cid, assist in done:
+            try:
+                _computer().unhook(self.world, assist)
+            except Exception:
+                pass
+            for panel in self.control.panels():
+                if panel.cid == cid:
+                    notify(
+                        panel.client, "Fight", "Your line is on theirs: let out (dheel) or pull."
+                    )
+
     def pull(self, cid: int) -> None:
         """Khench: a tug and PULL_IN m of line reeled in fast."""
         index = self._own(cid)
@@ -310,6 +344,7 @@ class FightPanel:
 
     def refresh_all(self) -> None:
         """Every browser's Fight folder (called with ControlPanel.sync, a few times a second)."""
+        self._release_hooks()
         round_text = self.round_text()
         host = self.control.classroom.controller
         for panel in self.control.panels():
@@ -349,6 +384,9 @@ class FightFolder:
         h["watch"] = g.add_button("Watch (spectator)")
         h["left"] = g.add_button("Step across ←", hint=f"hand {STEP_ACROSS:g} m to your left")
         h["right"] = g.add_button("Step across →", hint=f"hand {STEP_ACROSS:g} m to your right")
+        h["hook"] = g.add_button(
+            "Hook their line", hint="walk round the nearest flyer: your line drops onto theirs"
+        )
         h["pull"] = g.add_button("Pull (khench)", hint=f"a tug and {PULL_IN:g} m pulled in fast")
         h["let_out"] = g.add_button("Let out (dheel)", hint=f"{LET_OUT:g} m paid out under load")
         h["material"] = g.add_dropdown(
@@ -394,6 +432,7 @@ class FightFolder:
         h["watch"].on_click(self._act(f.watch))
         h["left"].on_click(self._act(lambda c: f.step_across(c, +1.0)))
         h["right"].on_click(self._act(lambda c: f.step_across(c, -1.0)))
+        h["hook"].on_click(self._act(f.hook))
         h["pull"].on_click(self._act(f.pull))
         h["let_out"].on_click(self._act(f.let_out))
         h["material"].on_update(self._act(lambda c: f.set_material(c, str(h["material"].value))))

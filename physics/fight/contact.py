@@ -96,11 +96,60 @@ def _point(pos, a, s, k):
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
 def _normal(pos, x0, a, b, s, t):
-    """The side normal (unit, from B toward A) of the contact at (s, t): from the two material
-    points at the start of the step, else now, else across both segments."""
-    nx = _point(x0, a, s, 0) - _point(x0, b, t, 0)
-    ny = _point(x0, a, s, 1) - _point(x0, b, t, 1)
-    nz = _point(x0, a, s, 2) - _point(x0, b, t, 2)
+    """The contact normal (unit, from B toward A) of segments a and b (closest points (s, t)
+    now).
+
+    Crossing segments (more than 6° apart): perpendicular to both, ±(d_A × d_B)/|d_A × d_B|,
+    with the sign of the signed distance between the two segments' lines at the start of the
+    step, (a₀ − b₀)·(d_A × d_B) — which side of B's line A's line was on. It depends neither on
+    which points face each other nor on where along the lines the crossing is, so lines sliding
+    fast along each other, or a crossing moving onto the next segment, keep their sides; and a
+    side that flipped within the step (one line passed through the other) is undone.
+    Nearly parallel segments: the direction between their closest points at the start of the
+    step (else now)."""
+    ux = pos[a + 1, 0] - pos[a, 0]
+    uy = pos[a + 1, 1] - pos[a, 1]
+    uz = pos[a + 1, 2] - pos[a, 2]
+    vx = pos[b + 1, 0] - pos[b, 0]
+    vy = pos[b + 1, 1] - pos[b, 1]
+    vz = pos[b + 1, 2] - pos[b, 2]
+    mx = uy * vz - uz * vy
+    my = uz * vx - ux * vz
+    mz = ux * vy - uy * vx
+    mm = math.sqrt(mx * mx + my * my + mz * mz)
+    lu = math.sqrt(ux * ux + uy * uy + uz * uz)
+    lv = math.sqrt(vx * vx + vy * vy + vz * vz)
+    if mm > 0.1 * lu * lv:
+        mx /= mm
+        my /= mm
+        mz /= mm
+        px = x0[a + 1, 0] - x0[a, 0]
+        py = x0[a + 1, 1] - x0[a, 1]
+        pz = x0[a + 1, 2] - x0[a, 2]
+        qx = x0[b + 1, 0] - x0[b, 0]
+        qy = x0[b + 1, 1] - x0[b, 1]
+        qz = x0[b + 1, 2] - x0[b, 2]
+        m0x = py * qz - pz * qy
+        m0y = pz * qx - px * qz
+        m0z = px * qy - py * qx
+        if m0x * mx + m0y * my + m0z * mz < 0.0:
+            m0x, m0y, m0z = -m0x, -m0y, -m0z
+        side = (
+            (x0[a, 0] - x0[b, 0]) * m0x + (x0[a, 1] - x0[b, 1]) * m0y + (x0[a, 2] - x0[b, 2]) * m0z
+        )
+        if side == 0.0:
+            side = (
+                (pos[a, 0] - pos[b, 0]) * mx
+                + (pos[a, 1] - pos[b, 1]) * my
+                + (pos[a, 2] - pos[b, 2]) * mz
+            )
+        if side < 0.0:
+            return -mx, -my, -mz
+        return mx, my, mz
+    s0, t0 = closest(x0, a, b)
+    nx = _point(x0, a, s0, 0) - _point(x0, b, t0, 0)
+    ny = _point(x0, a, s0, 1) - _point(x0, b, t0, 1)
+    nz = _point(x0, a, s0, 2) - _point(x0, b, t0, 2)
     d = math.sqrt(nx * nx + ny * ny + nz * nz)
     if d < 1e-9:
         nx = _point(pos, a, s, 0) - _point(pos, b, t, 0)
@@ -108,18 +157,9 @@ def _normal(pos, x0, a, b, s, t):
         nz = _point(pos, a, s, 2) - _point(pos, b, t, 2)
         d = math.sqrt(nx * nx + ny * ny + nz * nz)
     if d < 1e-9:
-        ux = pos[a + 1, 0] - pos[a, 0]
-        uy = pos[a + 1, 1] - pos[a, 1]
-        uz = pos[a + 1, 2] - pos[a, 2]
-        vx = pos[b + 1, 0] - pos[b, 0]
-        vy = pos[b + 1, 1] - pos[b, 1]
-        vz = pos[b + 1, 2] - pos[b, 2]
-        nx = uy * vz - uz * vy
-        ny = uz * vx - ux * vz
-        nz = ux * vy - uy * vx
-        d = math.sqrt(nx * nx + ny * ny + nz * nz)
-        if d < 1e-12:
-            return 0.0, 0.0, 1.0
+        if mm > 1e-12:
+            return mx / mm, my / mm, mz / mm
+        return 0.0, 0.0, 1.0
     return nx / d, ny / d, nz / d
 
 
@@ -241,48 +281,100 @@ def broad_phase(pos, x0, rows, seg0, radius, lo, hi, pairs):
 
 
 @nb.njit(cache=True, error_model="numpy")
-def settle(pos, x0, w, rows, seg0, radius, lo, hi, pairs, lam):
-    """Find the candidate pairs (:func:`broad_phase`) and push apart every pair that overlaps or
-    passed through the other within the step (continuous: the side is the one at the start of
-    the step), a few Gauss–Seidel passes.
+def detect(
+    pos, x0, w, rows, seg0, radius, margin, lo, hi, pairs, ct_node, ct_s, ct_t, ct_n, ct_r, ct_line
+):
+    """The contacts for the coupled projection (physics.fight.coupled): every pair of segments
+    of different lines whose swept boxes overlap (:func:`broad_phase`) and whose gap now is
+    below ``margin`` m, with its closest points (s, t) now and its normal: the direction between
+    the two segments' closest points at the start of the step (so a side flipped within the
+    step, one line through the other, is undone, and lines sliding fast along each other keep
+    their sides). Pairs whose four nodes are all held are left out.
 
-    pos, x0: (M, 3) m now (moved) and at the start of the step. w: (M,) 1/kg (0: held).
-    rows, seg0, radius: see :func:`broad_phase`. lo, hi: (≥ S, 3) scratch; pairs (P, 2) int out;
-    lam: (≥ P,) kg m out, each pair's accumulated push. Returns (pairs found, pairs dropped).
+    pos, x0: (M, 3) m now and at the start of the step. w: (M,) 1/kg. rows, seg0, radius: see
+    :func:`broad_phase`. lo, hi, pairs: scratch. Out: ct_node (P, 4) int (a, a + 1, b, b + 1);
+    ct_s, ct_t (P,); ct_n (P, 3); ct_r (P,) m the two radii; ct_line (P, 2) int the two lines.
+    Returns (contacts kept, candidate contacts left out for want of room: the deepest are kept).
     """
     found, dropped = broad_phase(pos, x0, rows, seg0, radius, lo, hi, pairs)
-    if found == 0:
-        return 0, dropped
     line_of = _line_of(rows, seg0)
+    cap = ct_s.shape[0]
+    n = 0
+    gaps = np.empty(cap)
     for p in range(found):
-        lam[p] = 0.0
-    for _ in range(PASSES):
-        for p in range(found):
-            ka, kb = pairs[p, 0], pairs[p, 1]
-            a, b = rows[ka], rows[kb]
-            s, t = closest(pos, a, b)
-            nx, ny, nz = _normal(pos, x0, a, b, s, t)
-            gap = _gap(pos, a, s, b, t, nx, ny, nz) - radius[line_of[ka]] - radius[line_of[kb]]
-            if gap >= 0.0:
+        ka, kb = pairs[p, 0], pairs[p, 1]
+        a, b = rows[ka], rows[kb]
+        if w[a] == 0.0 and w[a + 1] == 0.0 and w[b] == 0.0 and w[b + 1] == 0.0:
+            continue
+        s, t = closest(pos, a, b)
+        # A closest point at a segment's far end is the next segment's near end: that pair
+        # holds the contact (two rows for one point would make the contacts' system singular).
+        if (s >= 1.0 and _continues(rows, seg0, ka, line_of[ka])) or (
+            t >= 1.0 and _continues(rows, seg0, kb, line_of[kb])
+        ):
+            continue
+        nx, ny, nz = _normal(pos, x0, a, b, s, t)
+        r = radius[line_of[ka]] + radius[line_of[kb]]
+        gap = _gap(pos, a, s, b, t, nx, ny, nz) - r
+        if gap >= margin:
+            continue
+        slot = n
+        if n == cap:
+            # Full: this one replaces the shallowest kept, if it is deeper.
+            slot = int(np.argmax(gaps))
+            dropped += 1
+            if gaps[slot] <= gap:
                 continue
-            wsum = _weight(w, a, s, b, t)
-            if wsum <= 0.0:
-                continue  # both held at both ends: nothing can move
-            d = -gap / wsum
-            lam[p] += d
-            _move(pos, w, a, s, b, t, d, nx, ny, nz)
-    return found, dropped
+        else:
+            n += 1
+        gaps[slot] = gap
+        ct_node[slot, 0], ct_node[slot, 1], ct_node[slot, 2], ct_node[slot, 3] = a, a + 1, b, b + 1
+        ct_s[slot], ct_t[slot], ct_r[slot] = s, t, r
+        ct_n[slot, 0], ct_n[slot, 1], ct_n[slot, 2] = nx, ny, nz
+        ct_line[slot, 0], ct_line[slot, 1] = line_of[ka], line_of[kb]
+    # Contacts that share a node are one contact seen from two segments (a crossing next to a
+    # node): only the deepest is kept, or the contacts' system would be nearly singular.
+    keep = np.ones(n, dtype=np.bool_)
+    for p in range(n):
+        for q in range(p + 1, n):
+            if not (keep[p] and keep[q]):
+                continue
+            shared = False
+            for i in range(4):
+                for j in range(4):
+                    shared = shared or ct_node[p, i] == ct_node[q, j]
+            if shared:
+                if gaps[q] < gaps[p]:
+                    keep[p] = False
+                else:
+                    keep[q] = False
+    m = 0
+    for p in range(n):
+        if not keep[p]:
+            continue
+        if m != p:
+            for i in range(4):
+                ct_node[m, i] = ct_node[p, i]
+            ct_s[m], ct_t[m], ct_r[m] = ct_s[p], ct_t[p], ct_r[p]
+            for i in range(3):
+                ct_n[m, i] = ct_n[p, i]
+            ct_line[m, 0], ct_line[m, 1] = ct_line[p, 0], ct_line[p, 1]
+        m += 1
+    return m, dropped
 
 
 @nb.njit(cache=True, error_model="numpy")
-def collide(
+def rub(
     pos,
     x0,
-    w,
-    rows,
-    seg0,
-    radius,
-    mu,
+    ct_node,
+    ct_s,
+    ct_t,
+    ct_n,
+    ct_line,
+    mu_c,
+    dirs,
+    n_ct,
     abrasive,
     dt,
     wear,
@@ -290,36 +382,33 @@ def collide(
     push,
     line_force,
     pair_force,
-    lo,
-    hi,
-    pairs,
-    lam,
+    rubbing,
 ):
-    """Line-on-line contact for one step (see the module's description), in place: push apart
-    (:func:`settle`), then friction and wear at every pair that pushed.
+    """Wear at the contacts the coupled projection held (physics.fight.coupled: multipliers
+    ``mu_c`` (3P,) kg m along ``dirs`` (3P, 3), normal then two tangents per contact; the
+    normal force is F_N = −μ_n/dt², the friction force |μ_t|/dt², the same on both lines in
+    opposite directions).
 
-    pos, x0, w, rows, seg0, radius: as :func:`settle`. mu (L,) Coulomb coefficients, abrasive
-    (L,) 1/m abrasiveness of each line. dt: s. Out (added to): wear (M,) N strength lost by the
-    segment from row i; worn_by (M,) int the line that last wore it; push (M, 3) N the contact
-    force on each node this step; line_force (L,) N the total normal force on each line;
-    pair_force (L, L) N the normal force between each two lines (both ways). lo, hi, pairs, lam:
-    scratch. Returns (pairs that pushed, candidate pairs dropped for want of room).
+    The slip is how far the two material points of each contact slid past each other over the
+    step (tangential to n, from the positions at its start ``x0`` to ``pos`` (M, 3) m); within
+    the friction cone it is nil. Wear (Archard): each line's segment loses k_other × F_N × slip
+    (N). abrasive: (L,) 1/m each line's abrasiveness. Out (added to): wear (M,) N; worn_by (M,)
+    int the line that wore it last; push (M, 3) N the contact force on each node; line_force
+    (L,) N; pair_force (L, L) N; rubbing (L, L) N m, Σ F_N × slip between each two lines (both
+    ways). Returns the number of contacts that pressed.
     """
-    found, dropped = settle(pos, x0, w, rows, seg0, radius, lo, hi, pairs, lam)
-    line_of = _line_of(rows, seg0)
-    pushed = 0
+    pressed = 0
     dt2 = dt * dt
-    for p in range(found):
-        if lam[p] <= 0.0:
+    for p in range(n_ct):
+        mn = mu_c[3 * p]
+        if mn >= 0.0:
             continue
-        pushed += 1
-        ka, kb = pairs[p, 0], pairs[p, 1]
-        la, lb = line_of[ka], line_of[kb]
-        a, b = rows[ka], rows[kb]
-        s, t = closest(pos, a, b)
-        nx, ny, nz = _normal(pos, x0, a, b, s, t)
-        wsum = _weight(w, a, s, b, t)
-        # The two material points' relative sliding over the step, tangential to n.
+        pressed += 1
+        a, b = ct_node[p, 0], ct_node[p, 2]
+        s, t = ct_s[p], ct_t[p]
+        la, lb = ct_line[p, 0], ct_line[p, 1]
+        nx, ny, nz = ct_n[p, 0], ct_n[p, 1], ct_n[p, 2]
+        f_n = -mn / dt2
         rx = (_point(pos, a, s, 0) - _point(x0, a, s, 0)) - (
             _point(pos, b, t, 0) - _point(x0, b, t, 0)
         )
@@ -331,35 +420,33 @@ def collide(
         )
         rn = rx * nx + ry * ny + rz * nz
         tx, ty, tz = rx - rn * nx, ry - rn * ny, rz - rn * nz
-        slide = math.sqrt(tx * tx + ty * ty + tz * tz)
-        lam_t = 0.0
-        if slide > 1e-15 and wsum > 0.0:
-            tx /= slide
-            ty /= slide
-            tz /= slide
-            # Coulomb: the friction impulse is at most μ × the normal one.
-            lam_t = min(slide / wsum, math.sqrt(mu[la] * mu[lb]) * lam[p])
-            _move(pos, w, a, s, b, t, -lam_t, tx, ty, tz)
-        slip = max(slide - lam_t * wsum, 0.0)
-        f_n = lam[p] / dt2
-        f_t = lam_t / dt2
+        slip = math.sqrt(tx * tx + ty * ty + tz * tz)
         wear[a] += abrasive[lb] * f_n * slip
         worn_by[a] = lb
         wear[b] += abrasive[la] * f_n * slip
         worn_by[b] = la
-        for k, g in ((a, 1.0 - s), (a + 1, s)):
-            push[k, 0] += g * (f_n * nx - f_t * tx)
-            push[k, 1] += g * (f_n * ny - f_t * ty)
-            push[k, 2] += g * (f_n * nz - f_t * tz)
-        for k, g in ((b, 1.0 - t), (b + 1, t)):
-            push[k, 0] -= g * (f_n * nx - f_t * tx)
-            push[k, 1] -= g * (f_n * ny - f_t * ty)
-            push[k, 2] -= g * (f_n * nz - f_t * tz)
         line_force[la] += f_n
         line_force[lb] += f_n
         pair_force[la, lb] += f_n
         pair_force[lb, la] += f_n
-    return pushed, dropped
+        rubbing[la, lb] += f_n * slip
+        rubbing[lb, la] += f_n * slip
+        # The contact's push on each node, normal and friction: −∂C/∂x μ / dt² over its three
+        # rows (so equal and opposite on the two lines).
+        for k in range(4):
+            node = ct_node[p, k]
+            g = (1.0 - s, s, -(1.0 - t), -t)[k]
+            for q in range(3 * p, 3 * p + 3):
+                for d in range(3):
+                    push[node, d] -= g * mu_c[q] * dirs[q, d] / dt2
+    return pressed
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def _continues(rows, seg0, k, line):
+    """Whether segment k (an index into rows) has a next segment on its line, from its far
+    end."""
+    return k + 1 < seg0[line + 1] and rows[k + 1] == rows[k] + 1
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")

@@ -76,3 +76,28 @@ def test_it_picks_another_target_when_its_target_goes() -> None:
     j = computer.computer_of(w, 1)
     assert j is src
     np.testing.assert_array_equal(w.snapshot().kites[1].launch, w.hand_home(1))
+
+
+def test_the_hook_assist_lays_a_players_line_on_anothers_and_hands_the_kite_back() -> None:
+    # Measured: the first touch 15.4 s after the assist starts (30 m lines, 5 m/s).
+    w = World(Settings(wind_speed=5.0))
+    w.add_kite("rectangular", line_length=30.0)
+    w.run_blocks(_blocks(w, 2.4))
+    with pytest.raises(ValueError, match="no other kite 0"):
+        computer.hook(w, 0, target=0)
+    assist = computer.hook(w, 0, target=1)
+    touched = False
+    for _ in range(_blocks(w, 30.0)):
+        w.run_blocks(1)
+        if assist.done:
+            touched = w.snapshot().kites[0].contact_with == 1
+            break
+    assert assist.done and touched
+    held = w.snapshot().kites[0].line_length
+    computer.unhook(w, assist)
+    w.run_blocks(_blocks(w, 1.0))
+    s = w.snapshot()
+    assert w.steered_kite(assist) is None and s.kites[0].source != "hook assist"
+    # The line keeps the length the walk left it (no reel back to the old target under contact).
+    assert s.kites[0].line_length == pytest.approx(held, abs=0.05)
+    assert not s.kites[0].cut and not s.kites[1].cut

@@ -9,9 +9,7 @@ import numpy as np
 import pytest
 
 from physics import shapes, sim, wind
-from physics.fight import contact, materials
-
-R = 5e-4  # m, the radius of a 1 mm line
+from physics.fight import bench, materials
 
 
 def test_every_material_makes_a_valid_line() -> None:
@@ -33,132 +31,110 @@ def test_an_unknown_material_is_named_with_the_choices() -> None:
         sim.LineParams.of_material("silk")
 
 
-def _crossed(offset: float) -> tuple[np.ndarray, ...]:
-    """Two 2 m lines of 20 segments crossing at 90°, B 5 mm above A; ``offset`` m shifts B's
-    nodes along B (0: a node of each line at the crossing)."""
-    n = 21
-    xa = np.zeros((n, 3))
-    xa[:, 0] = np.linspace(-1.0, 1.0, n)
-    xb = np.zeros((n, 3))
-    xb[:, 1] = np.linspace(-1.0, 1.0, n) + offset
-    xb[:, 2] = 0.005
-    pos = np.vstack([xa, xb])
-    w = np.full(2 * n, 1.0 / 6e-5)
-    w[[0, n - 1, n, 2 * n - 1]] = 0.0  # the ends are held
-    rows = np.array(list(range(n - 1)) + list(range(n, 2 * n - 1)))
-    seg0 = np.array([0, n - 1, 2 * (n - 1)])
-    return pos, w, rows, seg0
+# ----------------------------------------------------------------------------- the bench
+
+MANJA = sim.LineParams.of_material("manja")
+#: An unbreakable braided line, for the contact alone.
+STRONG = sim.LineParams.of_material("braided polyester", strength=math.inf)
 
 
-def _collide(pos, x0, w, rows, seg0, mu=(0.2, 0.2), abrasive=(1.0, 1.0), dt=1e-3):
-    m = len(pos)
-    out = {
-        "wear": np.zeros(m),
-        "worn_by": np.full(m, -1, dtype=np.int64),
-        "push": np.zeros((m, 3)),
-        "line_force": np.zeros(2),
-        "pair_force": np.zeros((2, 2)),
-    }
-    contact.collide(
-        pos,
-        x0,
-        w,
-        rows,
-        seg0,
-        np.array([R, R]),
-        np.array(mu, float),
-        np.array(abrasive, float),
-        dt,
-        out["wear"],
-        out["worn_by"],
-        out["push"],
-        out["line_force"],
-        out["pair_force"],
-        np.zeros((m, 3)),
-        np.zeros((m, 3)),
-        np.zeros((contact.MAX_PAIRS, 2), dtype=np.int64),
-        np.zeros(contact.MAX_PAIRS),
+def _bench(a: bench.BenchLine, b: bench.BenchLine, **kw) -> bench.Bench:
+    return bench.Bench(a=a, b=b, **kw)
+
+
+def test_a_line_swept_through_another_at_20_m_s_stays_on_its_side() -> None:
+    # Line b's ends rise through line a at 20 m/s: 2 cm a step, twenty line diameters, so a
+    # check at the step's end alone would miss it. The signed gap at the crossing (a above b,
+    # less the radii) never goes below a twentieth of the two radii (50 µm: the overlap the
+    # first step of pressing leaves, before the projection has the crossing's bend).
+    on = bench.run(_bench(bench.BenchLine(STRONG), bench.BenchLine(STRONG), sweep=20.0), 0.03)
+    assert on.normal_force.max() > 5.0  # N: b really drove a up
+    assert on.gap.min() > -0.05 * STRONG.diameter
+    # Without the contact the same sweep does pass through (the check can fail).
+    off = bench.run(
+        _bench(bench.BenchLine(STRONG), bench.BenchLine(STRONG), sweep=20.0, contact=False), 0.03
     )
-    return out
-
-
-def _drive_through(offset: float, touch: bool) -> list[float]:
-    """B's free nodes driven down through A at 20 m/s for 50 steps of 1 ms; the signed height
-    of B's middle above A's middle after each step."""
-    pos, w, rows, seg0 = _crossed(offset)
-    n = len(pos) // 2
-    side = []
-    for _ in range(50):
-        x0 = pos.copy()
-        pos[n + 1 : 2 * n - 1, 2] -= 20.0 * 1e-3
-        if touch:
-            _collide(pos, x0, w, rows, seg0)
-        side.append(float(pos[n + n // 2, 2] - pos[n // 2, 2]))
-    return side
-
-
-def test_a_line_driven_through_another_at_20_m_s_stays_on_its_side() -> None:
-    # 2 cm a step, twenty line diameters: a check at the step's end alone would miss it.
-    side = _drive_through(0.0, touch=True)
-    assert min(side) > 0.0
-    # Without the contact the same motion does pass through (the check can fail).
-    assert min(_drive_through(0.0, touch=False)) < -0.5
-
-
-@pytest.mark.xfail(
-    reason="known limit (docs/fighting.md): with the crossing inside a segment of each line "
-    "the pushed line's nodes slide round the other within a few steps and it passes",
-    strict=True,
-)
-def test_a_line_driven_through_another_mid_segment_stays_on_its_side() -> None:
-    assert min(_drive_through(0.03, touch=True)) > 0.0
+    assert off.gap.min() < -0.5
 
 
 def test_the_contact_forces_on_the_two_lines_are_equal_and_opposite() -> None:
-    pos, w, rows, seg0 = _crossed(0.0)
-    n = len(pos) // 2
-    x0 = pos.copy()
-    pos[n + 1 : 2 * n - 1, 2] -= 0.01
-    pos[n + 1 : 2 * n - 1, 0] += 0.003  # and sliding along A
-    out = _collide(pos, x0, w, rows, seg0)
-    on_a = out["push"][:n].sum(axis=0)
-    on_b = out["push"][n:].sum(axis=0)
-    assert np.linalg.norm(on_a) > 0.05  # N: they did press
-    np.testing.assert_allclose(on_a, -on_b, atol=1e-9 * float(np.linalg.norm(on_a)))
-    assert out["pair_force"][0, 1] == out["pair_force"][1, 0] > 0.0
+    r = bench.run(_bench(bench.BenchLine(MANJA, pay_out=2.0), bench.BenchLine(MANJA)), 0.3)
+    assert np.abs(r.push_a).max() > 0.5  # N: they press
+    np.testing.assert_allclose(r.push_a, -r.push_b, atol=1e-9)
 
 
-def _one_rub(slide: float, mu: float) -> tuple[float, float, float]:
-    """One step: B pressed 1 mm into A and slid ``slide`` m along A (x). Returns (wear on A N,
-    wear on B N, normal force N)."""
-    pos, w, rows, seg0 = _crossed(0.05)
-    n = len(pos) // 2
-    pos[:n, 0] += 0.05  # both crossings mid-segment: one pair of segments touches
-    x0 = pos.copy()
-    x0[n:, 2] = 2 * R + 1e-4  # touching at the start, just apart
-    pos[:] = x0
-    pos[n + 1 : 2 * n - 1, 2] -= 1e-3
-    pos[n + 1 : 2 * n - 1, 0] += slide
-    out = _collide(pos, x0, w, rows, seg0, mu=(mu, mu), abrasive=(2.0, 3.0))
-    return float(out["wear"][:n].sum()), float(out["wear"][n:].sum()), out["pair_force"][0, 1]
+def test_a_held_crossing_presses_as_its_tensions_and_angles_say() -> None:
+    # Each line bends over the other by its ends' offset: F_N = T (press/reel_arm +
+    # press/load_arm) for small angles (10 N, 0.3 m over 3 m and 6 m: 1.5 N).
+    r = bench.run(_bench(bench.BenchLine(STRONG), bench.BenchLine(STRONG)), 0.5)
+    late = r.normal_force[len(r.t) // 2 :]
+    assert late.mean() == pytest.approx(10.0 * 0.3 * (1 / 3 + 1 / 6), rel=0.05)
+    assert r.gap.min() > -1e-5  # m: touching, not overlapping
+    # Held still and steady, nothing slides, nothing wears.
+    assert max(r.wear_a.max(), r.wear_b.max()) < 1e-9  # N: round-off
 
 
-def test_wear_grows_with_the_other_lines_abrasiveness_and_the_sliding() -> None:
-    # Archard: each line loses k_other × F_N × slip. Both lines see the same F_N and slip, so
-    # their wear is in the ratio of the other line's abrasiveness, exactly.
-    s = 1e-4
-    wa, wb, fn = _one_rub(s, 0.0)
-    assert fn > 0.0 and wa > 0.0
-    assert wa / wb == pytest.approx(3.0 / 2.0, rel=1e-9)
-    # Twice the sliding at the same push: twice the wear (within 10 %: the slip the contact
-    # leaves is less than the slide imposed, the normal being tilted by the slide,
-    # docs/fighting.md known limits).
-    wa2, _, fn2 = _one_rub(2 * s, 0.0)
-    assert fn2 == pytest.approx(fn, rel=0.02)
-    assert wa2 / wa == pytest.approx(2.0, rel=0.1)
-    # Friction holds some of the sliding back: less slip, less wear; none without sliding.
-    assert _one_rub(s, 0.5)[0] < wa
-    assert _one_rub(0.0, 0.5)[0] < 1e-12
+def test_wear_is_the_other_lines_abrasiveness_times_normal_force_times_sliding() -> None:
+    # Frictionless, line a paying out slides through the crossing at its pay-out speed; each
+    # line's wear is the other's abrasiveness times Σ F_N × slip (Archard), and the slip per
+    # step is the pay-out per step.
+    ln = dataclasses.replace(MANJA, friction=0.0, strength=math.inf)
+    a = dataclasses.replace(ln, abrasiveness=3.0)
+    b = dataclasses.replace(ln, abrasiveness=5.0)
+    r = bench.run(_bench(bench.BenchLine(a, pay_out=2.0), bench.BenchLine(b)), 0.5)
+    rub = float(r.rubbing.sum())
+    assert rub > 0.0
+    assert r.wear_b.sum() == pytest.approx(3.0 * rub, rel=1e-9)
+    assert r.wear_a.sum() == pytest.approx(5.0 * rub, rel=1e-9)
+    late = slice(len(r.t) // 2, None)
+    slip_per_step = r.rubbing[late].sum() / r.normal_force[late].sum()
+    assert slip_per_step == pytest.approx(2.0 * 1e-3, rel=0.1)
+    # The held line is rubbed on one spot; the paying-out line's wear spreads along it.
+    assert r.wear_b.max() > 0.9 * r.wear_b.sum()
+    assert r.wear_a.max() < 0.5 * r.wear_a.sum()
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_of_two_lines_crossed_at_90_deg_the_held_one_is_cut_first(seed: int) -> None:
+    # 10 N each, manja on manja; a pays out at 2 m/s (dheel), b is held; both hands shake a
+    # little (2 cm). Equal lines, equal normal force, equal slip: only where the wear goes
+    # differs (fresh line comes to the crossing on a, one spot of b takes it all).
+    r = bench.run(
+        _bench(
+            bench.BenchLine(MANJA, 10.0, pay_out=2.0, tremor=0.02),
+            bench.BenchLine(MANJA, 10.0, tremor=0.02),
+        ),
+        5.0,
+        seed=seed,
+    )
+    assert r.cut == "b", (r.cut, r.cut_at)
+    assert r.gap.min() > -1e-4
+
+
+def test_of_two_held_lines_either_may_be_cut_first() -> None:
+    # Both held, both hands sawing (30 cm shakes): nothing favours either line but the seeds'
+    # shakes and weak spots, so over seeds each is cut first sometimes.
+    cut = []
+    for seed in range(6):
+        r = bench.run(
+            _bench(
+                bench.BenchLine(MANJA, 10.0, tremor=0.3), bench.BenchLine(MANJA, 10.0, tremor=0.3)
+            ),
+            15.0,
+            seed=seed,
+        )
+        assert r.cut is not None, f"seed {seed}: neither line parted in 15 s"
+        cut.append(r.cut)
+    assert "a" in cut and "b" in cut, cut
+
+
+def test_a_bench_out_of_range_is_refused_by_name() -> None:
+    with pytest.raises(ValueError, match="angle_deg"):
+        bench.Bench(angle_deg=120.0)
+    with pytest.raises(ValueError, match="pay_out"):
+        bench.BenchLine(pay_out=-1.0)
+    with pytest.raises(ValueError, match="sweep"):
+        bench.Bench(sweep=math.nan)
 
 
 # ----------------------------------------------------------------------------- in the sky
@@ -172,17 +148,18 @@ def _sky(n_kites: int = 1, spacing: float = 10.0, material: str = "cotton", **kw
     return p, st, wind.make("uniform", speed=6.0), sim.Inputs.hold(st)
 
 
-def test_a_line_parts_exactly_when_its_wear_leaves_less_strength_than_its_tension() -> None:
+def test_a_line_parts_exactly_when_its_wear_leaves_less_strength_than_its_load() -> None:
+    # The load: the segment's tension averaged over 20 ms (physics.sim.PART_SECONDS).
     p, st, w, inp = _sky()
     sim.advance(p, st, inp, 1e-3, w, 2000)  # settled on its line
     c = int(p.packed.model.k_string[0])
     row = int(p.packed.model.c_start[c]) + 10
     sim.advance(p, st, inp, 1e-3, w, 1)
     margin = 0.3  # N: the tension moves by far less than this in one step
-    st.seg_wear[row] = st.seg_strength[row] - st.seg_tension[row] - margin
+    st.seg_wear[row] = st.seg_strength[row] - st.seg_load[row] - margin
     sim.advance(p, st, inp, 1e-3, w, 1)
     assert not st.line_cut(0)
-    st.seg_wear[row] = st.seg_strength[row] - st.seg_tension[row] + margin
+    st.seg_wear[row] = st.seg_strength[row] - st.seg_load[row] + margin
     st.seg_worn_by[row] = -1
     sim.advance(p, st, inp, 1e-3, w, 1)
     assert st.line_cut(0) and st.cut_seg[0] == 10
