@@ -25,6 +25,9 @@ import numpy as np
 from physics import tether
 from physics.fight.contact import closest
 
+#: A contact is settled when it overlaps by less than this fraction of the two radii (1 %:
+#: 10 µm on 1 mm lines; a numerical choice, the line's own stretch is settled to 1e-6).
+CONTACT_TOL = 0.01
 #: Most contacts solved together in one step (the deepest are kept; physics.fight.contact).
 MAX_CONTACTS = 48
 
@@ -130,6 +133,11 @@ def project(
     row_s = np.zeros(n_rows)
     row_t = np.zeros(n_rows)
     row_node = np.zeros((n_rows, 4), dtype=np.int64)
+    row_ch = np.zeros((n_rows, 2), dtype=np.int64)  # the chains of each row's two segments
+    ch_of = np.full(pos.shape[0], -1, dtype=np.int64)  # the chain of each node row
+    for c in range(n_ch):
+        for j in range(ch_count[c]):
+            ch_of[ch_start[c] + j] = c
     for q in range(n_rows):
         for k in range(4):
             row_node[q, k] = ct_node[q // 3, k]
@@ -175,8 +183,8 @@ def project(
             # next segment of that line.
             na, nb_ = row_node[q, 0], row_node[q, 2]
             sq, tq = closest(pos, na, nb_)
-            ca = _chain_of(ch_start, ch_count, na)
-            cb = _chain_of(ch_start, ch_count, nb_)
+            ca = ch_of[na]
+            cb = ch_of[nb_]
             step = 1 if sq >= 1.0 else (-1 if sq <= 0.0 else 0)
             for _ in range(4):
                 if step == 0 or not (ch_start[ca] <= na + step <= ch_start[ca] + ch_count[ca] - 2):
@@ -195,6 +203,9 @@ def project(
                     break
             row_node[q, 0], row_node[q, 1] = na, na + 1
             row_node[q, 2], row_node[q, 3] = nb_, nb_ + 1
+            for d in range(3):
+                row_ch[q + d, 0] = ca
+                row_ch[q + d, 1] = cb
             row_s[q], row_t[q] = sq, tq
             row_s[q + 1] = row_s[q + 2] = ct_s[p]
             row_t[q + 1] = row_t[q + 2] = ct_t[p]
@@ -206,7 +217,7 @@ def project(
             on[q] = gap < 0.0 or mu[q] < 0.0
             rc[q] = gap if on[q] else 0.0
             if gap < 0.0:
-                worst = max(worst, -gap / max(ct_r[p], 1e-12) * 1e-3)
+                worst = max(worst, -gap / max(ct_r[p], 1e-12) * tol / CONTACT_TOL)
             any_on = any_on or on[q]
             for d in (1, 2):
                 on[q + d] = on[q] and ct_mu[p] > 0.0
@@ -250,7 +261,7 @@ def project(
                     g = _grad(row_s[q], row_t[q], k)
                     if inv_mass[node] == 0.0 or g == 0.0:
                         continue
-                    c = _chain_of(ch_start, ch_count, node)
+                    c = ch_of[node]
                     if c < 0:
                         continue
                     # Segment node − 1 → node (node is its far end: ∂C/∂x = +g) and node → node + 1.
@@ -276,10 +287,7 @@ def project(
                 if not on[q]:
                     continue
                 p = q // 3
-                for ch in (
-                    _chain_of(ch_start, ch_count, row_node[q, 0]),
-                    _chain_of(ch_start, ch_count, row_node[q, 2]),
-                ):
+                for ch in (row_ch[q, 0], row_ch[q, 1]):
                     if ch < 0:
                         continue
                     s0 = ch_start[ch]
@@ -318,7 +326,7 @@ def project(
                                 )
                     for z in range(8):
                         r = brow[q, z]
-                        if r >= 0 and _touches(ch_start, ch_count, r, row_node, u):
+                        if r >= 0 and (ch_of[r] == row_ch[u, 0] or ch_of[r] == row_ch[u, 1]):
                             d -= bval[q, z] * ycol[u, r]
                     smat[q, u] = d
                 by = 0.0
@@ -362,14 +370,17 @@ def project(
             for q in range(n_rows):
                 dm[q] = 0.0
         # The segments' step, less the contacts' share.
+        for q in range(n_rows):
+            if not on[q] or dm[q] == 0.0:
+                continue
+            for ch in (row_ch[q, 0], row_ch[q, 1]):
+                for a in range(ch_start[ch], ch_start[ch] + ch_count[ch] - 1):
+                    y0[a] -= ycol[q, a] * dm[q]
         for c in range(n_ch):
             s0 = ch_start[c]
             for j in range(ch_count[c] - 1):
                 a = s0 + j
                 dl = y0[a]
-                for q in range(n_rows):
-                    if on[q] and dm[q] != 0.0 and _touches(ch_start, ch_count, a, row_node, q):
-                        dl -= ycol[q, a] * dm[q]
                 if not active[a]:
                     dl = 0.0
                 if lam[a] + dl < 0.0:  # never push
@@ -388,25 +399,6 @@ def project(
                     pos[node, a] -= inv_mass[node] * g * dirs[q, a] * dm[q]
         it += 1
     return it
-
-
-@nb.njit(cache=True, error_model="numpy", inline="always")
-def _touches(ch_start, ch_count, row, nodes, q):
-    """Whether segment row ``row`` lies in a chain that contact row q (its nodes (R, 4))
-    touches."""
-    c = _chain_of(ch_start, ch_count, row)
-    if c < 0:
-        return False
-    s0, cnt = ch_start[c], ch_count[c]
-    return (s0 <= nodes[q, 0] < s0 + cnt) or (s0 <= nodes[q, 2] < s0 + cnt)
-
-
-@nb.njit(cache=True, error_model="numpy", inline="always")
-def _chain_of(ch_start, ch_count, node):
-    for c in range(ch_start.shape[0]):
-        if ch_start[c] <= node < ch_start[c] + ch_count[c]:
-            return c
-    return -1
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
