@@ -1878,7 +1878,7 @@ def _shorten(md, st, dt, inv_m, x_start, lam, work, active, flying, fx):
             fx.ch[1, :m],
             fx.chp[0, :m],
             fx.chp[1, :m],
-            md.iterations,
+            min(md.iterations, fight_coupled.MAX_ITERATIONS),
             md.tol,
             fx.node,
             fx.s,

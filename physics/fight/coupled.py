@@ -28,6 +28,12 @@ from physics.fight.contact import closest
 #: A contact is settled when it overlaps by less than this fraction of the two radii (1 %:
 #: 10 µm on 1 mm lines; a numerical choice, the line's own stretch is settled to 1e-6).
 CONTACT_TOL = 0.01
+#: Most Gauss–Newton iterations of a coupled projection in the sky (physics.sim): a numerical
+#: choice for speed. A touching step settles in 8 (median, 8 fighting kites); a third did not
+#: settle within 24, and stopping those at 12 keeps the sky real-time with 4 crossings (the
+#: bench's acceptance tests hold either way; the projection alone stops at
+#: SimParams.projection_iterations).
+MAX_ITERATIONS = 12
 #: Most contacts solved together in one step (the deepest are kept; physics.fight.contact).
 MAX_CONTACTS = 48
 
