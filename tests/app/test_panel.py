@@ -86,11 +86,14 @@ def test_readouts_follow_the_scene_and_name_both_frame_rates(app: App) -> None:
     assert wait_for(lambda: "server sends" in panel.h["sky"].content)
     text = panel.h["sky"].content
     assert "your browser draws" in text  # a probe draws nothing: "measuring…"
-    assert wait_for(lambda: "kite mass" in panel.h["readout"].content)
+    # The first browser is given kite 0 as it joins; the read-out names its flyer from the next
+    # frame on.
+    mine = f"flown by {app.classroom.name(cid)}"
+    assert wait_for(lambda: mine in panel.h["readout"].content)
     first = panel.h["readout"].content
     assert "kite mass" in first and "sail area" in first and "bridle point" in first
     assert "angle of attack" in first and "height" in first
-    assert f"flown by {app.classroom.name(cid)}" in first  # client id 0 read as "nobody" once
+    assert "flown by nobody" not in first  # client id 0 was once read as "nobody"
     # Read-outs are refreshed with every scene frame the publisher sends (they were at 4 Hz).
     calls = []
     real = app.panel.on_frame

@@ -133,7 +133,9 @@ def test_a_class_sees_the_kite_and_each_page_its_role(app: App) -> None:
             assert img[:, :PANEL_LEFT].reshape(-1, 3).std(axis=0).mean() > 10.0
 
             # The spectator: role first, the sky's controls greyed out.
-            role = spectator.get_by_text("Spectating", exact=False).first
+            # (By the role's own words: a refused click's "Spectating" toast may be up too, and
+            # it sits at the bottom.)
+            role = spectator.get_by_text("its controls are greyed out", exact=False).first
             role.wait_for(timeout=SLOW * 1000)
             box = role.bounding_box(timeout=SLOW * 1000)
             assert box is not None and box["y"] < 250, box  # it was at the panel's very bottom
