@@ -753,7 +753,12 @@ class KiteNodes:
         self._update_tails(view)
         self.hand_position = np.asarray(view.hand, dtype=float).copy()
         self.hand.position = tuple(float(v) for v in view.hand)
-        who = "free" if view.owner is None else f"browser {view.owner}"
+        if view.owner is not None:
+            who = str(self.scene.name_of(view.owner))
+        elif view.source in ("computer", "hook assist"):
+            who = view.source  # flown by the app (app.fight.computer)
+        else:
+            who = "free"
         text = f"kite {view.index} · {who}"
         if view.status != 0:
             text += " · tumbled"
@@ -793,6 +798,8 @@ class KiteScene:
     on_hand_drag: set to ``fn(kite_index, event)`` to receive drags of any kite's hand marker
     (every marker is draggable in every browser: viser 1.1.1 has no per-client drag on a shared
     node, so the receiver must refuse drags of kites the browser does not own).
+    name_of: ``fn(client_id) -> str``, what the hand's label calls the browser that flies a kite
+    (app.gui.classroom.Classroom.name: a fighter's name once it joined; "browser N" by default).
     """
 
     def __init__(self, server: Any, snap: Snapshot, design: str | None = None) -> None:
@@ -807,6 +814,7 @@ class KiteScene:
         self.show_wind = False
         self.show_strips = False
         self.on_hand_drag: Any = None
+        self.name_of: Any = lambda cid: f"browser {cid}"
         self._index: dict[int, int] = {}  # slot id -> index in the last snapshot
         self._mine: dict[int, _Mine] = {}  # client id -> that browser's own overlays
         self._last: Snapshot | None = None

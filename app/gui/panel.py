@@ -131,6 +131,7 @@ class ControlPanel:
         cmd.on_trigger(self._host(lambda: world.reset()))
 
         scene.on_hand_drag = self._hand_drag
+        scene.name_of = classroom.name
         self.initial_camera()
         classroom.listeners.append(self.refresh_roles)
         server.on_client_connect(self._connect)

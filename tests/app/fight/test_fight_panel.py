@@ -132,6 +132,16 @@ def test_two_players_join_by_name_and_both_kites_are_on_every_scoreboard(
     assert "**Ken** (you)" in b.folder.h["board"].content
     assert "**Aiko** (you)" in a.folder.h["board"].content
     assert app.classroom.name(b.cid) == "Ken"  # the kite lists say the same name
+    # So does the label over each kite's hand in the shared scene.
+    assert wait_for(lambda: len(app.scene.kites) == 2, 10.0)
+    labels = {k: n._label_text for k, n in app.scene.kites.items()}
+    assert wait_for(
+        lambda: (
+            sorted(n._label_text for n in app.scene.kites.values())
+            == ["kite 0 · Aiko", "kite 1 · Ken"]
+        ),
+        10.0,
+    ), labels
     # A third browser may not take a name in use, and is told why.
     c = pages()
     c.set("name", "aiko")
