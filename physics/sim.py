@@ -1752,7 +1752,8 @@ class FightScratch(NamedTuple):
     P = physics.fight.coupled.MAX_CONTACTS). Lines: rows (M,) segment rows, seg0 (K + 1,),
     line_kite (K,), props (3, K) radius m / friction / abrasiveness 1/m, box (2, M, 3), pairs.
     Contacts: node (P, 4), s, t, r, fric (P,), n (P, 3), line (P, 2), dirs (3P, 3), mu (3P,).
-    Coupled solve: lam_rows (M,), work (8, M), active (M,), ycol (3P, M), touched (M,) bool.
+    Coupled solve: lam_rows (M,), work (8, M), active (M,), ycol (3P, M), touched (M,) bool,
+    ch_of (M,) int.
     Pieces: piece (2C, 5) int start / count / low end / high end / chain, held (2C, 4) w_eff and
     the bridle's start position, ch (2, 2C) int, chp (2, 2C) compliance / damping. Read-outs:
     push (M, 3) N, force (K,) N, pair_force (K, K) N, worn (M,) int, rubbing (K, K) N m."""
@@ -1777,6 +1778,7 @@ class FightScratch(NamedTuple):
     active: np.ndarray
     ycol: np.ndarray
     touched: np.ndarray
+    ch_of: np.ndarray
     piece: np.ndarray
     held: np.ndarray
     ch: np.ndarray
@@ -1812,6 +1814,7 @@ def _fight_scratch(k_n, m_n, c_n):
         np.zeros(m_n, dtype=np.bool_),
         np.empty((3 * cap, m_n)),
         np.zeros(m_n, dtype=np.bool_),
+        np.zeros(m_n, dtype=np.int64),
         np.zeros((2 * c_n, 5), dtype=np.int64),
         np.zeros((2 * c_n, 4)),
         np.zeros((2, 2 * c_n), dtype=np.int64),
@@ -1893,6 +1896,7 @@ def _shorten(md, st, dt, inv_m, x_start, lam, work, active, flying, fx):
             fx.work,
             fx.active,
             fx.ycol,
+            fx.ch_of,
         )
         st.projection_iters[0] = max(st.projection_iters[0], iters)
         for i in range(m):
@@ -1900,8 +1904,9 @@ def _shorten(md, st, dt, inv_m, x_start, lam, work, active, flying, fx):
             _piece_post(md, st, c, s0, cnt, low, high, dt, fx.lam_rows[s0:], fx.held[i])
     if n_ct > 0:
         _rub(md, st, x_start, dt, n_ct, fx)
-    for i in range(st.node_pos.shape[0] if n_ct > 0 else 0):
-        fx.touched[i] = False
+    for p in range(n_ct):
+        for q in range(4):
+            fx.touched[fx.node[p, q]] = False
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")

@@ -378,6 +378,7 @@ def _run(
     dirs = np.zeros((3 * cap, 3))
     ct_mu = np.full(cap, math.sqrt(props[3, 0] * props[3, 1]))
     ycol = np.zeros((3 * cap, m))
+    ch_of = np.zeros(m, dtype=np.int64)
     work8 = np.zeros((8, m))
     active_rows = np.zeros(m, dtype=np.bool_)
     lam_rows = np.zeros(m)
@@ -512,6 +513,7 @@ def _run(
             work8,
             active_rows,
             ycol,
+            ch_of,
         )
         for li in range(2):
             r0 = rows0[li]
@@ -571,15 +573,9 @@ def _run(
         for a_ in range(rows0[0], rows0[0] + count[0] - 1):
             for b_ in range(rows0[1], rows0[1] + count[1] - 1):
                 s, u = contact.closest(pos, a_, b_)
-                dx = (pos[a_, 0] + s * (pos[a_ + 1, 0] - pos[a_, 0])) - (
-                    pos[b_, 0] + u * (pos[b_ + 1, 0] - pos[b_, 0])
-                )
-                dy = (pos[a_, 1] + s * (pos[a_ + 1, 1] - pos[a_, 1])) - (
-                    pos[b_, 1] + u * (pos[b_ + 1, 1] - pos[b_, 1])
-                )
-                dz = (pos[a_, 2] + s * (pos[a_ + 1, 2] - pos[a_, 2])) - (
-                    pos[b_, 2] + u * (pos[b_ + 1, 2] - pos[b_, 2])
-                )
+                dx = contact.point(pos, a_, s, 0) - contact.point(pos, b_, u, 0)
+                dy = contact.point(pos, a_, s, 1) - contact.point(pos, b_, u, 1)
+                dz = contact.point(pos, a_, s, 2) - contact.point(pos, b_, u, 2)
                 d = math.sqrt(dx * dx + dy * dy + dz * dz)
                 if d < best:
                     best = d

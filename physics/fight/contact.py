@@ -1,35 +1,27 @@
-"""Line on line: where two kite lines touch, they push each other apart, rub and wear.
+"""Line on line: where two kite lines touch, which segments meet, how they rub and wear, and
+when a segment parts.
 
-Each line is a chain of straight segments of radius r (half its diameter). After the step has
-moved the masses and the fast projection has held the segments to length, :func:`collide` keeps
-every pair of segments of *different* lines at least r_A + r_B apart, as a position-based
-constraint (the step's velocities follow from the positions, Goldenthal et al. 2007):
+Each line is a chain of straight segments of radius r (half its diameter). The step finds the
+contacts on the masses' new positions (:func:`detect`), holds them apart in the lines' own fast
+projection (physics.fight.coupled), then wears the lines (:func:`rub`) and parts a worn segment
+(:func:`weakest`):
 
 - **Broad phase.** Each segment's box covers where it was at the start of the step and where it
   is now (a swept box, so a fast crossing is not missed), grown by its radius. Lines whose boxes
   overlap are paired; of each pair only the segments inside both lines' boxes are kept, sorted
   along the long axis of the common box and swept. The cost grows with the segments near a
   crossing, not with the square of all segments.
-- **Narrow phase, continuous.** For a candidate pair the closest points (s on A, t on B, each
-  0..1 along its segment) are found now; which side of B the point of A was on is taken from the
-  same two material points at the start of the step. The gap along that normal,
-  g = (p_A − p_B)·n − (r_A + r_B), is negative both when the lines are pressed into each other
-  and when one has passed through the other within the step (the sign of (p_A − p_B)·n flipped),
-  so at a relative speed of 20 m/s (2 cm in a 1 ms step, twenty line diameters) the lines
-  still cannot pass through each other (a line sliding along the other by more than their
-  separation within one step tilts that normal: see docs/fighting.md, known limits).
-- **Normal response.** A negative gap is closed by moving the four nodes along n in proportion
-  to their inverse masses and their barycentric weights (1 − s, s; 1 − t, t): the impulses on
-  the two lines are equal and opposite by construction. Held nodes (the hand, the bridle) have
-  inverse mass 0 here. A few Gauss–Seidel passes settle several contacts at once.
-- **Friction (Coulomb).** The relative sliding of the two material points over the step,
-  tangential to n, is taken off up to μ × the normal correction (μ = √(μ_A μ_B)); what is left
-  is the slip.
-- **Wear (Archard).** Each line's segment at the contact loses strength
-  ΔD = k_other × F_N × slip, with F_N = λ_n / dt² the contact's normal force (N), slip the
-  sliding distance (m) of that step and k_other the other line's abrasiveness (1/m). The wear
-  stays with the material: a line held still is rubbed on one spot, a line paying out brings
-  fresh line to the crossing and spreads its wear along itself.
+- **Contacts, continuous.** A candidate pair closer than a margin is a contact: its closest
+  points (s on A, t on B, each 0..1 along its segment) and its normal. Crossing segments take
+  n = ±(d_A × d_B)/|d_A × d_B| signed by which side of B's line A's line was on at the start of
+  the step, so the gap g = (p_A − p_B)·n − (r_A + r_B) is negative both when the lines press into
+  each other and when one passed through the other within the step (20 m/s is twenty line
+  diameters a 1 ms step). Two contacts that share a node are one crossing; the deeper is kept.
+- **Wear (Archard).** Each line's segment at a contact loses strength ΔD = k_other × F_N × slip,
+  with F_N the contact's normal force (N, from the coupled projection), slip the sliding of the
+  two material points past each other that friction did not stop (m) and k_other the other
+  line's abrasiveness (1/m). The wear stays with the material: a line held still is rubbed on
+  one spot, a line paying out brings fresh line to the crossing and spreads its wear along it.
 
 Everything here is compiled and updates its arrays in place.
 """
@@ -41,9 +33,6 @@ import math
 import numba as nb
 import numpy as np
 
-#: Gauss–Seidel passes of the normal constraints per step (a numerical choice: the segments
-#: beside a crossing share nodes; four passes settle them to well below a line's radius).
-PASSES = 4
 #: Box margin (m) beyond the radius: a numerical allowance, 0.1 mm.
 MARGIN = 1e-4
 #: Most candidate segment pairs kept in one step (past this, further pairs are dropped and
@@ -90,7 +79,8 @@ def closest(pos, a, b):
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
-def _point(pos, a, s, k):
+def point(pos, a, s, k):
+    """Coordinate k (m) of the point s (0..1) along segment a (rows a, a + 1 of pos (M, 3) m)."""
     return pos[a, k] + s * (pos[a + 1, k] - pos[a, k])
 
 
@@ -147,44 +137,20 @@ def _normal(pos, x0, a, b, s, t):
             return -mx, -my, -mz
         return mx, my, mz
     s0, t0 = closest(x0, a, b)
-    nx = _point(x0, a, s0, 0) - _point(x0, b, t0, 0)
-    ny = _point(x0, a, s0, 1) - _point(x0, b, t0, 1)
-    nz = _point(x0, a, s0, 2) - _point(x0, b, t0, 2)
+    nx = point(x0, a, s0, 0) - point(x0, b, t0, 0)
+    ny = point(x0, a, s0, 1) - point(x0, b, t0, 1)
+    nz = point(x0, a, s0, 2) - point(x0, b, t0, 2)
     d = math.sqrt(nx * nx + ny * ny + nz * nz)
     if d < 1e-9:
-        nx = _point(pos, a, s, 0) - _point(pos, b, t, 0)
-        ny = _point(pos, a, s, 1) - _point(pos, b, t, 1)
-        nz = _point(pos, a, s, 2) - _point(pos, b, t, 2)
+        nx = point(pos, a, s, 0) - point(pos, b, t, 0)
+        ny = point(pos, a, s, 1) - point(pos, b, t, 1)
+        nz = point(pos, a, s, 2) - point(pos, b, t, 2)
         d = math.sqrt(nx * nx + ny * ny + nz * nz)
     if d < 1e-9:
         if mm > 1e-12:
             return mx / mm, my / mm, mz / mm
         return 0.0, 0.0, 1.0
     return nx / d, ny / d, nz / d
-
-
-@nb.njit(cache=True, error_model="numpy", inline="always")
-def _move(pos, w, a, s, b, t, lam, nx, ny, nz):
-    """Move segment a's nodes by +λ·(their weight)·n and b's by −λ·(weight)·n."""
-    ga0, ga1, gb0, gb1 = (1.0 - s) * w[a], s * w[a + 1], (1.0 - t) * w[b], t * w[b + 1]
-    pos[a, 0] += ga0 * lam * nx
-    pos[a, 1] += ga0 * lam * ny
-    pos[a, 2] += ga0 * lam * nz
-    pos[a + 1, 0] += ga1 * lam * nx
-    pos[a + 1, 1] += ga1 * lam * ny
-    pos[a + 1, 2] += ga1 * lam * nz
-    pos[b, 0] -= gb0 * lam * nx
-    pos[b, 1] -= gb0 * lam * ny
-    pos[b, 2] -= gb0 * lam * nz
-    pos[b + 1, 0] -= gb1 * lam * nx
-    pos[b + 1, 1] -= gb1 * lam * ny
-    pos[b + 1, 2] -= gb1 * lam * nz
-
-
-@nb.njit(cache=True, error_model="numpy", inline="always")
-def _weight(w, a, s, b, t):
-    """The pair's generalised inverse mass along any direction (1/kg)."""
-    return w[a] * (1.0 - s) ** 2 + w[a + 1] * s * s + w[b] * (1.0 - t) ** 2 + w[b + 1] * t * t
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -409,15 +375,9 @@ def rub(
         la, lb = ct_line[p, 0], ct_line[p, 1]
         nx, ny, nz = ct_n[p, 0], ct_n[p, 1], ct_n[p, 2]
         f_n = -mn / dt2
-        rx = (_point(pos, a, s, 0) - _point(x0, a, s, 0)) - (
-            _point(pos, b, t, 0) - _point(x0, b, t, 0)
-        )
-        ry = (_point(pos, a, s, 1) - _point(x0, a, s, 1)) - (
-            _point(pos, b, t, 1) - _point(x0, b, t, 1)
-        )
-        rz = (_point(pos, a, s, 2) - _point(x0, a, s, 2)) - (
-            _point(pos, b, t, 2) - _point(x0, b, t, 2)
-        )
+        rx = (point(pos, a, s, 0) - point(x0, a, s, 0)) - (point(pos, b, t, 0) - point(x0, b, t, 0))
+        ry = (point(pos, a, s, 1) - point(x0, a, s, 1)) - (point(pos, b, t, 1) - point(x0, b, t, 1))
+        rz = (point(pos, a, s, 2) - point(x0, a, s, 2)) - (point(pos, b, t, 2) - point(x0, b, t, 2))
         rn = rx * nx + ry * ny + rz * nz
         tx, ty, tz = rx - rn * nx, ry - rn * ny, rz - rn * nz
         slip = math.sqrt(tx * tx + ty * ty + tz * tz)
@@ -461,9 +421,9 @@ def _line_of(rows, seg0):
 @nb.njit(cache=True, error_model="numpy", inline="always")
 def _gap(pos, a, s, b, t, nx, ny, nz):
     return (
-        (_point(pos, a, s, 0) - _point(pos, b, t, 0)) * nx
-        + (_point(pos, a, s, 1) - _point(pos, b, t, 1)) * ny
-        + (_point(pos, a, s, 2) - _point(pos, b, t, 2)) * nz
+        (point(pos, a, s, 0) - point(pos, b, t, 0)) * nx
+        + (point(pos, a, s, 1) - point(pos, b, t, 1)) * ny
+        + (point(pos, a, s, 2) - point(pos, b, t, 2)) * nz
     )
 
 

@@ -75,6 +75,7 @@ def project(
     work,
     active,
     ycol,
+    ch_of,
 ):
     """Project the chains ch_start[c] .. + ch_count[c] (rows of ``pos`` (M, 3) m) onto their
     segment lengths with the ``n_ct`` contacts held apart and, within their friction cones,
@@ -90,7 +91,7 @@ def project(
     do not slide, held by at most ct_mu × the normal multiplier). Out: lam (M,) kg m each
     segment's accumulated multiplier (by its first row); mu (3P,) kg m each contact row's
     (normal, tangent 1, tangent 2 of contact p at 3p, 3p + 1, 3p + 2). Scratch: work (8, M);
-    active (M,) bool; ycol (3P, M).
+    active (M,) bool; ycol (3P, M); ch_of (M,) int (the chain of each row, written here).
     """
     diag = work[0]
     off = work[1]
@@ -140,17 +141,13 @@ def project(
     row_t = np.zeros(n_rows)
     row_node = np.zeros((n_rows, 4), dtype=np.int64)
     row_ch = np.zeros((n_rows, 2), dtype=np.int64)  # the chains of each row's two segments
-    ch_of = np.full(pos.shape[0], -1, dtype=np.int64)  # the chain of each node row
+    # The chain of each node row of the chains (rows of other chains are never read).
     for c in range(n_ch):
         for j in range(ch_count[c]):
             ch_of[ch_start[c] + j] = c
     for q in range(n_rows):
         for k in range(4):
             row_node[q, k] = ct_node[q // 3, k]
-    gam_of = np.zeros(pos.shape[0])
-    for c in range(n_ch):
-        for j in range(ch_count[c]):
-            gam_of[ch_start[c] + j] = ch_damping[c]
     it = 0
     while it < iterations:
         worst = 0.0
@@ -303,7 +300,7 @@ def project(
                     for z in range(8):
                         r = brow[q, z]
                         if s0 <= r < s0 + nseg:
-                            ycol[q, r] = (1.0 + gam_of[r]) * bval[q, z]
+                            ycol[q, r] = (1.0 + ch_damping[ch_of[r]]) * bval[q, z]
                     _solve(diag, off, mult, ycol[q], s0, nseg)
             # The contacts' Schur system S δμ = r_c − Bᵀ y.
             for q in range(n_rows):
