@@ -482,6 +482,9 @@ _NODE_ROWS = (
     "seg_tension",
     "seg_load",
     "seg_worn_by",
+    "seg_side",
+    "seg_side_with",
+    "seg_side_at",
 )
 
 
@@ -530,7 +533,7 @@ def carry_over(
     where = np.full(len(old_params.kites) + 1, -1, dtype=np.int64)
     for b, a in keep.items():
         where[a] = b
-    for name in ("cut_by", "contact_with", "seg_worn_by"):
+    for name in ("cut_by", "contact_with", "seg_worn_by", "seg_side_with"):
         arr = getattr(new, name)
         arr[:] = np.where(arr >= 0, where[np.clip(arr, 0, len(where) - 1)], -1)
     new.t[:] = old.t

@@ -63,7 +63,7 @@ BOW_LIMIT = 0.2
 PART_SECONDS = 0.02
 #: Line pairs closer than this (m) beyond their radii join a step's contacts (they may meet
 #: within the projection: a line moves at most a few mm in a 1 ms step).
-CONTACT_MARGIN = 2e-3
+CONTACT_MARGIN = 1e-2
 #: The gust/wind speed the default dt bound is stated for (the app's maximum), m/s.
 WIND_SPEED_MAX = 15.0
 
@@ -406,6 +406,9 @@ class KernelState(NamedTuple):
     seg_tension: np.ndarray
     seg_load: np.ndarray
     seg_worn_by: np.ndarray
+    seg_side: np.ndarray
+    seg_side_with: np.ndarray
+    seg_side_at: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -754,7 +757,10 @@ class SimState:
     line pressed hardest (−1: none). seg_wear: (M,) N strength the segment from row i to i + 1
     has lost (Archard wear); seg_strength: (M,) N its fresh strength; seg_tension: (M,) N its
     tension in the last step (strings); seg_worn_by: (M,) int the kite whose line last wore it
-    (−1: none); seg_load: (M,) N its tension averaged over PART_SECONDS (what it parts under).
+    (−1: none); seg_load: (M,) N its tension averaged over PART_SECONDS (what it parts under);
+    seg_side: (M, 3) the unit normal from the other line toward the segment's at its last
+    contact, seg_side_with: (M,) int that line's kite (−1: none), seg_side_at: (M,) s when
+    (physics.fight.contact.remember: which side of another line a line is on, kept a moment).
     """
 
     t: np.ndarray
@@ -804,6 +810,9 @@ class SimState:
     seg_tension: np.ndarray
     seg_load: np.ndarray
     seg_worn_by: np.ndarray
+    seg_side: np.ndarray
+    seg_side_with: np.ndarray
+    seg_side_at: np.ndarray
 
     def copy(self) -> SimState:
         return SimState(**{k: v.copy() for k, v in self.__dict__.items()})
@@ -1060,6 +1069,9 @@ def initial_state(
         seg_tension=np.zeros(m),
         seg_load=np.zeros(m),
         seg_worn_by=np.full(m, -1, dtype=np.int64),
+        seg_side=np.zeros((m, 3)),
+        seg_side_with=np.full(m, -1, dtype=np.int64),
+        seg_side_at=np.full(m, -np.inf),
     )
     rng = np.random.default_rng(seed)
     for i, kp in enumerate(params.kites):
@@ -1516,6 +1528,7 @@ def _resegment(md, st, c):
         _move_segment(st, n0, n0 + 1)
         st.seg_wear[n0] = 0.0
         st.seg_worn_by[n0] = -1
+        st.seg_side_with[n0] = -1
         st.seg_strength[n0] = md.c_strength[c]
         f = (r0 - seg) / r0
         for a in range(3):
@@ -1564,6 +1577,10 @@ def _move_segment(st, src, dst):
     st.seg_strength[dst] = st.seg_strength[src]
     st.seg_tension[dst] = st.seg_tension[src]
     st.seg_load[dst] = st.seg_load[src]
+    st.seg_side_with[dst] = st.seg_side_with[src]
+    st.seg_side_at[dst] = st.seg_side_at[src]
+    for a in range(3):
+        st.seg_side[dst, a] = st.seg_side[src, a]
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
@@ -1970,6 +1987,22 @@ def _find_contacts(md, st, x_start, inv_m, flying, fx):
         fx.n,
         fx.r,
         fx.line,
+        st.seg_side,
+        st.seg_side_with,
+        st.seg_side_at,
+        fx.line_kite[:n_lines],
+        st.t[0],
+    )
+    fight_contact.remember(
+        fx.node,
+        fx.n,
+        fx.line,
+        n_ct,
+        fx.line_kite[:n_lines],
+        st.t[0],
+        st.seg_side,
+        st.seg_side_with,
+        st.seg_side_at,
     )
     for p in range(n_ct):
         la, lb = fx.line[p, 0], fx.line[p, 1]

@@ -147,9 +147,14 @@ class ComputerSource:
 
 class HookAssist(ComputerSource):
     """A player's assist: walks the player's own kite ``kite_id`` round the target's flyer, as
-    the hard computer opponent does, until the two lines touch; from then on it holds the hand
-    still and leaves the reel to the player (``done``), and the caller unregisters it
-    (:func:`unhook`). For a mouse player, for whom walking round a flyer by clicks is slow."""
+    the hard computer opponent does. Once the two lines touch it walks the rest of the way round
+    (back to the player's side, under the target's line: only then does the player's line go
+    round the other, not just lie across it) and holds the hand there; then it leaves the kite
+    to the player (``done``), and the caller unregisters it (:func:`unhook`). With the lines
+    never touching, it walks round again, as the opponent does. For a mouse player, for whom
+    walking round a flyer by clicks is slow.
+
+    ``touched_at``: s (simulated) when the lines first touched (NaN: not yet)."""
 
     name = "hook assist"
 
@@ -158,11 +163,19 @@ class HookAssist(ComputerSource):
     ) -> None:
         super().__init__(world, kite_id, "hard", target_id, seed)
         self.done = False
+        self.touched_at = math.nan
         self._hold: np.ndarray | None = None
+        self._rest = np.zeros((0, 3))  # m, the waypoints left once the lines touched
+        self._t = math.nan
+        self._saw_rate = 0.0  # m/s, what the player saws (saw())
+        self._saw_left = 0.0  # m of it left
+        self._saw_t = math.nan
 
     def hand_target(self, t: float) -> np.ndarray | None:
         if self.done:
             return self._hold
+        if math.isfinite(self.touched_at):
+            return self._walk_on(t)
         hand = super().hand_target(t)
         snap = self.world.snapshot()
         me = next((k for k in snap.kites if k.id == self.kite_id), None)
@@ -174,15 +187,61 @@ class HookAssist(ComputerSource):
         target = next((k for k in snap.kites if k.id == target_id), None)
         touching = target is not None and getattr(me, "contact_with", None) == target.index
         if touching:
-            self.done = True
-            self._hold = np.asarray(me.hand, dtype=float).copy()
-            return self._hold
+            with self._lock:
+                st = self.controller.state
+                self._rest = np.array(st.route[st.leg :], dtype=float).reshape(-1, 3)
+                self._hold = np.array(st.hand if hand is None else hand, dtype=float)
+            self.touched_at, self._t = float(t), float(t)
+            return self._walk_on(t)
         return hand
 
+    def _walk_on(self, t: float) -> np.ndarray | None:
+        """The hand on along the rest of the route at the walking speed, then held."""
+        hold = self._hold
+        assert hold is not None
+        dt = max(0.0, float(t) - self._t) if math.isfinite(self._t) else 0.0
+        self._t = float(t)
+        most = self.controller.strength.walk_speed * dt
+        while len(self._rest) and most > 0.0:
+            step = self._rest[0] - hold
+            dist = float(np.linalg.norm(step))
+            if dist <= most:
+                hold = self._rest[0].copy()
+                self._rest = self._rest[1:]
+                most -= dist
+            else:
+                hold = hold + step * (most / dist)
+                most = 0.0
+        self._hold = hold
+        if not len(self._rest):
+            self.done = True
+        return hold.copy()
+
+    def saw(self, rate: float, metres: float) -> None:
+        """The player saws while the assist walks on: ``metres`` m of line reeled at ``rate`` m/s
+        (< 0 draws it in: khench; > 0 lets it out: dheel), from the next block. ValueError
+        before the lines have touched (there is nothing to saw yet)."""
+        if not math.isfinite(self.touched_at):
+            raise ValueError("your line is not on theirs yet: the assist is still walking round")
+        if not (math.isfinite(rate) and rate != 0.0 and math.isfinite(metres) and metres > 0.0):
+            raise ValueError(f"a saw needs a rate and a length, got {rate} m/s, {metres} m")
+        with self._lock:
+            self._saw_rate, self._saw_left = float(rate), float(metres)
+            self._saw_t = math.nan
+
     def reel_rate(self, t: float, line_length: float) -> float | None:
-        # Done: the line is held at the length it has (the player's target length is the one
-        # before the walk; reeling back to it under contact would be a khench nobody asked for).
-        return 0.0 if self.done else super().reel_rate(t, line_length)
+        # Once touching, the line is held at the length it has (the player's target length is
+        # the one before the walk; reeling back to it under contact would be a khench nobody
+        # asked for), but for what the player saws (saw()).
+        if not math.isfinite(self.touched_at):
+            return super().reel_rate(t, line_length)
+        with self._lock:
+            if self._saw_left <= 0.0:
+                return 0.0
+            dt = max(0.0, float(t) - self._saw_t) if math.isfinite(self._saw_t) else 0.0
+            self._saw_t = float(t)
+            self._saw_left -= abs(self._saw_rate) * dt
+            return self._saw_rate if self._saw_left > 0.0 else 0.0
 
 
 def hook(world: world_mod.World, kite_index: int, target: int | None = None, seed: int = 0):

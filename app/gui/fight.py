@@ -13,13 +13,14 @@ The controls a mouse (or a test) can press, each on the browser's own kite:
 - *Step across ←/→*: the hand marker moves :data:`STEP_ACROSS` m across the wind, ← to the flyer's
   left (facing downwind, as the *Hand across* slider's +), so its line swings over another's.
 - *Hook their line*: an assist (app.fight.computer.HookAssist) walks the hand round the nearest
-  flyer, as the hard computer opponent does, until the lines touch, then gives the kite back:
-  walking round another flyer is how one line comes to lie on another (walking past it carries
-  the line metres over or under theirs).
+  flyer, as the hard computer opponent does, and once the lines touch on round to the player's
+  side, then gives the kite back: walking round another flyer is how one line comes to lie on
+  another (walking past it carries the line metres over or under theirs).
 - *Pull (khench)*: a quick tug and :data:`PULL_IN` m of line pulled in at the reel's top rate —
-  the line slides fast across the line it lies on.
+  the line slides fast across the line it lies on. While the hook assist walks on round with
+  the lines touching, the pull goes through it (the assist holds the line's length otherwise).
 - *Let out (dheel)*: :data:`LET_OUT` m of line paid out under load — fresh line runs over the
-  other line, which is rubbed on one spot.
+  other line, which is rubbed on one spot (through the hook assist, at :data:`DHEEL_RATE`).
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from app import world as world_mod
 from app.fight import scoring
 from app.fight.lobby import Lobby, LobbyError
 from app.gui.browser import notify
@@ -45,6 +47,8 @@ PULL_IN = 2.0
 """m of line a *Pull (khench)* reels in (with a tug; at World.REEL_RATE_MAX it takes 0.4 s)."""
 LET_OUT = 5.0
 """m of line a *Let out (dheel)* pays out."""
+DHEEL_RATE = 2.0
+"""m/s a *Let out (dheel)* pays out at while the hook assist walks on round (a dheel under load)."""
 STRENGTHS = ("easy", "medium", "hard")
 ROUND_RANGE = (30.0, 600.0)
 """s simulated: the round-length slider's ends."""
@@ -83,6 +87,7 @@ class FightPanel:
         self._computers: dict[int, tuple[str, int | None]] = {}  # kite id -> strength, added by
         self._seed = 0
         self._hooks: dict[int, Any] = {}  # client id -> its hook assist (app.fight.computer)
+        self._told_touch: set[int] = set()  # clients told their hook's lines touch
 
     # ------------------------------------------------------------------ names
 
@@ -257,7 +262,8 @@ class FightPanel:
 
     def hook(self, cid: int) -> str:
         """Start the hook assist on ``cid``'s kite (app.fight.computer.HookAssist): it walks the
-        hand round the nearest flyer until the lines touch, then gives the kite back."""
+        hand round the nearest flyer and, once the lines touch, on round to the player's side,
+        then gives the kite back."""
         index = self._own(cid)
         with self._lock:
             if cid in self._hooks:
@@ -267,33 +273,67 @@ class FightPanel:
             self._hooks[cid] = assist
         return "Walking round the nearest flyer to drop your line on theirs…"
 
-    def _release_hooks(self) -> None:
-        """Hand back every kite whose hook assist is done (its line touches, or it was cut)."""
+    def hooking(self, cid: int) -> bool:
+        """Whether a hook assist steers ``cid``'s kite now."""
         with self._lock:
+            return cid in self._hooks
+
+    def _release_hooks(self) -> None:
+        """Tell each player whose hook assist's lines have just touched, and hand back every
+        kite whose assist is done (walked home, or its line was cut)."""
+        with self._lock:
+            touched = [
+                c
+                for c, a in self._hooks.items()
+                if math.isfinite(a.touched_at) and c not in self._told_touch
+            ]
+            self._told_touch.update(touched)
             done = [(c, a) for c, a in self._hooks.items() if a.done]
             for c, _ in done:
                 self._hooks.pop(c)
+                self._told_touch.discard(c)
+        for cid in touched:
+            self._tell(cid, "Your line is on theirs: pull (khench) or let out (dheel) now.")
         for cid, assist in done:
             try:
                 _computer().unhook(self.world, assist)
             except Exception:
                 pass
-            for panel in self.control.panels():
-                if panel.cid == cid:
-                    notify(
-                        panel.client, "Fight", "Your line is on theirs: let out (dheel) or pull."
-                    )
+            self._tell(cid, "The hook is done: your kite is yours again.")
 
-    def pull(self, cid: int) -> None:
-        """Khench: a tug and PULL_IN m of line reeled in fast."""
+    def _tell(self, cid: int, text: str) -> None:
+        for panel in self.control.panels():
+            if panel.cid == cid:
+                notify(panel.client, "Fight", text)
+
+    def pull(self, cid: int) -> str | None:
+        """Khench: a tug and PULL_IN m of line reeled in fast (while the hook assist walks on
+        round, PULL_IN m drawn in at the reel's top rate through it)."""
         index = self._own(cid)
+        if self._saw(cid, -world_mod.REEL_RATE_MAX, PULL_IN):
+            return "Pulling in across their line (khench)."
         self.world.tug(index, by=cid)
         self.world.reel(-PULL_IN, index, by=cid)
+        return None
 
-    def let_out(self, cid: int) -> None:
-        """Dheel: LET_OUT m of line paid out under load."""
+    def let_out(self, cid: int) -> str | None:
+        """Dheel: LET_OUT m of line paid out under load (through the hook assist while it walks
+        on round)."""
         index = self._own(cid)
+        if self._saw(cid, DHEEL_RATE, LET_OUT):
+            return "Letting out over their line (dheel)."
         self.world.reel(LET_OUT, index, by=cid)
+        return None
+
+    def _saw(self, cid: int, rate: float, metres: float) -> bool:
+        """Hand a khench or dheel to ``cid``'s hook assist, if one steers its kite; False if
+        none does. ValueError (the assist's words) before the lines have touched."""
+        with self._lock:
+            assist = self._hooks.get(cid)
+        if assist is None or assist.done:
+            return False
+        assist.saw(rate, metres)
+        return True
 
     def set_material(self, cid: int, material: str) -> str:
         index = self._own(cid)

@@ -40,7 +40,7 @@ TREMOR_BAND = (0.5, 3.0)
 ITERATIONS = 24
 #: Pairs closer than this (m) beyond their radii join the step's contacts (they may meet within
 #: the projection).
-MARGIN = 1e-3
+MARGIN = 1e-2
 TOL = 1e-6
 
 
@@ -296,10 +296,12 @@ def _masses(rest, mu, r0, cnt, mass, load_mass):
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _reel_out(pos, vel, rest, strength, wear, r0, cnt, cap, seg, fresh):
+def _reel_out(pos, vel, rest, strength, wear, sides, r0, cnt, cap, seg, fresh):
     """The reel's segment grew past 1.5 segments: a node appears on it one segment from its far
-    end; the far part keeps the line's wear, the part at the reel is fresh line. Returns the
-    new count."""
+    end; the far part keeps the line's wear (and its contacts' sides: ``sides`` is (side,
+    side_with, side_at), physics.fight.contact.remember), the part at the reel is fresh line.
+    Returns the new count."""
+    side, side_with, side_at = sides
     if rest[r0] <= 1.5 * seg or cnt >= cap:
         return cnt
     for i in range(r0 + cnt, r0 + 1, -1):
@@ -309,6 +311,10 @@ def _reel_out(pos, vel, rest, strength, wear, r0, cnt, cap, seg, fresh):
         rest[i] = rest[i - 1]
         wear[i] = wear[i - 1]
         strength[i] = strength[i - 1]
+        side_with[i] = side_with[i - 1]
+        side_at[i] = side_at[i - 1]
+        for a in range(3):
+            side[i, a] = side[i - 1, a]
     r = rest[r0]
     f = (r - seg) / r
     for a in range(3):
@@ -318,6 +324,7 @@ def _reel_out(pos, vel, rest, strength, wear, r0, cnt, cap, seg, fresh):
     rest[r0 + 1] = seg
     wear[r0] = 0.0
     strength[r0] = fresh
+    side_with[r0] = -1
     return cnt + 1
 
 
@@ -388,6 +395,8 @@ def _run(
     ch_damp = np.array([props[6, 0] / dt, props[6, 1] / dt])
     push = np.zeros((m, 3))
     worn_by = np.zeros(m, dtype=np.int64)
+    sides = (np.zeros((m, 3)), np.full(m, -1, dtype=np.int64), np.full(m, -np.inf))
+    line_id = np.arange(2)
     line_force = np.zeros(2)
     pair_force = np.zeros((2, 2))
     rubbing = np.zeros((2, 2))
@@ -412,7 +421,17 @@ def _run(
             if props[2, li] > 0.0:
                 rest[r0] += props[2, li] * dt
                 count[li] = _reel_out(
-                    pos, vel, rest, strength, wear, r0, count[li], caps[li], seg, props[7, li]
+                    pos,
+                    vel,
+                    rest,
+                    strength,
+                    wear,
+                    sides,
+                    r0,
+                    count[li],
+                    caps[li],
+                    seg,
+                    props[7, li],
                 )
                 _masses(rest, props[0, li], r0, count[li], mass, load_mass)
         # Gravity; the loads' pull along their rails.
@@ -485,7 +504,13 @@ def _run(
                 ct_n,
                 ct_r,
                 ct_line,
+                sides[0],
+                sides[1],
+                sides[2],
+                line_id,
+                t,
             )
+            contact.remember(ct_node, ct_n, ct_line, n_ct, line_id, t, sides[0], sides[1], sides[2])
         for li in range(2):
             ch_start[li] = rows0[li]
             ch_count[li] = count[li]

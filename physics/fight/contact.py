@@ -38,6 +38,13 @@ MARGIN = 1e-4
 #: Most candidate segment pairs kept in one step (past this, further pairs are dropped and
 #: counted in the return value's overflow).
 MAX_PAIRS = 4096
+#: Two contacts that share a node and lie closer than this fraction of a segment are one
+#: crossing (physics.fight.contact.detect keeps one of them).
+SAME_PLACE = 0.1
+#: s a contact's side is remembered, and how many segments either side of it along its line it
+#: holds for (physics.fight.contact.detect): a crossing moves onto neighbouring segments.
+SIDE_SECONDS = 0.02
+SIDE_REACH = 2
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
@@ -154,8 +161,10 @@ def _normal(pos, x0, a, b, s, t):
 
 
 @nb.njit(cache=True, error_model="numpy")
-def broad_phase(pos, x0, rows, seg0, radius, lo, hi, pairs):
-    """Candidate pairs of segments of different lines whose swept boxes overlap.
+def broad_phase(pos, x0, rows, seg0, radius, margin, lo, hi, pairs):
+    """Candidate pairs of segments of different lines whose swept boxes overlap (each grown by
+    its line's radius and half of ``margin`` m, so segments closer than ``margin`` beyond their
+    radii are paired).
 
     rows: (S,) int, the first node row of each segment (a segment joins rows i and i + 1); the
     segments of line l are rows[seg0[l]:seg0[l + 1]] (seg0 (L + 1,) int). radius: (L,) m.
@@ -165,7 +174,7 @@ def broad_phase(pos, x0, rows, seg0, radius, lo, hi, pairs):
     """
     n_lines = seg0.shape[0] - 1
     for ln in range(n_lines):
-        r = radius[ln] + MARGIN
+        r = radius[ln] + 0.5 * margin + MARGIN
         for k in range(seg0[ln], seg0[ln + 1]):
             i = rows[k]
             for a in range(3):
@@ -248,21 +257,47 @@ def broad_phase(pos, x0, rows, seg0, radius, lo, hi, pairs):
 
 @nb.njit(cache=True, error_model="numpy")
 def detect(
-    pos, x0, w, rows, seg0, radius, margin, lo, hi, pairs, ct_node, ct_s, ct_t, ct_n, ct_r, ct_line
+    pos,
+    x0,
+    w,
+    rows,
+    seg0,
+    radius,
+    margin,
+    lo,
+    hi,
+    pairs,
+    ct_node,
+    ct_s,
+    ct_t,
+    ct_n,
+    ct_r,
+    ct_line,
+    side,
+    side_with,
+    side_at,
+    line_id,
+    now,
 ):
     """The contacts for the coupled projection (physics.fight.coupled): every pair of segments
     of different lines whose swept boxes overlap (:func:`broad_phase`) and whose gap now is
-    below ``margin`` m, with its closest points (s, t) now and its normal: the direction between
-    the two segments' closest points at the start of the step (so a side flipped within the
-    step, one line through the other, is undone, and lines sliding fast along each other keep
-    their sides). Pairs whose four nodes are all held are left out.
+    below ``margin`` m, with its closest points (s, t) now and its normal (:func:`_normal`: on
+    the side the lines were on at the start of the step, so a side flipped within the step, one
+    line through the other, is undone). A side the lines held in the last SIDE_SECONDS
+    (:func:`remember`) comes first: a projection that left two lines' centres crossed (lines a
+    few degrees apart, the crossing running fast along them) is undone next step, not taken for
+    their new sides. Pairs whose four nodes are all held are left out.
 
     pos, x0: (M, 3) m now and at the start of the step. w: (M,) 1/kg. rows, seg0, radius: see
     :func:`broad_phase`. lo, hi, pairs: scratch. Out: ct_node (P, 4) int (a, a + 1, b, b + 1);
     ct_s, ct_t (P,); ct_n (P, 3); ct_r (P,) m the two radii; ct_line (P, 2) int the two lines.
+    Sides (by segment row, kept across steps, written by :func:`remember`): side (M, 3) the
+    last normal toward the segment's line; side_with (M,) int the id of the line it touched
+    (−1: none); side_at (M,) s when. line_id (L,) int each line's id (its kite). now: s, the
+    step's time.
     Returns (contacts kept, candidate contacts left out for want of room: the deepest are kept).
     """
-    found, dropped = broad_phase(pos, x0, rows, seg0, radius, lo, hi, pairs)
+    found, dropped = broad_phase(pos, x0, rows, seg0, radius, margin, lo, hi, pairs)
     line_of = _line_of(rows, seg0)
     cap = ct_s.shape[0]
     n = 0
@@ -279,8 +314,15 @@ def detect(
             t >= 1.0 and _continues(rows, seg0, kb, line_of[kb])
         ):
             continue
+        la, lb = line_of[ka], line_of[kb]
+        r = radius[la] + radius[lb]
+        rx, ry, rz = _remembered(side, side_with, side_at, rows, seg0, ka, la, line_id[lb], now)
+        if rx == 0.0 and ry == 0.0 and rz == 0.0:
+            rx, ry, rz = _remembered(side, side_with, side_at, rows, seg0, kb, lb, line_id[la], now)
+            rx, ry, rz = -rx, -ry, -rz
         nx, ny, nz = _normal(pos, x0, a, b, s, t)
-        r = radius[line_of[ka]] + radius[line_of[kb]]
+        if nx * rx + ny * ry + nz * rz < 0.0:
+            nx, ny, nz = -nx, -ny, -nz
         gap = _gap(pos, a, s, b, t, nx, ny, nz) - r
         if gap >= margin:
             continue
@@ -297,7 +339,7 @@ def detect(
         ct_node[slot, 0], ct_node[slot, 1], ct_node[slot, 2], ct_node[slot, 3] = a, a + 1, b, b + 1
         ct_s[slot], ct_t[slot], ct_r[slot] = s, t, r
         ct_n[slot, 0], ct_n[slot, 1], ct_n[slot, 2] = nx, ny, nz
-        ct_line[slot, 0], ct_line[slot, 1] = line_of[ka], line_of[kb]
+        ct_line[slot, 0], ct_line[slot, 1] = la, lb
     # Contacts that share a node are one contact seen from two segments (a crossing next to a
     # node): only the deepest is kept, or the contacts' system would be nearly singular.
     keep = np.ones(n, dtype=np.bool_)
@@ -309,8 +351,16 @@ def detect(
             for i in range(4):
                 for j in range(4):
                     shared = shared or ct_node[p, i] == ct_node[q, j]
-            if shared:
-                if gaps[q] < gaps[p]:
+            if shared and _same_place(pos, ct_node, ct_s, ct_t, p, q):
+                # The crossing is where both closest points lie inside their segments: the
+                # other sees it from a neighbouring segment, clamped at the shared node.
+                inside_p = 0.0 < ct_s[p] < 1.0 and 0.0 < ct_t[p] < 1.0
+                inside_q = 0.0 < ct_s[q] < 1.0 and 0.0 < ct_t[q] < 1.0
+                if inside_p != inside_q:
+                    drop_p = inside_q
+                else:
+                    drop_p = gaps[q] < gaps[p]
+                if drop_p:
                     keep[p] = False
                 else:
                     keep[q] = False
@@ -400,6 +450,61 @@ def rub(
                 for d in range(3):
                     push[node, d] -= g * mu_c[q] * dirs[q, d] / dt2
     return pressed
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def _same_place(pos, ct_node, ct_s, ct_t, p, q):
+    """Whether contacts p and q (which share a node) are one crossing seen from two segments:
+    their midpoints closer than SAME_PLACE of the shortest of their segments. Two contacts
+    farther apart are two places where nearly parallel lines lie on each other, both held."""
+    d2 = 0.0
+    for k in range(3):
+        mp = 0.5 * (point(pos, ct_node[p, 0], ct_s[p], k) + point(pos, ct_node[p, 2], ct_t[p], k))
+        mq = 0.5 * (point(pos, ct_node[q, 0], ct_s[q], k) + point(pos, ct_node[q, 2], ct_t[q], k))
+        d2 += (mp - mq) ** 2
+    shortest = np.inf
+    for c in (p, q):
+        for e in (0, 2):
+            ln = 0.0
+            for k in range(3):
+                ln += (pos[ct_node[c, e] + 1, k] - pos[ct_node[c, e], k]) ** 2
+            shortest = min(shortest, ln)
+    return d2 < SAME_PLACE * SAME_PLACE * shortest
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def _remembered(side, side_with, side_at, rows, seg0, k, line, other, now):
+    """The side (unit (3,), from the other line toward this one) that segment k (an index into
+    rows) of ``line``, or the nearest of its neighbours within SIDE_REACH segments, held against
+    line id ``other`` in the last SIDE_SECONDS; (0, 0, 0) if none did."""
+    lo = max(seg0[line], k - SIDE_REACH)
+    hi = min(seg0[line + 1] - 1, k + SIDE_REACH)
+    best = -1
+    for j in range(lo, hi + 1):
+        r = rows[j]
+        if side_with[r] != other or now - side_at[r] > SIDE_SECONDS:
+            continue
+        if best < 0 or abs(j - k) < abs(best - k):
+            best = j
+    if best < 0:
+        return 0.0, 0.0, 0.0
+    r = rows[best]
+    return side[r, 0], side[r, 1], side[r, 2]
+
+
+@nb.njit(cache=True, error_model="numpy")
+def remember(ct_node, ct_n, ct_line, n_ct, line_id, now, side, side_with, side_at):
+    """Keep the sides of a step's ``n_ct`` contacts (:func:`detect`'s out arrays) for the steps
+    to come: each contact's normal on its segment of A, its reverse on B's (by segment row)."""
+    for p in range(n_ct):
+        a, b = ct_node[p, 0], ct_node[p, 2]
+        for k in range(3):
+            side[a, k] = ct_n[p, k]
+            side[b, k] = -ct_n[p, k]
+        side_with[a] = line_id[ct_line[p, 1]]
+        side_with[b] = line_id[ct_line[p, 0]]
+        side_at[a] = now
+        side_at[b] = now
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")

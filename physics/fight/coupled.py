@@ -218,6 +218,11 @@ def project(
                 pb = pos[nb_, k] + tq * (pos[nb_ + 1, k] - pos[nb_, k])
                 gap += (pa - pb) * dirs[q, k]
             on[q] = gap < 0.0 or mu[q] < 0.0
+            for e in range(p):
+                # Two contacts that came onto the same two segments are one: the first holds it
+                # (two equal rows would make the contacts' system singular).
+                if row_node[3 * e, 0] == na and row_node[3 * e, 2] == nb_:
+                    on[q] = False
             rc[q] = gap if on[q] else 0.0
             if gap < 0.0:
                 worst = max(worst, -gap / max(ct_r[p], 1e-12) * tol / CONTACT_TOL)

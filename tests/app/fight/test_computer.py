@@ -79,21 +79,25 @@ def test_it_picks_another_target_when_its_target_goes() -> None:
 
 
 def test_the_hook_assist_lays_a_players_line_on_anothers_and_hands_the_kite_back() -> None:
-    # Measured: the first touch 15.4 s after the assist starts (30 m lines, 5 m/s).
+    # Measured (30 m lines, 5 m/s, seeds 0 and 1): the lines first touch 15.4 s after the assist
+    # starts; walking on round keeps them touching for 2.0-3.2 s of the 7.4 s walk home.
     w = World(Settings(wind_speed=5.0))
     w.add_kite("rectangular", line_length=30.0)
     w.run_blocks(_blocks(w, 2.4))
     with pytest.raises(ValueError, match="no other kite 0"):
         computer.hook(w, 0, target=0)
     assist = computer.hook(w, 0, target=1)
-    touched = False
-    for _ in range(_blocks(w, 30.0)):
+    touching = 0
+    for _ in range(_blocks(w, 40.0)):
         w.run_blocks(1)
+        touching += w.snapshot().kites[0].contact_with == 1
         if assist.done:
-            touched = w.snapshot().kites[0].contact_with == 1
             break
-    assert assist.done and touched
-    held = w.snapshot().kites[0].line_length
+    assert assist.done and math.isfinite(assist.touched_at)
+    assert touching * w.block_span() >= 1.0  # s: the walk home keeps the lines on each other
+    s = w.snapshot()
+    assert s.kites[1].wear > 0.0  # and rubs the other line
+    held = s.kites[0].line_length
     computer.unhook(w, assist)
     w.run_blocks(_blocks(w, 1.0))
     s = w.snapshot()

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from physics import shapes, sim, wind
-from physics.fight import bench, materials
+from physics.fight import bench, contact, materials
 
 
 def test_every_material_makes_a_valid_line() -> None:
@@ -55,6 +55,94 @@ def test_a_line_swept_through_another_at_20_m_s_stays_on_its_side() -> None:
         _bench(bench.BenchLine(STRONG), bench.BenchLine(STRONG), sweep=20.0, contact=False), 0.03
     )
     assert off.gap.min() < -0.5
+
+
+@pytest.mark.parametrize(("angle", "tremor"), [(15.0, 0.05), (45.0, 0.3)])
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_lines_crossed_at_a_few_degrees_and_shaken_stay_on_their_sides(
+    angle: float, tremor: float, seed: int
+) -> None:
+    # Two held lines crossed at a shallow angle with shaking hands: the crossing runs fast along
+    # them, from one pair of segments to the next (at 15 deg it moves four times as fast as the
+    # lines do). Measured: the gap never goes below -0.15 diameters, and the lines touch in
+    # every step. Before the contacts' sides were kept across steps, and segments within the
+    # detection margin paired, the lines passed through each other in every one of these runs
+    # within 3 s (touching in 8-36 % of the steps).
+    ln = bench.BenchLine(STRONG, tremor=tremor)
+    r = bench.run(_bench(ln, ln, angle_deg=angle), 3.0, seed=seed)
+    assert r.gap.min() > -0.5 * STRONG.diameter
+    assert (r.contacts > 0).mean() > 0.99
+    assert r.normal_force.mean() > 1.0  # N: pressed together throughout (1.5 N held still)
+
+
+def test_a_remembered_side_undoes_a_crossing_the_last_step_left_through() -> None:
+    # Two segments 10 deg apart whose centre lines a projection left crossed: at the start of
+    # the step A lay 0.2 mm below B, though a moment ago it lay on B from above. The contact
+    # takes the remembered side (pushing A back up), not the start of the step's; without a
+    # memory, or with one older than SIDE_SECONDS, it takes the start's.
+    pos = np.array([[-1.0, 0.0, -2e-4], [1.0, 0.0, -2e-4], [-1.0, -0.176, 0.0], [1.0, 0.176, 0.0]])
+    side = _Sides(pos.shape[0])
+    normals = _detect(pos, 1e-2, side, now=1.0)
+    assert len(normals) == 1 and normals[0][2] < -0.99  # the start's side: A below
+    side.side[0] = (0.0, 0.0, 1.0)  # A's segment (row 0) lay above line 1 ...
+    side.side_with[0] = 1
+    side.side_at[0] = 1.0 - 0.5 * contact.SIDE_SECONDS  # ... within the memory
+    normals = _detect(pos, 1e-2, side, now=1.0)
+    assert len(normals) == 1 and normals[0][2] > 0.99
+    side.side_at[0] = 1.0 - 2.0 * contact.SIDE_SECONDS  # an old memory is forgotten
+    normals = _detect(pos, 1e-2, side, now=1.0)
+    assert len(normals) == 1 and normals[0][2] < -0.99
+
+
+def test_segments_within_the_margin_are_paired_and_farther_ones_not() -> None:
+    # Crossed segments 5 mm apart beyond their radii: a contact within a 1 cm margin, none
+    # within 2 mm (the broad phase grows each box by half the margin).
+    pos = np.array([[-1.0, 0.0, 5.5e-3], [1.0, 0.0, 5.5e-3], [0.0, -1.0, 0.0], [0.0, 1.0, 0.0]])
+    assert len(_detect(pos, 1e-2, _Sides(4), now=0.0)) == 1
+    assert len(_detect(pos, 2e-3, _Sides(4), now=0.0)) == 0
+
+
+@dataclasses.dataclass
+class _Sides:
+    """Side memories (physics.fight.contact.remember) for ``m`` node rows, none yet."""
+
+    m: int
+
+    def __post_init__(self) -> None:
+        self.side = np.zeros((self.m, 3))
+        self.side_with = np.full(self.m, -1, dtype=np.int64)
+        self.side_at = np.full(self.m, -np.inf)
+
+
+def _detect(pos: np.ndarray, margin: float, sides: _Sides, now: float) -> list[np.ndarray]:
+    """The normals of physics.fight.contact.detect's contacts between two one-segment lines of
+    radius 0.25 mm (rows 0-1 and 2-3 of ``pos``), the start of the step where they are now."""
+    m, cap = pos.shape[0], 8
+    ct_n = np.zeros((cap, 3))
+    n, _ = contact.detect(
+        pos,
+        pos,
+        np.ones(m),
+        np.array([0, 2]),
+        np.array([0, 1, 2]),
+        np.full(2, 2.5e-4),
+        margin,
+        np.zeros((m, 3)),
+        np.zeros((m, 3)),
+        np.zeros((64, 2), dtype=np.int64),
+        np.zeros((cap, 4), dtype=np.int64),
+        np.zeros(cap),
+        np.zeros(cap),
+        ct_n,
+        np.zeros(cap),
+        np.zeros((cap, 2), dtype=np.int64),
+        sides.side,
+        sides.side_with,
+        sides.side_at,
+        np.arange(2),
+        now,
+    )
+    return [ct_n[p].copy() for p in range(n)]
 
 
 def test_the_contact_forces_on_the_two_lines_are_equal_and_opposite() -> None:
