@@ -32,7 +32,6 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from app import world as world_mod
 from app.fight import scoring
 from app.fight.lobby import Lobby, LobbyError
 from app.gui.browser import notify
@@ -49,6 +48,9 @@ LET_OUT = 5.0
 """m of line a *Let out (dheel)* pays out."""
 DHEEL_RATE = 2.0
 """m/s a *Let out (dheel)* pays out at while the hook assist walks on round (a dheel under load)."""
+KHENCH_RATE = 2.5
+"""m/s a *Pull (khench)* draws line in at while the hook assist walks on round: hand over hand
+(the reel's top rate with a tug snatched 40 N through a rectangular kite's 20 N spar)."""
 STRENGTHS = ("easy", "medium", "hard")
 ROUND_RANGE = (30.0, 600.0)
 """s simulated: the round-length slider's ends."""
@@ -308,9 +310,9 @@ class FightPanel:
 
     def pull(self, cid: int) -> str | None:
         """Khench: a tug and PULL_IN m of line reeled in fast (while the hook assist walks on
-        round, PULL_IN m drawn in at the reel's top rate through it)."""
+        round, PULL_IN m drawn in through it at KHENCH_RATE)."""
         index = self._own(cid)
-        if self._saw(cid, -world_mod.REEL_RATE_MAX, PULL_IN):
+        if self._saw(cid, -KHENCH_RATE, PULL_IN):
             return "Pulling in across their line (khench)."
         self.world.tug(index, by=cid)
         self.world.reel(-PULL_IN, index, by=cid)

@@ -1,7 +1,7 @@
 """A kite fight in headless Chromium, as a class sees it: two pages join the fight by name, each
 page's scoreboard lists both kites, and the first page — on manja line — saws the second page's
-line through with its Fight controls (Hook their line until the lines touch, then let out while
-they do) until the second page's scoreboard says its line was cut. The two pages side by side are
+cotton line through with its Fight controls (Hook their line, and Pull (khench) while the lines
+touch) until the second page's scoreboard says its line was cut. The two pages side by side are
 saved as /tmp/fight_two_pages.png.
 
 Every wait is bounded (software WebGL on a loaded
@@ -26,8 +26,9 @@ from tests.e2e.test_browser import ARGS, CHROMIUM, SLOW, VIEWPORT, _wait
 pytestmark = [pytest.mark.e2e, pytest.mark.timeout(900)]
 
 SHOT = Path("/tmp/fight_two_pages.png")
-SAW_SECONDS = 120.0
-"""s (wall) the sawing may take before the test gives up."""
+SAW_SECONDS = 180.0
+"""s (wall) the sawing may take before the test gives up (measured headless, the same recipe
+without pages: cut after 41-62 s simulated in seeds 0-3)."""
 
 
 @pytest.fixture
@@ -106,41 +107,39 @@ def test_two_pages_join_and_one_saws_the_others_line_through(app: App) -> None:
                 lambda: getattr(_view(app, a).settings, "line_material", "") == "manja", 30.0
             )
 
-            # Saw: Aiko presses Hook their line (the assist walks her hand round Ken's flyer
-            # until her line lies on his), then lets out (dheel) while they touch: fresh manja
-            # runs over one spot of Ken's line.
-            _press(one, "Hook their line")
+            # Ken flies cotton, picked in his page's Your line dropdown.
+            _field(two, "Your line").click()  # type: ignore[attr-defined]
+            two.get_by_role("option", name="cotton").click()  # type: ignore[attr-defined]
             assert _wait(
-                lambda: (
-                    _view(app, a).contact_with == _view(app, b).index
-                    or a not in app.panel.fight._hooks
-                ),
-                90.0,
-            ), "the hook assist did not bring Aiko's line onto Ken's in 90 s"
-            # Known failure (docs/fighting.md, known limits): a hook holds for 1-3 s and the
-            # lines slip apart; letting out while they touch loses the hook, and re-hooking
-            # does not always find the line again. In a headless run of this recipe (120 s
-            # simulated, 19 hooks) Ken's cotton line lost 3 % of its strength.
-            pytest.xfail("a hook slips within 1-3 s: this recipe does not saw a line through")
-            steps = pulls = 0
+                lambda: getattr(_view(app, b).settings, "line_material", "") == "cotton", 30.0
+            )
+
+            # Saw: Aiko presses Hook their line (the assist walks her hand round Ken's flyer
+            # and, once her line lies on his, on round to her side), and pulls (khench) while the
+            # lines touch on the way: her manja runs across his cotton. When the walk is done she
+            # hooks again.
+            fight = app.panel.fight
+            hooks = pulls = 0
             end = time.monotonic() + SAW_SECONDS
             while time.monotonic() < end and not (_view(app, b).cut or _view(app, a).cut):
                 va, vb = _view(app, a), _view(app, b)
                 touching = va.contact_with == vb.index or vb.contact_with == va.index
-                hooking = a in app.panel.fight._hooks
-                if touching and not hooking:
-                    _press(one, "Let out (dheel)")
-                    pulls += 1
-                    time.sleep(0.5)
-                elif not hooking and not touching:
-                    _press(one, "Hook their line")  # the hook slipped: walk round again
-                    steps += 1
+                if fight.hooking(a):
+                    if touching:
+                        _press(one, "Pull (khench)")
+                        pulls += 1
+                        time.sleep(0.2)
+                    else:
+                        time.sleep(0.1)
+                elif not touching:
+                    _press(one, "Hook their line")
+                    hooks += 1
                     time.sleep(1.0)
                 else:
-                    time.sleep(0.3)
+                    time.sleep(0.1)
             assert not _view(app, a).cut, f"Aiko's own line was cut first: {_view(app, a).outcome}"
             vb = _view(app, b)
-            print(f"hooks again {steps}, let-outs {pulls}, Ken's wear {vb.wear:.2f}")
+            print(f"hooks {hooks}, pulls {pulls}, Ken's wear {vb.wear:.2f}")
             assert vb.cut, f"Ken's line held for {SAW_SECONDS:.0f} s of sawing (wear {vb.wear})"
             assert vb.cut_by == app.world.own_kite(a)
             assert _wait(lambda: "line cut by Aiko" in _text(two), 60.0)
