@@ -63,7 +63,7 @@ BOW_LIMIT = 0.2
 PART_SECONDS = 0.02
 #: Line pairs closer than this (m) beyond their radii join a step's contacts (they may meet
 #: within the projection: a line moves at most a few mm in a 1 ms step).
-CONTACT_MARGIN = 1e-2
+CONTACT_MARGIN = 2e-3
 #: The gust/wind speed the default dt bound is stated for (the app's maximum), m/s.
 WIND_SPEED_MAX = 15.0
 

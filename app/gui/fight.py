@@ -280,6 +280,13 @@ class FightPanel:
         with self._lock:
             return cid in self._hooks
 
+    def hooked(self, cid: int) -> bool:
+        """Whether ``cid``'s hook assist has laid its line on the other's and walks on home (the
+        time to saw: the Pull and Let out buttons go through it)."""
+        with self._lock:
+            assist = self._hooks.get(cid)
+        return assist is not None and not assist.done and math.isfinite(assist.touched_at)
+
     def _release_hooks(self) -> None:
         """Tell each player whose hook assist's lines have just touched, and hand back every
         kite whose assist is done (walked home, or its line was cut)."""
