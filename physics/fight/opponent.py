@@ -18,7 +18,8 @@ The opponent makes sure they do: it walks its hand round the target's flyer. So 
    off by its aim error. Its kite lags behind on its own side, so when the hand comes downwind on
    the far side its line drops onto the target's from above: the lines touch (the contact physics
    stops them passing) and, once the hand is home, its line goes round the target's;
-3. **saws** as soon as the lines touch (``contact_force > 0`` from the target): *khench*, the line
+3. **saws** as soon as the lines touch (``contact_force > 0`` from the target), walking on round
+   home as it does: *khench*, the line
    drawn in quickly by a stroke and given back, again and again (what pulling the hand back along
    the line does at the crossing); or *dheel*, line let out at ~2 m/s under load. A strength that
    knows both changes move every few seconds. Both run its line through the crossing over one
@@ -404,8 +405,10 @@ class Controller:
                 st.leg += 1
             st.reel = 0.0
             if contact:
+                # Saw from the first touch, walking on round (home, under the target's line):
+                # only then does its line go round the target's rather than lie across it.
                 self._enter(SAW, t)
-                st.anchor = st.hand.copy()
+                st.anchor = st.route[-1].copy() if len(st.route) else st.hand.copy()
                 st.saw_from = t
                 st.move = self._choose_move(length)
             elif st.leg >= len(st.route):
@@ -414,6 +417,8 @@ class Controller:
                 elif t - st.arrived_at > CROSS_WAIT:
                     self._plan_cross(t, obs, launch, target_line)  # missed: round again
         elif st.phase == SAW:
+            while st.leg < len(st.route) and np.linalg.norm(st.hand - st.route[st.leg]) < ARRIVED:
+                st.leg += 1
             if not contact and t - st.contact_at > max(s.reaction_s, LOST):
                 self._plan_cross(t, obs, launch, target_line)  # parted: round again
                 return
@@ -497,7 +502,7 @@ class Controller:
         """Where the hand heads now: its route's next waypoint, or where it saws from."""
         st = self.state
         if st.phase == SAW:
-            return st.anchor
+            return st.route[st.leg] if st.leg < len(st.route) else st.anchor
         if len(st.route):
             return st.route[min(st.leg, len(st.route) - 1)]
         return launch
