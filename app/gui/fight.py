@@ -48,6 +48,9 @@ LET_OUT = 5.0
 """m of line a *Let out (dheel)* pays out."""
 DHEEL_RATE = 2.0
 """m/s a *Let out (dheel)* pays out at while the hook assist walks on round (a dheel under load)."""
+PULL_IN_HOOKED = 5.0
+"""m of line a *Pull (khench)* draws in while the hook assist walks on round (2 s of pulling: the
+walk home takes about 7 s, and a press a second keeps the line running)."""
 KHENCH_RATE = 2.5
 """m/s a *Pull (khench)* draws line in at while the hook assist walks on round: hand over hand
 (the reel's top rate with a tug snatched 40 N through a rectangular kite's 20 N spar)."""
@@ -317,9 +320,9 @@ class FightPanel:
 
     def pull(self, cid: int) -> str | None:
         """Khench: a tug and PULL_IN m of line reeled in fast (while the hook assist walks on
-        round, PULL_IN m drawn in through it at KHENCH_RATE)."""
+        round, PULL_IN_HOOKED m drawn in through it at KHENCH_RATE)."""
         index = self._own(cid)
-        if self._saw(cid, -KHENCH_RATE, PULL_IN):
+        if self._saw(cid, -KHENCH_RATE, PULL_IN_HOOKED):
             return "Pulling in across their line (khench)."
         self.world.tug(index, by=cid)
         self.world.reel(-PULL_IN, index, by=cid)

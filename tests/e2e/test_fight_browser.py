@@ -133,7 +133,7 @@ def test_two_pages_join_and_one_saws_the_others_line_through(app: App) -> None:
                     assert relaunches <= 2, "\n".join(log[::10])
                     assert _wait(lambda: not _view(app, a).cut, 30.0)
                     continue
-                log.append(
+                log.append(  # sampled: a failure shows every tenth
                     f"t {app.world.snapshot().t:.1f} hooking {fight.hooking(a)} hooked "
                     f"{fight.hooked(a)} touch {va.contact_with} {vb.contact_with} Ken's wear "
                     f"{vb.wear:.2f} Aiko {va.outcome}"
@@ -142,7 +142,7 @@ def test_two_pages_join_and_one_saws_the_others_line_through(app: App) -> None:
                 if fight.hooked(a):
                     _press(one, "Pull (khench)")
                     pulls += 1
-                    time.sleep(0.2)
+                    time.sleep(0.5)
                 elif fight.hooking(a):
                     time.sleep(0.1)
                 elif not touching:
