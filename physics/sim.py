@@ -1993,17 +1993,6 @@ def _find_contacts(md, st, x_start, inv_m, flying, fx):
         fx.line_kite[:n_lines],
         st.t[0],
     )
-    fight_contact.remember(
-        fx.node,
-        fx.n,
-        fx.line,
-        n_ct,
-        fx.line_kite[:n_lines],
-        st.t[0],
-        st.seg_side,
-        st.seg_side_with,
-        st.seg_side_at,
-    )
     for p in range(n_ct):
         la, lb = fx.line[p, 0], fx.line[p, 1]
         fx.fric[p] = math.sqrt(fx.props[1, la] * fx.props[1, lb])

@@ -510,7 +510,6 @@ def _run(
                 line_id,
                 t,
             )
-            contact.remember(ct_node, ct_n, ct_line, n_ct, line_id, t, sides[0], sides[1], sides[2])
         for li in range(2):
             ch_start[li] = rows0[li]
             ch_count[li] = count[li]

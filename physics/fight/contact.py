@@ -7,7 +7,8 @@ projection (physics.fight.coupled), then wears the lines (:func:`rub`) and parts
 (:func:`weakest`):
 
 - **Broad phase.** Each segment's box covers where it was at the start of the step and where it
-  is now (a swept box, so a fast crossing is not missed), grown by its radius. Lines whose boxes
+  is now (a swept box, so a fast crossing is not missed), grown by its radius and half the
+  contact margin. Lines whose boxes
   overlap are paired; of each pair only the segments inside both lines' boxes are kept, sorted
   along the long axis of the common box and swept. The cost grows with the segments near a
   crossing, not with the square of all segments.
@@ -16,7 +17,10 @@ projection (physics.fight.coupled), then wears the lines (:func:`rub`) and parts
   n = ±(d_A × d_B)/|d_A × d_B| signed by which side of B's line A's line was on at the start of
   the step, so the gap g = (p_A − p_B)·n − (r_A + r_B) is negative both when the lines press into
   each other and when one passed through the other within the step (20 m/s is twenty line
-  diameters a 1 ms step). Two contacts that share a node are one crossing; the deeper is kept.
+  diameters a 1 ms step). A contact's side is kept on its segments for SIDE_SECONDS and comes
+  first in the next steps (a projection that left two nearly parallel lines' centres crossed is
+  undone, not taken for their new sides). Two contacts that share a node and lie within
+  SAME_PLACE of a segment are one crossing; the one inside both segments is kept.
 - **Wear (Archard).** Each line's segment at a contact loses strength ΔD = k_other × F_N × slip,
   with F_N the contact's normal force (N, from the coupled projection), slip the sliding of the
   two material points past each other that friction did not stop (m) and k_other the other
@@ -291,7 +295,8 @@ def detect(
     pos, x0: (M, 3) m now and at the start of the step. w: (M,) 1/kg. rows, seg0, radius: see
     :func:`broad_phase`. lo, hi, pairs: scratch. Out: ct_node (P, 4) int (a, a + 1, b, b + 1);
     ct_s, ct_t (P,); ct_n (P, 3); ct_r (P,) m the two radii; ct_line (P, 2) int the two lines.
-    Sides (by segment row, kept across steps, written by :func:`remember`): side (M, 3) the
+    Sides (by segment row, kept across steps; the contacts found here are written to them by
+    :func:`remember`): side (M, 3) the
     last normal toward the segment's line; side_with (M,) int the id of the line it touched
     (−1: none); side_at (M,) s when. line_id (L,) int each line's id (its kite). now: s, the
     step's time.
@@ -376,6 +381,7 @@ def detect(
                 ct_n[m, i] = ct_n[p, i]
             ct_line[m, 0], ct_line[m, 1] = ct_line[p, 0], ct_line[p, 1]
         m += 1
+    remember(ct_node, ct_n, ct_line, m, line_id, now, side, side_with, side_at)
     return m, dropped
 
 

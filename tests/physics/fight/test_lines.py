@@ -89,7 +89,12 @@ def test_a_remembered_side_undoes_a_crossing_the_last_step_left_through() -> Non
     side.side_at[0] = 1.0 - 0.5 * contact.SIDE_SECONDS  # ... within the memory
     normals = _detect(pos, 1e-2, side, now=1.0)
     assert len(normals) == 1 and normals[0][2] > 0.99
-    side.side_at[0] = 1.0 - 2.0 * contact.SIDE_SECONDS  # an old memory is forgotten
+    # ... and detect kept this step's side on both segments for the next (B's reversed).
+    assert side.side[0][2] > 0.99 and side.side[2][2] < -0.99 and side.side_at[2] == 1.0
+    side = _Sides(pos.shape[0])  # an old memory is forgotten
+    side.side[0] = (0.0, 0.0, 1.0)
+    side.side_with[0] = 1
+    side.side_at[0] = 1.0 - 2.0 * contact.SIDE_SECONDS
     normals = _detect(pos, 1e-2, side, now=1.0)
     assert len(normals) == 1 and normals[0][2] < -0.99
 
@@ -104,7 +109,8 @@ def test_segments_within_the_margin_are_paired_and_farther_ones_not() -> None:
 
 @dataclasses.dataclass
 class _Sides:
-    """Side memories (physics.fight.contact.remember) for ``m`` node rows, none yet."""
+    """Side memories (physics.fight.contact.remember, written by detect) for ``m`` node rows,
+    none yet."""
 
     m: int
 
