@@ -70,6 +70,11 @@ SETTLE_SPEED = 0.5
 is slower than this; a kite crossing the sky is followed without stops and starts."""
 FULL_CHECK_S = 0.5
 """s between full framings of an idle rig (each frame it only checks the kite's dead zone)."""
+ECHO_POSES = 1024
+"""Poses sent to a browser that are kept to recognise its echoes (34 s of a 30 frames/s glide).
+A browser echoes poses in the order they were sent, however late (software WebGL on a loaded
+machine lags tens of seconds), so the kept poses are cut back to each echo, not by age: a late
+echo taken for the user's own orbit would freeze a half-glided framing for good."""
 
 PRESETS = ("Overview", "Flyer's eye", "Side view", "Follow kite", "All kites", "Free")
 """Camera preset names; the first is the default."""
@@ -457,7 +462,7 @@ class CameraRig:
         self._hold_until = -math.inf
         self._key: tuple[Any, ...] | None = None
         self._t_last: float | None = None
-        self._sent: deque[tuple[float, np.ndarray, np.ndarray]] = deque()
+        self._sent: deque[tuple[np.ndarray, np.ndarray]] = deque(maxlen=ECHO_POSES)
         self._report: tuple[np.ndarray, np.ndarray] | None = None
         self._framed = np.zeros(2)  # view coordinates of the kite's centre as framed
         self._framed_share = 1.0  # share of the view its bounding box covered
@@ -564,7 +569,7 @@ class CameraRig:
                 and float(np.linalg.norm(self._look - look_o)) < tol
             ):
                 return self._cut(aim, cam_t, look_o, now)  # a step of < 1 % of the distance
-            return self._emit(now)
+            return self._emit()
 
     def _target(self, snap: Snapshot, kite_index: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Where the framing wants the camera: (anchor, camera − anchor, look_at − anchor) m."""
@@ -582,7 +587,7 @@ class CameraRig:
     ) -> tuple[np.ndarray, np.ndarray]:
         self._anchor, self._cam, self._look = anchor.copy(), cam.copy(), look.copy()
         self._settle(now)
-        return self._emit(now)
+        return self._emit()
 
     def _settle(self, now: float) -> None:
         """The camera stands still from here: keep its basis, where the kite's centre sits in
@@ -609,13 +614,11 @@ class CameraRig:
         pos, look = self._anchor + self._cam, self._anchor + self._look
         return _share(box, pos, look, self.fov_deg, self.aspect)
 
-    def _emit(self, now: float) -> tuple[np.ndarray, np.ndarray]:
+    def _emit(self) -> tuple[np.ndarray, np.ndarray]:
         assert self._anchor is not None
         pos = self._anchor + self._cam
         look = self._anchor + self._look
-        self._sent.append((now, pos.copy(), look.copy()))
-        while len(self._sent) > 1 and self._sent[0][0] < now - 2.0:
-            self._sent.popleft()
+        self._sent.append((pos.copy(), look.copy()))
         self.messages += 1
         return pos, look
 
@@ -701,10 +704,12 @@ class CameraRig:
             def near(a: np.ndarray, b: np.ndarray) -> bool:
                 return float(np.linalg.norm(a - b)) <= 2e-3 + 1e-4 * float(np.linalg.norm(b))
 
-            if any(near(p, s) for _, s, _ in self._sent) and any(
-                near(q, s) for _, _, s in self._sent
-            ):
-                return False  # our own pose, echoed
+            for k in range(len(self._sent) - 1, -1, -1):  # newest first: echoes are recent
+                s_p, s_q = self._sent[k]
+                if near(p, s_p) and near(q, s_q):
+                    for _ in range(k):  # the browser has shown every pose before this one
+                        self._sent.popleft()
+                    return False  # our own pose, echoed
             if near(p, last[0]) and near(q, last[1]):
                 return False  # nothing moved (a resize, a repeated report)
             centre = kite_centre(self._view) if self._view is not None else self._anchor

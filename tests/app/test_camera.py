@@ -237,6 +237,29 @@ def test_rig_leaves_a_user_orbit_alone_then_follows_at_their_angle() -> None:
     np.testing.assert_allclose(pos3, camera.pose(camera.DEFAULT, away)[0], atol=0.05)
 
 
+def test_late_echoes_of_a_glide_are_not_taken_for_the_user() -> None:
+    """A loaded browser reports the poses it was sent tens of seconds late, in order; none of
+    them is the user's orbit, so the rig keeps its preset (the classroom e2e test once caught a
+    late echo frozen as the user's zoom, the kite at 0.8 % of the view)."""
+    clock = Clock()
+    rig = camera.CameraRig(clock=clock)
+    snap = snap_of("rectangular")
+    assert not rig.observe((0, 0, 5), (1, 1, 5))  # the browser's starting camera
+    first = rig.update(snap)
+    assert first is not None
+    # The kite crosses the sky at 3 m/s for 5 s: the rig glides after it all the way.
+    swoop = [moved(snap, (0.1 * i, 0.0, 0.0), vel=np.array([3.0, 0.0, 0.0])) for i in range(150)]
+    sent = [first, *run(rig, clock, swoop, 5.0)]
+    poses = [p for p in sent if p is not None]
+    assert len(poses) > 120, "the rig followed the kite for over 4 s"
+    clock.t += 20.0  # the browser shows them now, 20 s late
+    for pos, look in poses[::3]:
+        assert not rig.observe(pos, look), "a late echo of the rig's own pose"
+    assert not rig.following_user and not rig.held()
+    mine = (poses[-1][0] + np.array([0.0, 2.0, 1.0]), poses[-1][1])
+    assert rig.observe(*mine), "an orbit the rig never sent is still the user's"
+
+
 def test_free_never_moves_the_camera() -> None:
     clock = Clock()
     rig = camera.CameraRig(camera.FREE, clock=clock)

@@ -154,7 +154,8 @@ def test_a_class_sees_the_kite_and_each_page_its_role(app: App) -> None:
             thumb.focus()
             thumb.press("End")
             assert _wait(lambda: getattr(app.world.wind, "speed", None) == 15.0)
-            assert app.world.snapshot().settings.wind_speed == 15.0
+            # The snapshot is published with the next frame: on a loaded machine, a while later.
+            assert _wait(lambda: app.world.snapshot().settings.wind_speed == 15.0)
 
             # Reeling out (O) moves the host's line slider with the line: it stayed at 30 before.
             line = host.locator('[role="slider"][aria-valuemax="200"]').first
