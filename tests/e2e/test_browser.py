@@ -137,8 +137,16 @@ def test_a_class_sees_the_kite_and_each_page_its_role(app: App) -> None:
             # it sits at the bottom.)
             role = spectator.get_by_text("its controls are greyed out", exact=False).first
             role.wait_for(timeout=SLOW * 1000)
-            box = role.bounding_box(timeout=SLOW * 1000)
-            assert box is not None and box["y"] < 250, box  # it was at the panel's very bottom
+            boxes: list[object] = []
+
+            def heads() -> bool:  # it was at the panel's very bottom (a clean-clone run once
+                # read it at y = 509 px in a panel still being laid out: it is read until it rests)
+                boxes.append(box := role.bounding_box(timeout=SLOW * 1000))
+                return box is not None and box["y"] < 250
+
+            top = _wait(heads, 60.0, every=1.0)
+            spectator.screenshot(path=str(ARTIFACTS / "browser_spectator.png"), timeout=SLOW * 1000)
+            assert top, f"the role line is not at the panel's top: {boxes[-3:]}"
             wind = spectator.locator('[role="slider"][aria-valuemax="15"]').first
             assert _wait(
                 lambda: (
