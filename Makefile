@@ -27,8 +27,12 @@ lint: $(STAMP)
 typecheck: $(STAMP)
 	$(BIN)/pyright
 
+# The numba kernels are compiled once into their cache first (both cores, app/warm.py), then the
+# suite runs on every core; the tests that run against the wall clock (xdist_group "wall_clock":
+# browsers, the device loopback, the loaded fluid) run one at a time on one worker.
 pytest: $(STAMP)
-	$(BIN)/python -m pytest -q
+	$(BIN)/takoage warm
+	$(BIN)/python -m pytest -q -n auto --dist loadgroup
 
 # Kite-file and heightfield fuzzing at 20x the examples of a normal run, with fresh randomness.
 fuzz: $(STAMP)

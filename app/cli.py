@@ -270,6 +270,17 @@ def build_parser() -> argparse.ArgumentParser:
     device_cli.add_arguments(device)
     device.set_defaults(func=device_cli.run)
 
+    from app import warm
+
+    wm = sub.add_parser(
+        "warm",
+        help="compile the physics kernels into numba's cache (make test runs it first)",
+        description="Compile every numba kernel of the physics into numba's on-disk cache, in "
+        "one process per core, so the first flight, server or test run loads them in seconds "
+        "instead of compiling for about 90 s (app/warm.py).",
+    )
+    wm.set_defaults(func=warm.run)
+
     serve = sub.add_parser(
         "serve",
         help="start the browser app (viser)",

@@ -24,6 +24,9 @@ import pytest
 from app.world import Settings, World, terrain_names
 from physics.wind import fluid
 
+# It loads the machine itself: one worker at a time (make test runs pytest-xdist).
+pytestmark = pytest.mark.xdist_group("wall_clock")
+
 # N, the steady pull of the default kite (rectangular, 30 m line) at 5 m/s: measured over flat
 # ground in the fluid wind, mean of the flight's last 30 s: 6.9 N. Pull scales with U².
 PULL_5 = 7.0

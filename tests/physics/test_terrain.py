@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import struct
-import time
 import zlib
 
 import numpy as np
@@ -163,12 +162,16 @@ def _png_claiming(path, width, height, bit_depth=8, colour_type=0):
 @pytest.mark.parametrize(
     ("w", "h"), [(10_000, 10_000), (15_000, 15_000), (5000, 10), (10, 4097), (100_000, 100_000)]
 )
-def test_huge_png_is_refused_from_its_header(tmp_path, w, h):
+def test_huge_png_is_refused_from_its_header(tmp_path, monkeypatch, w, h):
+    from PIL import ImageFile
+
+    def decoded(self: object) -> None:
+        raise AssertionError("the pixels were decoded before the size was refused")
+
+    monkeypatch.setattr(ImageFile.ImageFile, "load", decoded)  # refused before any pixel
     path = _png_claiming(tmp_path / "huge.png", w, h)
-    t0 = time.perf_counter()
     with pytest.raises(ValueError, match=r"huge\.png.*limit is 4096 x 4096"):
         terrain.load_png(path, EXTENT, height_scale=10.0)
-    assert time.perf_counter() - t0 < 0.5  # refused before any pixel is decoded
 
 
 def test_png_just_over_the_limit_is_refused(tmp_path):

@@ -1,0 +1,59 @@
+"""``takoage warm`` fills numba's cache with what the app and the tools call: afterwards a new
+process loads those kernels from the cache instead of compiling them (app/warm.py).
+
+Each check runs in its own empty cache directory (NUMBA_CACHE_DIR), so nothing the rest of the
+suite compiled can stand in for the warm-up. The sky's group compiles for about 80 s cold; it is
+left to ``make test``, which runs ``takoage warm`` before the suite and would stop on its error.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+pytestmark = pytest.mark.timeout(300)
+
+WARM = "from app import warm; warm._timed('fluid, bench')"
+PROBE = """
+import json
+from physics import shapes
+from physics.design import trim
+from physics.fight import bench
+from physics.wind import fluid
+
+fluid.make_wind("flat", grid=8, spin_up_s=0.05)
+trim.static_trim(shapes.load("diamond"), 6.0)
+bench.run(bench.Bench(), 0.005)
+out = {}
+for name, f in (("fluid._advect_x", fluid._advect_x), ("trim._sweep", trim._sweep),
+                ("bench._run", bench._run)):
+    out[name] = [sum(f.stats.cache_hits.values()), sum(f.stats.cache_misses.values())]
+print(json.dumps(out))
+"""
+
+
+def _python(code: str, cache: Path) -> str:
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(cache)}
+    done = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=240, env=env
+    )
+    assert done.returncode == 0, done.stderr
+    return done.stdout
+
+
+def _stats(cache: Path) -> dict[str, list[int]]:
+    return json.loads(_python(PROBE, cache).strip().splitlines()[-1])
+
+
+def test_after_warm_a_new_process_loads_the_kernels_instead_of_compiling(tmp_path) -> None:
+    cold = _stats(tmp_path / "cold")  # without the warm-up: compiled on first use
+    assert all(misses >= 1 for _, misses in cold.values()), cold
+    _python(WARM, tmp_path / "warm")
+    warm = _stats(tmp_path / "warm")
+    for name, (hits, misses) in warm.items():
+        assert hits >= 1 and misses == 0, f"{name} was compiled again after the warm-up: {warm}"
