@@ -15,8 +15,10 @@ COPY pyproject.toml README.md ./
 COPY physics ./physics
 COPY app ./app
 COPY assets ./assets
+# The numba kernels are compiled into the image's cache at build (takoage warm, about 80 s), so
+# the server answers seconds after the container starts instead of compiling for 90 s first.
 RUN pip install --no-cache-dir -e . \
-    && python -c "import physics.sim"
+    && takoage warm
 
 EXPOSE 8080 8765/udp
 # Inside a container the server must listen on every interface to be reachable.
