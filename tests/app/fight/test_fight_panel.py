@@ -196,6 +196,27 @@ def test_a_browser_cannot_steer_anothers_kite(app: App, pages: Any) -> None:
     assert not any("Not your kite" in n or "Fight: " in n for n in a.notes if "Ken" in n)
 
 
+def test_a_pull_before_the_hooks_lines_touch_is_refused_in_words(app: App, pages: Any) -> None:
+    """The hook assist walks 15 s round the other flyer before the lines touch (measured, 30 m
+    lines at 5 m/s): a Pull or Let out pressed meanwhile has nothing to saw. It is refused with
+    a message, the line keeps its length and the assist walks on."""
+    a, b = pages(), pages()
+    _join(a, "Aiko")
+    _join(b, "Ken")
+    assert wait_for(lambda: sorted(app.scene.kites) == [0, 1], 10.0)
+    line = app.world.kite_settings(0).line_length
+    a.click("hook")
+    assert a.told("Walking round the nearest flyer"), a.notes
+    assert wait_for(lambda: app.panel.fight.hooking(a.cid), 10.0)
+    assert not app.panel.fight.hooked(a.cid)
+    for key in ("pull", "let_out"):
+        a.click(key)
+    assert a.told("your line is not on theirs yet"), a.notes
+    time.sleep(0.5)
+    assert app.world.kite_settings(0).line_length == line
+    assert app.panel.fight.hooking(a.cid), "the refused saw stopped the assist"
+
+
 def test_a_spectator_is_told_it_flies_no_kite(app: App, pages: Any) -> None:
     host, watcher = pages(), pages()
     watcher.click("watch")
