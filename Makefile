@@ -28,8 +28,9 @@ typecheck: $(STAMP)
 	$(BIN)/pyright
 
 # The numba kernels are compiled once into their cache first (both cores, app/warm.py), then the
-# suite runs on every core; the tests that run against the wall clock (xdist_group "wall_clock":
-# browsers, the device loopback, the loaded fluid) run one at a time on one worker.
+# suite runs on every core. Tests against the wall clock run one at a time within their group
+# (xdist_group): "wall_clock" (the browsers, and the fluid under its CPU burner, which so never
+# runs beside a browser) and "realtime" (the device loopback, the reliability runs).
 pytest: $(STAMP)
 	$(BIN)/takoage warm
 	$(BIN)/python -m pytest -q -n auto --dist loadgroup

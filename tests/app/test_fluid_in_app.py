@@ -24,7 +24,7 @@ import pytest
 from app.world import Settings, World, terrain_names
 from physics.wind import fluid
 
-# It loads the machine itself: one worker at a time (make test runs pytest-xdist).
+# It loads the machine itself: in the browsers' group, so its burner never runs beside them.
 pytestmark = pytest.mark.xdist_group("wall_clock")
 
 # N, the steady pull of the default kite (rectangular, 30 m line) at 5 m/s: measured over flat

@@ -20,7 +20,7 @@ from app import probe, world
 from app.server import App
 from app.world import Settings, World
 
-pytestmark = [pytest.mark.timeout(240), pytest.mark.xdist_group("wall_clock")]
+pytestmark = [pytest.mark.timeout(240), pytest.mark.xdist_group("realtime")]
 
 SLIDERS = {
     "wind_speed": world.WIND_SPEED_RANGE,

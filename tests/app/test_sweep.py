@@ -147,18 +147,26 @@ def test_two_workers_give_the_same_rows_as_one(sweep_file, one_worker, capsys):
 def test_ctrl_c_leaves_a_directory_that_resumes_without_redoing_rows(
     sweep_file, one_worker, capsys
 ):
-    out = sweep_file.parent / "interrupted"
-    cmd = [sys.executable, "-m", "app.design.sweep_cli", str(sweep_file), "--out", str(out)]
-    proc = subprocess.Popen([*cmd, "--workers", "0", "--no-progress"], cwd=ROOT,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
-    deadline = time.monotonic() + 60
-    results = out / "results.csv"
-    while time.monotonic() < deadline and proc.poll() is None:
-        if results.exists() and len(results.read_text().splitlines()) >= 2:  # a row is in
+    # The interrupt must land while rows are left: 1.0 s of the 4.9 s run here (the other rows
+    # are refused or fail fast). A loaded machine can wake this poll too late, after the last
+    # row: then the sweep ends as it should (rc 0) and the interrupt is tried again afresh.
+    for attempt in range(4):
+        out = sweep_file.parent / f"interrupted{attempt}"
+        cmd = [sys.executable, "-m", "app.design.sweep_cli", str(sweep_file), "--out", str(out)]
+        pipe = subprocess.PIPE
+        proc = subprocess.Popen(
+            [*cmd, "--workers", "0", "--no-progress"], cwd=ROOT, stdout=pipe, stderr=pipe, text=True
+        )
+        deadline = time.monotonic() + 60
+        results = out / "results.csv"
+        while time.monotonic() < deadline and proc.poll() is None:
+            if results.exists() and len(results.read_text().splitlines()) >= 2:  # a row is in
+                break
+            time.sleep(0.002)
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+        if not (proc.returncode == 0 and len(_rows(out)) == 8):
             break
-        time.sleep(0.01)
-    proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
     assert "interrupted" in err and "--resume" in err
     kept = _rows(out)

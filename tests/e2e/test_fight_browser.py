@@ -69,6 +69,18 @@ def _text(page: object) -> str:
     return str(page.inner_text("body"))  # type: ignore[attr-defined]
 
 
+def _pick_line(page: object, app: App, cid: int, material: str) -> bool:
+    """Pick ``material`` in the page's Your line dropdown, as a person would: again if the sky
+    has not taken it within 30 s (on a loaded machine a click can land before the list opens;
+    a clean-clone run once lost Ken's cotton so)."""
+    for _ in range(3):
+        _field(page, "Your line").click()  # type: ignore[attr-defined]
+        page.get_by_role("option", name=material).click(timeout=SLOW * 1000)  # type: ignore[attr-defined]
+        if _wait(lambda: getattr(_view(app, cid).settings, "line_material", "") == material, 30.0):
+            return True
+    return False
+
+
 def _view(app: App, cid: int) -> KiteView:
     i = app.world.own_kite(cid)
     assert i is not None
@@ -99,20 +111,10 @@ def test_two_pages_join_and_one_saws_the_others_line_through(app: App) -> None:
                 assert _wait(lambda pg=page: "Aiko" in _text(pg) and "Ken" in _text(pg), 60.0)
             assert _wait(lambda: sorted(app.scene.kites) == [0, 1], 30.0)
 
-            # Aiko flies manja, picked in her page's Your line dropdown.
-            _field(one, "Your line").click()  # type: ignore[attr-defined]
-            one.get_by_role("option", name="manja").click()  # type: ignore[attr-defined]
+            # Aiko flies manja and Ken cotton, each picked in their page's Your line dropdown.
+            assert _pick_line(one, app, a, "manja")
             assert _wait(lambda: any("line" in t for t in _notes(one)), 30.0), _notes(one)
-            assert _wait(
-                lambda: getattr(_view(app, a).settings, "line_material", "") == "manja", 30.0
-            )
-
-            # Ken flies cotton, picked in his page's Your line dropdown.
-            _field(two, "Your line").click()  # type: ignore[attr-defined]
-            two.get_by_role("option", name="cotton").click()  # type: ignore[attr-defined]
-            assert _wait(
-                lambda: getattr(_view(app, b).settings, "line_material", "") == "cotton", 30.0
-            )
+            assert _pick_line(two, app, b, "cotton")
 
             # Saw: Aiko presses Hook their line (the assist walks her hand round Ken's flyer
             # and, once her line lies on his, on round to her side), and from the touch on pulls
