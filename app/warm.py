@@ -10,16 +10,25 @@ what they compile is loaded from the cache afterwards, in a second or two, by ev
 
 Each group calls the public physics API the way the app and the tests do, so the cached type
 signatures are the ones they look up; a kernel called with new argument types still compiles on
-first use, as before. Nothing here changes any result.
+first use, as before. Nothing here changes any result. Before compiling, a cache older than the
+physics sources is dropped (:func:`clear_stale`: numba would keep a caller compiled against a
+callee since edited in another file).
 """
 
 from __future__ import annotations
 
+import hashlib
 import os
 import time
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from multiprocessing import get_context
+from pathlib import Path
+
+PHYSICS = Path(__file__).resolve().parents[1] / "physics"
+"""The physics package, whose __pycache__ folders hold numba's cache (no NUMBA_CACHE_DIR)."""
+STAMP = "takoage-sources.sha256"
+"""File, in ``physics/__pycache__``, naming the sources the cached kernels were compiled from."""
 
 
 def _sky() -> None:
@@ -71,12 +80,38 @@ def warm(workers: int | None = None) -> dict[str, float]:
         return dict(pool.map(_timed, GROUPS))
 
 
+def clear_stale(root: Path = PHYSICS) -> int:
+    """Drop every cached kernel under ``root`` if any ``.py`` file under it changed since the
+    last call; returns how many cache files were removed (0 when the sources are as stamped).
+
+    Why: numba recompiles a kernel when its own file changes, but not when only a kernel it
+    calls, in another file, does (the sky's step in physics/sim.py calls the line contact in
+    physics/fight/contact.py). A stale caller would run the old callee's code, and a test run
+    after editing the callee would pass or fail on code that is no longer there. A fresh
+    checkout has nothing to clear."""
+    digest = hashlib.sha256()
+    for path in sorted(root.rglob("*.py")):
+        digest.update(str(path.relative_to(root)).encode() + b"\0" + path.read_bytes())
+    stamp = root / "__pycache__" / STAMP
+    if stamp.exists() and stamp.read_text() == digest.hexdigest():
+        return 0
+    gone = 0
+    for cached in [*root.rglob("*.nbi"), *root.rglob("*.nbc")]:
+        cached.unlink(missing_ok=True)
+        gone += 1
+    stamp.parent.mkdir(parents=True, exist_ok=True)
+    stamp.write_text(digest.hexdigest())
+    return gone
+
+
 def run(args: object) -> int:
-    """``takoage warm``: compile and say how long each group took."""
+    """``takoage warm``: clear a stale cache, compile, and say how long each group took."""
     del args
     t0 = time.perf_counter()
+    gone = 0 if os.environ.get("NUMBA_CACHE_DIR") else clear_stale()
     took = warm()
     parts = ", ".join(f"{name} {s:.1f} s" for name, s in took.items())
     total = time.perf_counter() - t0
-    print(f"takoage: numba kernels compiled or loaded from its cache ({parts}; {total:.1f} s)")
+    cleared = f"; {gone} stale cache files dropped first" if gone else ""
+    print(f"takoage: numba kernels compiled or loaded ({parts}; {total:.1f} s{cleared})")
     return 0

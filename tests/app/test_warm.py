@@ -57,3 +57,34 @@ def test_after_warm_a_new_process_loads_the_kernels_instead_of_compiling(tmp_pat
     warm = _stats(tmp_path / "warm")
     for name, (hits, misses) in warm.items():
         assert hits >= 1 and misses == 0, f"{name} was compiled again after the warm-up: {warm}"
+
+
+def test_a_cache_older_than_any_source_is_dropped_and_a_current_one_kept(tmp_path) -> None:
+    """numba recompiles a kernel when its own file changes, not when a kernel it calls from
+    another file does; so a change to any source drops every cached kernel, and nothing else."""
+    from app import warm
+
+    root = tmp_path / "physics"
+    (root / "fight" / "__pycache__").mkdir(parents=True)
+    (root / "__pycache__").mkdir()
+    (root / "sim.py").write_text("def advance(): ...\n")
+    (root / "fight" / "contact.py").write_text("def detect(): ...\n")
+
+    def cache() -> list[Path]:
+        files = [root / "__pycache__" / "sim.advance-1.py311.nbi"]
+        files += [root / "__pycache__" / "sim.advance-1.py311.1.nbc"]
+        files += [root / "fight" / "__pycache__" / "contact.detect-1.py311.1.nbc"]
+        for f in files:
+            f.write_bytes(b"compiled")
+        return files
+
+    files = cache()
+    assert warm.clear_stale(root) == 3, "no stamp yet: what is cached cannot be vouched for"
+    assert not any(f.exists() for f in files)
+    files = cache()
+    assert warm.clear_stale(root) == 0 and all(f.exists() for f in files), "sources unchanged"
+    (root / "fight" / "contact.py").write_text("def detect(): return 1\n")  # the callee only
+    assert warm.clear_stale(root) == 3 and not any(f.exists() for f in files)
+    files = cache()
+    (root / "fight" / "notes.txt").write_text("not a source")
+    assert warm.clear_stale(root) == 0 and all(f.exists() for f in files)
