@@ -611,6 +611,9 @@ class World:
         )
         self._next_history = 0.0
         self._wind_building = False
+        #: The settings key of the last wind build started: only it may land (an earlier build
+        #: finishing after it would otherwise replace it in the pending queue, for good).
+        self._wind_want: Settings | None = None
         self.failures = 0  # exceptions the physics thread recovered from
         self.state: sim.SimState  # set by _relaunch
         self.params: sim.SimParams
@@ -1300,7 +1303,10 @@ class World:
         )
         if p.wind is not None and p.wind_for is not None:
             self._wind_building = False
-            if p.wind_for == self._wind_key(new):
+            # The build for these settings, or for those until this change (a speed or
+            # direction change below then retunes it or builds anew): dropping the latter left
+            # the sky on its stand-in when the build landed with the change.
+            if p.wind_for in (self._wind_key(new), self._wind_key(old)):
                 self.wind = p.wind
                 self._on_event("info", f"{new.wind_model} wind ready")
         if wind_changed:
@@ -1377,12 +1383,17 @@ class World:
         """Build a wind model (a fluid spin-up may take seconds) off the physics thread and hand it
         over through the pending queue; analytic winds are built at once."""
         if s.wind_model in ("uniform", "log") and s.gust_intensity == 0.0:
+            with self._lock:
+                self._wind_want = self._wind_key(s)  # a fluid still being built is not wanted
+            self._wind_building = False
             try:
                 self.wind = self._make_wind(s)
             except Exception as e:
                 self._on_event("error", f"wind model refused: {e}")
             return
         key = self._wind_key(s)
+        with self._lock:
+            self._wind_want = key
         self._wind_building = True
         self._on_event("info", f"preparing the {s.wind_model} wind…")
 
@@ -1390,14 +1401,19 @@ class World:
             try:
                 w = self._make_wind(s)
             except Exception as e:
-                self._on_event("error", f"the {s.wind_model} wind is unavailable: {e}")
                 with self._lock:
+                    if key != self._wind_want:
+                        return  # superseded: a later build decides
                     self._settings = dataclasses.replace(
                         self._settings, wind_model="uniform", gust_intensity=0.0
                     )
+                self._on_event("error", f"the {s.wind_model} wind is unavailable: {e}")
                 self._wind_building = False
                 return
             with self._lock:
+                if key != self._wind_want:
+                    return  # superseded by a later build (two spin-ups of the same field end
+                    # within milliseconds: this one must not replace the later one)
                 self._pending.wind = w
                 self._pending.wind_for = key
             self._wake.set()

@@ -12,8 +12,10 @@ the handover lands on a block the load decides. Then 60 s of simulated time are 
 
 from __future__ import annotations
 
+import dataclasses
 import subprocess
 import sys
+import threading
 import time
 import warnings
 from collections.abc import Iterator
@@ -172,3 +174,77 @@ def test_a_speed_change_while_the_fluid_is_built_keeps_the_fluid():
         assert time.monotonic() < end, f"the sky never got the fluid at 7 m/s: {events}"
         w.run_blocks(1)
     assert w.settings.wind_model == "fluid" and w.settings.wind_speed == 7.0
+
+
+class _Builds:
+    """Fluid builds whose ends the test decides: ``w._make_wind`` for a fluid waits for
+    :meth:`finish` of its speed, then returns a stand-in field (a uniform wind that, like a
+    fluid, cannot be retuned) named by that speed in ``made``."""
+
+    def __init__(self, w: World) -> None:
+        self.w, self.real = w, w._make_wind
+        self.gates: dict[float, threading.Event] = {}
+        self.made: dict[float, object] = {}
+        self.ended = 0
+        w._make_wind = self.make  # type: ignore[method-assign]
+
+    def make(self, s: Settings) -> object:
+        if s.wind_model != "fluid":
+            return self.real(s)
+        assert self.gates.setdefault(s.wind_speed, threading.Event()).wait(30.0)
+        field = self.real(dataclasses.replace(s, wind_model="uniform"))
+        field.retune = lambda *_: False  # type: ignore[method-assign]
+        self.made[s.wind_speed] = field
+        self.ended += 1
+        return field
+
+    def finish(self, speed: float, ended: int) -> None:
+        """Let the build at ``speed`` m/s end and wait until ``ended`` builds have."""
+        assert _until(lambda: speed in self.gates)
+        self.gates[speed].set()
+        assert _until(lambda: self.ended >= ended)
+        time.sleep(0.05)  # past the hand-over into the pending queue
+
+
+def _until(cond, timeout: float = 30.0) -> bool:
+    end = time.monotonic() + timeout
+    while not cond():
+        if time.monotonic() > end:
+            return False
+        time.sleep(0.005)
+    return True
+
+
+def test_an_earlier_fluid_build_ending_after_a_later_one_does_not_replace_it():
+    """Two spin-ups of the same field (5 m/s, then 6 m/s chosen while it built) end within
+    milliseconds of each other in either order; the sky must take the 6 m/s one. The 5 m/s one
+    ending second used to replace it in the hand-over queue, and the sky stayed on its uniform
+    stand-in for good (a clean-clone CI run waited 300 s for the hill's fluid)."""
+    w = World(Settings())
+    builds = _Builds(w)
+    w.configure(wind_model="fluid")
+    w.run_blocks(1)
+    w.configure(wind_speed=6.0)
+    w.run_blocks(1)
+    builds.finish(6.0, 1)
+    builds.finish(5.0, 2)
+    w.run_blocks(2)
+    assert w.wind is builds.made[6.0]
+    assert w.settings.wind_model == "fluid" and w.settings.wind_speed == 6.0
+
+
+def test_a_fluid_build_ending_with_a_speed_change_leads_to_the_new_speeds_fluid():
+    """The 5 m/s fluid lands in the same hand-over as a change to 6 m/s: it flies until the 6 m/s
+    one is built, and then that one does (it used to be dropped with no build for 6 m/s started,
+    the sky left on the uniform stand-in)."""
+    w = World(Settings())
+    builds = _Builds(w)
+    w.configure(wind_model="fluid")
+    w.run_blocks(1)
+    builds.finish(5.0, 1)
+    w.configure(wind_speed=6.0)
+    w.run_blocks(1)
+    assert w.wind is builds.made[5.0], "the field for the settings until now flies meanwhile"
+    builds.finish(6.0, 2)
+    w.run_blocks(2)
+    assert w.wind is builds.made[6.0]
