@@ -151,19 +151,27 @@ class HookAssist(ComputerSource):
     (back to the player's side, under the target's line: only then does the player's line go
     round the other, not just lie across it) and holds the hand there; then it leaves the kite
     to the player (``done``), and the caller unregisters it (:func:`unhook`). With the lines
-    never touching, it walks round again, as the opponent does. For a mouse player, for whom
-    walking round a flyer by clicks is slow.
+    never touching, it walks round again, as the opponent does, for at most
+    :data:`GIVE_UP_S`; then it gives the kite back (``gave_up``): on short lines flown side by
+    side the lines may never meet (10 m lines: none touched in 60 s, measured). For a mouse
+    player, for whom walking round a flyer by clicks is slow.
 
-    ``touched_at``: s (simulated) when the lines first touched (NaN: not yet)."""
+    ``touched_at``: s (simulated) when the lines first touched (NaN: not yet). ``gave_up``:
+    why it stopped without the lines touching: "" (it did not), "time" (GIVE_UP_S ran out) or
+    "player" (:meth:`stop`)."""
 
     name = "hook assist"
+    GIVE_UP_S = 60.0
+    """s (simulated) of walking round without the lines touching before the assist gives up."""
 
     def __init__(
         self, world: world_mod.World, kite_id: int, target_id: int | None = None, seed: int = 0
     ) -> None:
         super().__init__(world, kite_id, "hard", target_id, seed)
         self.done = False
+        self.gave_up = ""
         self.touched_at = math.nan
+        self._started = math.nan  # s (simulated), the first block it steered
         self._hold: np.ndarray | None = None
         self._rest = np.zeros((0, 3))  # m, the waypoints left once the lines touched
         self._t = math.nan
@@ -176,7 +184,12 @@ class HookAssist(ComputerSource):
             return self._hold
         if math.isfinite(self.touched_at):
             return self._walk_on(t)
+        if not math.isfinite(self._started):
+            self._started = float(t)
         hand = super().hand_target(t)
+        if t - self._started > self.GIVE_UP_S:
+            self.stop("time")
+            return self._hold
         snap = self.world.snapshot()
         me = next((k for k in snap.kites if k.id == self.kite_id), None)
         if me is None or _cut(me):
@@ -216,6 +229,17 @@ class HookAssist(ComputerSource):
         if not len(self._rest):
             self.done = True
         return hold.copy()
+
+    def stop(self, why: str = "player") -> None:
+        """Give the kite back now, its hand held where it is: ``why`` "player" (Hook pressed
+        again) or "time" (the lines did not meet in GIVE_UP_S). Once the lines have touched it
+        walks home first (nothing changes)."""
+        if self.done or math.isfinite(self.touched_at):
+            return
+        with self._lock:
+            hand = np.array(self.controller.state.hand, dtype=float)
+            self._hold = hand if np.all(np.isfinite(hand)) else None  # None: it never steered
+        self.gave_up, self.done = why, True
 
     def saw(self, rate: float, metres: float) -> None:
         """The player saws while the assist walks on: ``metres`` m of line reeled at ``rate`` m/s

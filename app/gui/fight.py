@@ -271,8 +271,12 @@ class FightPanel:
         then gives the kite back."""
         index = self._own(cid)
         with self._lock:
-            if cid in self._hooks:
-                return "Already walking round to hook a line."
+            walking = self._hooks.get(cid)
+        if walking is not None:  # pressed again: a toggle, so a hook that finds no line ends
+            walking.stop()
+            if walking.gave_up:
+                return "Hook stopped: your kite is yours again."
+            return "Your line is on theirs: the hook walks on home first."
         assist = _computer().hook(self.world, index, seed=cid)
         with self._lock:
             self._hooks[cid] = assist
@@ -311,7 +315,14 @@ class FightPanel:
                 _computer().unhook(self.world, assist)
             except Exception:
                 pass
-            self._tell(cid, "The hook is done: your kite is yours again.")
+            if not assist.gave_up:
+                self._tell(cid, "The hook is done: your kite is yours again.")
+            elif assist.gave_up == "time":
+                self._tell(
+                    cid,
+                    f"The hook found no line in {assist.GIVE_UP_S:g} s: your kite is yours again "
+                    "(short lines flown side by side may never meet; let out line and try again).",
+                )
 
     def _tell(self, cid: int, text: str) -> None:
         for panel in self.control.panels():
@@ -437,7 +448,8 @@ class FightFolder:
         h["left"] = g.add_button("Step across ←", hint=f"hand {STEP_ACROSS:g} m to your left")
         h["right"] = g.add_button("Step across →", hint=f"hand {STEP_ACROSS:g} m to your right")
         h["hook"] = g.add_button(
-            "Hook their line", hint="walk round the nearest flyer: your line drops onto theirs"
+            "Hook their line",
+            hint="walk round the nearest flyer: your line drops onto theirs (again: stop)",
         )
         h["pull"] = g.add_button("Pull (khench)", hint=f"a tug and {PULL_IN:g} m pulled in fast")
         h["let_out"] = g.add_button("Let out (dheel)", hint=f"{LET_OUT:g} m paid out under load")

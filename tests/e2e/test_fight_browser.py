@@ -150,7 +150,9 @@ def test_two_pages_join_and_one_saws_the_others_line_through(app: App) -> None:
                 elif not touching:
                     _press(one, "Hook their line")
                     hooks += 1
-                    time.sleep(1.0)
+                    # Seen to start before anything else is pressed: a second press stops it
+                    # (a loaded page can take seconds to deliver a click).
+                    _wait(lambda: fight.hooking(a), 30.0)
                 else:
                     time.sleep(0.1)
             said = "\n".join(log[::10])

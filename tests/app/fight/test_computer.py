@@ -105,3 +105,42 @@ def test_the_hook_assist_lays_a_players_line_on_anothers_and_hands_the_kite_back
     # The line keeps the length the walk left it (no reel back to the old target under contact).
     assert s.kites[0].line_length == pytest.approx(held, abs=0.05)
     assert not s.kites[0].cut and not s.kites[1].cut
+
+
+def test_a_hook_that_finds_no_line_gives_the_kite_back_held_where_it_is() -> None:
+    """On lines that never meet (10 m lines side by side: no touch in 60 s, measured) the assist
+    gives up after GIVE_UP_S instead of steering the player's kite for ever; here the limit is
+    cut to 4 s, well before these 30 m lines first touch (15 s)."""
+    w = World(Settings(wind_speed=5.0))
+    w.add_kite("rectangular", line_length=30.0)
+    w.run_blocks(_blocks(w, 2.4))
+    assist = computer.hook(w, 0, target=1)
+    assist.GIVE_UP_S = 4.0
+    w.run_blocks(_blocks(w, 4.5))
+    assert assist.done and assist.gave_up == "time" and not math.isfinite(assist.touched_at)
+    held = w.snapshot().kites[0].hand.copy()
+    w.run_blocks(_blocks(w, 1.0))
+    np.testing.assert_allclose(w.snapshot().kites[0].hand, held, atol=1e-9)
+    computer.unhook(w, assist)
+    w.run_blocks(1)  # the snapshot names a kite's source from the next block on
+    assert w.steered_kite(assist) is None and w.snapshot().kites[0].source != "hook assist"
+
+
+def test_a_hook_stopped_at_once_or_midway_leaves_a_finite_hand() -> None:
+    w = World(Settings(wind_speed=5.0))
+    w.add_kite("rectangular", line_length=30.0)
+    w.run_blocks(_blocks(w, 2.4))
+    before = w.snapshot().kites[0].hand.copy()
+    first = computer.hook(w, 0, target=1)
+    first.stop()  # before it ever steered: nothing to hold, the hand stays where it was
+    w.run_blocks(_blocks(w, 0.5))
+    assert first.done and first.gave_up == "player"
+    np.testing.assert_allclose(w.snapshot().kites[0].hand, before, atol=1e-9)
+    computer.unhook(w, first)
+    second = computer.hook(w, 0, target=1)
+    w.run_blocks(_blocks(w, 3.0))
+    second.stop()
+    held = w.snapshot().kites[0].hand.copy()
+    w.run_blocks(_blocks(w, 1.0))
+    assert second.gave_up == "player" and np.all(np.isfinite(held))
+    np.testing.assert_allclose(w.snapshot().kites[0].hand, held, atol=0.05)

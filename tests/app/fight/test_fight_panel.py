@@ -196,10 +196,12 @@ def test_a_browser_cannot_steer_anothers_kite(app: App, pages: Any) -> None:
     assert not any("Not your kite" in n or "Fight: " in n for n in a.notes if "Ken" in n)
 
 
-def test_a_pull_before_the_hooks_lines_touch_is_refused_in_words(app: App, pages: Any) -> None:
+def test_a_pull_before_the_hooks_lines_touch_is_refused_and_hook_again_stops_it(
+    app: App, pages: Any
+) -> None:
     """The hook assist walks 15 s round the other flyer before the lines touch (measured, 30 m
     lines at 5 m/s): a Pull or Let out pressed meanwhile has nothing to saw. It is refused with
-    a message, the line keeps its length and the assist walks on."""
+    a message, the line keeps its length and the assist walks on; Hook pressed again stops it."""
     a, b = pages(), pages()
     _join(a, "Aiko")
     _join(b, "Ken")
@@ -215,6 +217,11 @@ def test_a_pull_before_the_hooks_lines_touch_is_refused_in_words(app: App, pages
     time.sleep(0.5)
     assert app.world.kite_settings(0).line_length == line
     assert app.panel.fight.hooking(a.cid), "the refused saw stopped the assist"
+    # Hook pressed again before the lines meet stops it: the kite is the player's again.
+    a.click("hook")
+    assert a.told("Hook stopped: your kite is yours again."), a.notes
+    assert wait_for(lambda: not app.panel.fight.hooking(a.cid), 10.0)
+    assert wait_for(lambda: app.world.snapshot().kites[0].source != "hook assist", 10.0)
 
 
 def test_a_spectator_is_told_it_flies_no_kite(app: App, pages: Any) -> None:
