@@ -94,20 +94,26 @@ def test_the_device_feels_beta_f_times_the_line_pull_within_1_percent(make_sky) 
     N/mm, under the Touch's 0.5 (its damping, held to the Touch's, changes the force on a tick
     by more than 0.5 % only when the stylus moves: those ticks are flagged and left out). Every
     other tick's force is βF·F_spring of the physics block its command came from, within 1 %."""
-    sky = make_sky(wind_speed=4.0, beta_f=0.4)
-    sky.hub.set_prefs(0, scale=0.2, force_cap=3.3)
-    device = SimDevice("hold", grip=3000.0)
-    d, th = sky.fly(device, 4.0)
-    assert wait_for(lambda: paired(sky), 5.0)
-    source = sky.hub.device_for(0)
-    assert source is not None
-    th.join()
-    sent = dict(source.sent)
-    tr = d.trace.arrays()
-    ok = (tr["flags"] == 0) & (tr["t"] > tr["t"][0] + 1.5) & np.isin(tr["cmd"], list(sent))
     # Under load a late command lets the slew limit or the watchdog act on some ticks; the rule
-    # is about the rest.
-    assert ok.sum() > 300, f"only {ok.sum()} unlimited ticks"
+    # is about the rest. A machine too loaded to leave 300 of them (a clean-clone run with a
+    # browser test beside it left none of 2065 ticks) is flown again, on a fresh sky.
+    counts = []
+    for _ in range(3):
+        sky = make_sky(wind_speed=4.0, beta_f=0.4)
+        sky.hub.set_prefs(0, scale=0.2, force_cap=3.3)
+        device = SimDevice("hold", grip=3000.0)
+        d, th = sky.fly(device, 4.0)
+        assert wait_for(lambda sky=sky: paired(sky), 5.0)
+        source = sky.hub.device_for(0)
+        assert source is not None
+        th.join()
+        sent = dict(source.sent)
+        tr = d.trace.arrays()
+        ok = (tr["flags"] == 0) & (tr["t"] > tr["t"][0] + 1.5) & np.isin(tr["cmd"], list(sent))
+        counts.append(int(ok.sum()))
+        if counts[-1] > 300:
+            break
+    assert counts[-1] > 300, f"unlimited ticks in each flight: {counts}"
     want = np.array([sent[int(s)] for s in tr["cmd"][ok]])
     got = tr["force"][ok]
     assert np.linalg.norm(want, axis=1).min() > 0.5  # a real pull, not a slack line
