@@ -12,7 +12,10 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet -e ".[dev]"
 	@touch $(STAMP)
 
+# warm first: it drops a cache older than the physics sources (app/warm.py) and says what it does
+# while a fresh checkout compiles, instead of a silent minute before the address is printed.
 run: $(STAMP)
+	$(BIN)/takoage warm
 	$(BIN)/takoage serve
 
 fly: $(STAMP)

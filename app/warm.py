@@ -109,6 +109,11 @@ def run(args: object) -> int:
     del args
     t0 = time.perf_counter()
     gone = 0 if os.environ.get("NUMBA_CACHE_DIR") else clear_stale()
+    print(
+        "takoage: compiling the physics kernels into numba's cache (about 80 s after an install "
+        "or an edit to physics/, a few seconds otherwise)…",
+        flush=True,
+    )
     took = warm()
     parts = ", ".join(f"{name} {s:.1f} s" for name, s in took.items())
     total = time.perf_counter() - t0
