@@ -355,6 +355,12 @@ class Controller:
 
     # ------------------------------------------------------------------ decisions
 
+    def _pass_waypoints(self) -> None:
+        """Head for the next waypoint once the hand has reached this one (within ARRIVED)."""
+        st = self.state
+        while st.leg < len(st.route) and np.linalg.norm(st.hand - st.route[st.leg]) < ARRIVED:
+            st.leg += 1
+
     def _enter(self, phase: str, t: float) -> None:
         st = self.state
         st.phase, st.since = phase, t
@@ -401,8 +407,7 @@ class Controller:
             if math.isfinite(st.arrived_at) and t - st.arrived_at >= CLIMB_SETTLE:
                 self._plan_cross(t, obs, launch, target_line)
         elif st.phase == CROSS:
-            while st.leg < len(st.route) and np.linalg.norm(st.hand - st.route[st.leg]) < ARRIVED:
-                st.leg += 1
+            self._pass_waypoints()
             st.reel = 0.0
             if contact:
                 # Saw from the first touch, walking on round (home, under the target's line):
@@ -417,8 +422,7 @@ class Controller:
                 elif t - st.arrived_at > CROSS_WAIT:
                     self._plan_cross(t, obs, launch, target_line)  # missed: round again
         elif st.phase == SAW:
-            while st.leg < len(st.route) and np.linalg.norm(st.hand - st.route[st.leg]) < ARRIVED:
-                st.leg += 1
+            self._pass_waypoints()
             if not contact and t - st.contact_at > max(s.reaction_s, LOST):
                 self._plan_cross(t, obs, launch, target_line)  # parted: round again
                 return

@@ -25,6 +25,7 @@ import pytest
 
 from app.world import Settings, World, terrain_names
 from physics.wind import fluid
+from tests.app.conftest import wait_for
 
 # It loads the machine itself: in the browsers' group, so its burner never runs beside them.
 pytestmark = pytest.mark.xdist_group("wall_clock")
@@ -200,19 +201,10 @@ class _Builds:
 
     def finish(self, speed: float, ended: int) -> None:
         """Let the build at ``speed`` m/s end and wait until ``ended`` builds have."""
-        assert _until(lambda: speed in self.gates)
+        assert wait_for(lambda: speed in self.gates, 30.0, poll=0.005)
         self.gates[speed].set()
-        assert _until(lambda: self.ended >= ended)
+        assert wait_for(lambda: self.ended >= ended, 30.0, poll=0.005)
         time.sleep(0.05)  # past the hand-over into the pending queue
-
-
-def _until(cond, timeout: float = 30.0) -> bool:
-    end = time.monotonic() + timeout
-    while not cond():
-        if time.monotonic() > end:
-            return False
-        time.sleep(0.005)
-    return True
 
 
 def test_an_earlier_fluid_build_ending_after_a_later_one_does_not_replace_it():
