@@ -43,6 +43,9 @@ class ProbeStats:
     steady_bytes: int = 0
     steady_frames: int = 0
     steady_start: float = 0.0
+    texts: set[str] = field(default_factory=set)
+    """Every text a person could read in the GUI messages received (labels, hints, options,
+    markdown, notifications), when ``collect_texts``."""
 
     @property
     def seconds(self) -> float:
@@ -112,6 +115,7 @@ async def watch(
     warmup: float = 1.0,
     viewer: bool = False,
     script: Script = (),
+    collect_texts: bool = False,
 ) -> ProbeStats:
     """Connect to ``url`` (ws://host:port), receive for ``seconds`` s, disconnect.
 
@@ -119,7 +123,8 @@ async def watch(
     script: (at_s, message) pairs or a callable returning them (messages as dicts with a
     ``"type"``, e.g. :func:`drag_message`), sent ``at_s`` seconds after connecting; a callable
     is polled whenever nothing is queued and returns the next batch, usually ``[]`` (for
-    messages that depend on server state; it must return each batch once).
+    messages that depend on server state; it must return each batch once). collect_texts: keep
+    the GUI's readable texts in ``ProbeStats.texts`` (:func:`gui_texts`).
     """
     st = ProbeStats()
     dctx = zstandard.ZstdDecompressor()
@@ -164,6 +169,8 @@ async def watch(
             for m in decode(raw, dctx):
                 t = str(m.get("type"))
                 st.types[t] = st.types.get(t, 0) + 1
+                if collect_texts:
+                    st.texts |= gui_texts(m)
                 if t == "SetPositionMessage" and m.get("name") == KITE_NODE:
                     st.frames += 1
                     st.steady_frames += steady
@@ -172,6 +179,35 @@ async def watch(
                     st.last_kite_position = tuple(m.get("position", ()))
         st.ended = time.perf_counter()
     return st
+
+
+#: Message fields a person reads (viser 1.1 GUI and notification messages).
+TEXT_FIELDS = frozenset(
+    {"label", "hint", "content", "options", "title", "body", "placeholder", "_tab_labels", "name"}
+)
+
+
+def gui_texts(message: dict[str, Any]) -> set[str]:
+    """The readable texts of one GUI or notification message: the strings under TEXT_FIELDS
+    anywhere in it (props, updates), lists' items included."""
+    kind = str(message.get("type", ""))
+    if not (kind.startswith("Gui") or "Notification" in kind):
+        return set()
+    out: set[str] = set()
+
+    def walk(v: Any, readable: bool) -> None:
+        if isinstance(v, str):
+            if readable and v:
+                out.add(v)
+        elif isinstance(v, dict):
+            for k, x in v.items():
+                walk(x, readable or k in TEXT_FIELDS)
+        elif isinstance(v, list | tuple):
+            for x in v:
+                walk(x, readable)
+
+    walk({k: v for k, v in message.items() if k != "type"}, False)
+    return out
 
 
 def watch_sync(url: str, seconds: float, warmup: float = 1.0, **kw: Any) -> ProbeStats:

@@ -73,6 +73,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="a kite fight: every browser's Fight folder opens expanded (docs/fighting.md)",
     )
     parser.add_argument(
+        "--lang",
+        choices=("en", "ja"),
+        default="en",
+        help="the panel's language before a browser's own is known (each browser then uses "
+        "?lang=ja|en in its address, or its own language, and can switch in the panel)",
+    )
+    parser.add_argument(
         "--seconds-limit",
         type=float,
         default=0.0,
@@ -101,6 +108,7 @@ class App:
         device_port: int | None = 0,
         device_port_or_any: bool = False,
         fight: bool = False,
+        lang: str = "en",
     ) -> None:
         import viser
 
@@ -134,7 +142,7 @@ class App:
         self.classroom = gui.Classroom(host_code)
         self.scene = scene.KiteScene(self.server, self.world.snapshot())
         self.panel = gui.ControlPanel(
-            self.server, self.world, self.classroom, self.scene, fight=fight
+            self.server, self.world, self.classroom, self.scene, fight=fight, lang=lang
         )
         self._stop = threading.Event()
         self._nudged = threading.Event()
@@ -293,6 +301,7 @@ def run(args: argparse.Namespace) -> int:
             # Another server has the default: take any free port (printed below).
             device_port_or_any=args.device_port is None,
             fight=bool(getattr(args, "fight", False)),
+            lang=str(getattr(args, "lang", "en")),
         )
     except (ValueError, OSError) as e:
         print(f"takoage serve: error: {e}", file=sys.stderr)

@@ -109,6 +109,25 @@ def min_wind(params: sim.SimParams, state: sim.SimState, k: int) -> float:
     return math.sqrt(2.0 * weight(params, state, k) / (params.rho * kp.area * cl))
 
 
+class Cue(str):
+    """A "why" cue: its English words (the str itself, for the CLI and logs), ``code`` (a stable
+    name, e.g. "overpowered.spar_bent") and ``values`` (the numbers and names in it: stress %,
+    N, m/s, s, degrees; the kite's name), from which a browser says it in its own language
+    (app.i18n, ``cues.<code>``)."""
+
+    code: str
+    values: dict[str, object]
+
+    def __new__(cls, code: str, text: str, **values: object) -> Cue:
+        c = super().__new__(cls, text)
+        c.code = code
+        c.values = values
+        return c
+
+
+NO_CUE = Cue("none", "")
+
+
 def classify(
     params: sim.SimParams,
     state: sim.SimState,
@@ -116,7 +135,7 @@ def classify(
     wind_speed: float,
     since_launch: float = math.inf,
     tails_removed: bool = False,
-) -> tuple[str, str]:
+) -> tuple[str, Cue]:
     """Kite ``k``'s flight state (one of STATES) and its cue ("" while it flies normally).
 
     wind_speed: m/s, the mean wind (for "not enough wind"). since_launch: s since the kite was
@@ -134,56 +153,84 @@ def classify(
     spar = float(state.spar_stress[k]) / strength if math.isfinite(strength) else 0.0
     line = float(state.tension[k]) / line_capacity(params.line_of(k))
     if spar >= OVERPOWER_FRACTION or line >= OVERPOWER_FRACTION:
+        broke, tension = float(state.spar_broke_at[k]), float(state.tension[k])
         if state.spar_broken[k]:
-            why = f"the spar broke at t = {state.spar_broke_at[k]:.1f} s and the sail sags"
+            why = f"the spar broke at t = {broke:.1f} s and the sail sags"
+            code = "overpowered.spar_broke"
         elif spar >= line:
             why = f"the spar is bent to {100 * spar:.0f} % of its strength"
+            code = "overpowered.spar_bent"
         else:
-            why = f"the line pulls {state.tension[k]:.0f} N, {100 * line:.0f} % of what it takes"
-        return OVERPOWERED, f"Too much wind: {why}; let line out or land it"
+            why = f"the line pulls {tension:.0f} N, {100 * line:.0f} % of what it takes"
+            code = "overpowered.line"
+        return OVERPOWERED, Cue(
+            code,
+            f"Too much wind: {why}; let line out or land it",
+            broke_s=broke,
+            spar_pct=100 * spar,
+            tension_n=tension,
+            line_pct=100 * line,
+        )
     alpha = abs(float(state.alpha[k]))
     stall = stall_angle(kp, params.aero_model)
     w = weight(params, state, k)
     up = float(state.lift[k, 2])
     if alpha > stall and up < w and state.kite_vel[k, 2] < -SINK_SPEED:
-        return STALLED, _light_wind(params, state, k, wind_speed) or (
-            f"Stalled: at α {math.degrees(alpha):.0f}°, past the {name}'s stall at "
-            f"{math.degrees(stall):.0f}°, its lift ({max(up, 0.0):.2f} N up) is less than its "
-            f"weight ({w:.2f} N) and it sinks"
+        a_deg, s_deg, lift = math.degrees(alpha), math.degrees(stall), max(up, 0.0)
+        return STALLED, _light_wind(params, state, k, wind_speed) or Cue(
+            "stalled",
+            f"Stalled: at α {a_deg:.0f}°, past the {name}'s stall at {s_deg:.0f}°, its lift "
+            f"({lift:.2f} N up) is less than its weight ({w:.2f} N) and it sinks",
+            alpha_deg=a_deg,
+            kite=name,
+            stall_deg=s_deg,
+            lift_n=lift,
+            weight_n=w,
         )
     if since_launch < LAUNCH_SECONDS:
-        return LAUNCHING, ""
-    return FLYING, ""
+        return LAUNCHING, NO_CUE
+    return FLYING, NO_CUE
 
 
-def _light_wind(params: sim.SimParams, state: sim.SimState, k: int, wind_speed: float) -> str:
+def _light_wind(params: sim.SimParams, state: sim.SimState, k: int, wind_speed: float) -> Cue:
     need = LIGHT_WIND_FACTOR * min_wind(params, state, k)
     if wind_speed < need:
-        return (
-            f"Not enough wind: below ~{need:.1f} m/s a {params.kites[k].name} cannot carry its "
-            f"weight ({weight(params, state, k):.2f} N with its tails and line)"
+        name, w = params.kites[k].name, weight(params, state, k)
+        return Cue(
+            "light_wind",
+            f"Not enough wind: below ~{need:.1f} m/s a {name} cannot carry its weight "
+            f"({w:.2f} N with its tails and line)",
+            need_ms=need,
+            kite=name,
+            weight_n=w,
         )
-    return ""
+    return NO_CUE
 
 
-def _tails_cue(params: sim.SimParams, k: int) -> str:
-    return f"A {params.kites[k].name} without tails dives: the tails damp its roll and yaw"
-
-
-def _spar_cue(state: sim.SimState, k: int) -> str:
-    return (
-        f"Too much wind: the spar broke at t = {state.spar_broke_at[k]:.1f} s and the sail "
-        "lost its shape"
+def _tails_cue(params: sim.SimParams, k: int) -> Cue:
+    name = params.kites[k].name
+    return Cue(
+        "no_tails", f"A {name} without tails dives: the tails damp its roll and yaw", kite=name
     )
 
 
-def _tumble_cue(params: sim.SimParams, state: sim.SimState, k: int, tails_removed: bool) -> str:
+def _spar_cue(state: sim.SimState, k: int) -> Cue:
+    t = float(state.spar_broke_at[k])
+    return Cue(
+        "spar_broke",
+        f"Too much wind: the spar broke at t = {t:.1f} s and the sail lost its shape",
+        broke_s=t,
+    )
+
+
+def _tumble_cue(params: sim.SimParams, state: sim.SimState, k: int, tails_removed: bool) -> Cue:
     if tails_removed:
         return _tails_cue(params, k)
     if state.spar_broken[k]:
         return _spar_cue(state, k)
-    why = sim.TUMBLE_REASONS.get(int(state.status_reason[k]), "it left any flight")
-    return f"Out of control: {why}"
+    reason = int(state.status_reason[k])
+    why = sim.TUMBLE_REASONS.get(reason, "it left any flight")
+    return Cue(f"tumbled.{reason if reason in sim.TUMBLE_REASONS else 0}", f"Out of control: {why}")
 
 
 def _crash_cue(
@@ -192,7 +239,7 @@ def _crash_cue(
     k: int,
     wind_speed: float,
     tails_removed: bool,
-) -> str:
+) -> Cue:
     light = _light_wind(params, state, k, wind_speed)
     if light:
         return light
@@ -203,14 +250,29 @@ def _crash_cue(
     r = kite.quat_to_matrix(state.kite_quat[k])
     nose_up, back_up = float(r[2, 1]), float(r[2, 2])  # body y and z (front → back) · world up
     if nose_up < -LYING:
-        return "It stands on its nose: its lift presses it into the ground; relaunch it"
+        return Cue(
+            "crashed.on_nose",
+            "It stands on its nose: its lift presses it into the ground; relaunch it",
+        )
     if back_up > LYING:
-        return (
-            "It lies face down: the wind cannot get under its face; pull the line or walk back "
-            "to stand it up, or relaunch"
+        return Cue(
+            "crashed.face_down",
+            (
+                "It lies face down: the wind cannot get under its face; pull the line or walk back "
+                "to stand it up, or relaunch"
+            ),
         )
     if back_up < -LYING:
-        return "It lies on its back: the wind presses it flat and a tug only drags it; relaunch it"
+        return Cue(
+            "crashed.on_back",
+            "It lies on its back: the wind presses it flat and a tug only drags it; relaunch it",
+        )
     if float(state.reach[k]) < SLACK_REACH:
-        return "The line is slack: reel in or walk back so the wind can lift it off the grass"
-    return "It is on the ground: tug the line to lift it into the wind, or relaunch"
+        return Cue(
+            "crashed.slack",
+            "The line is slack: reel in or walk back so the wind can lift it off the grass",
+        )
+    return Cue(
+        "crashed.grounded",
+        "It is on the ground: tug the line to lift it into the wind, or relaunch",
+    )

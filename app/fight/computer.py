@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from app import world as world_mod
+from app.fight.said import Said
 from physics import wind
 from physics.fight import opponent
 
@@ -246,7 +247,7 @@ class HookAssist(ComputerSource):
         (< 0 draws it in: khench; > 0 lets it out: dheel), from the next block. ValueError
         before the lines have touched (there is nothing to saw yet)."""
         if not math.isfinite(self.touched_at):
-            raise ValueError("your line is not on theirs yet: the assist is still walking round")
+            raise ValueError(Said("fight.hook.not_touching"))
         if not (math.isfinite(rate) and rate != 0.0 and math.isfinite(metres) and metres > 0.0):
             raise ValueError(f"a saw needs a rate and a length, got {rate} m/s, {metres} m")
         with self._lock:

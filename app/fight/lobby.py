@@ -21,6 +21,7 @@ import unicodedata
 from collections.abc import Iterable
 from dataclasses import dataclass
 
+from app.fight.said import Said
 from app.world import MAX_KITES, HandMarker, World
 
 NAME_MAX = 24
@@ -28,7 +29,8 @@ NAME_MAX = 24
 
 
 class LobbyError(ValueError):
-    """A join the lobby refuses: the message is for the player."""
+    """A join the lobby refuses: the message (a :class:`app.fight.said.Said`) is for the
+    player."""
 
 
 @dataclass(frozen=True)
@@ -50,13 +52,13 @@ def check_name(text: str, taken: Iterable[str] = ()) -> str:
     ``taken`` (case-insensitively)."""
     name = " ".join(str(text).split())
     if not name:
-        raise LobbyError("Type a name first: the scoreboard shows it.")
+        raise LobbyError(Said("fight.lobby.name_empty"))
     if len(name) > NAME_MAX:
-        raise LobbyError(f"That name is {len(name)} characters long; keep it to {NAME_MAX}.")
+        raise LobbyError(Said("fight.lobby.name_long", length=len(name), max=NAME_MAX))
     if any(unicodedata.category(c)[0] in "CZ" and c != " " for c in name):
-        raise LobbyError("Use letters, digits and punctuation only (no control characters).")
+        raise LobbyError(Said("fight.lobby.name_chars"))
     if name.casefold() in {t.casefold() for t in taken}:
-        raise LobbyError(f"{name!r} is taken: pick another name.")
+        raise LobbyError(Said("fight.lobby.name_taken", name=name))
     return name
 
 
@@ -72,7 +74,7 @@ class Lobby:
         self._players: dict[int, Player] = {}
         self._spectators: set[int] = set()
         #: Kites the lobby must not hand to a joining player (slot id -> who steers it, e.g. a
-        #: computer opponent: "computer (hard)").
+        #: computer opponent: "computer 1 (hard)", a Said shown in each browser's language).
         self.reserved: dict[int, str] = {}
 
     # ------------------------------------------------------------------ who is who
@@ -138,10 +140,7 @@ class Lobby:
                 except (PermissionError, ValueError):  # taken or removed meanwhile: look on
                     continue
                 return Player(client_id, name, v.id, launched=False)
-        full = (
-            f"The sky is full: {MAX_KITES} kites fly already. Watch as a spectator until a "
-            "player leaves."
-        )
+        full = Said("fight.lobby.full", max=MAX_KITES)
         if w.n_kites >= MAX_KITES:
             raise LobbyError(full)
         try:
@@ -152,16 +151,16 @@ class Lobby:
 
     def watch(self, client_id: int) -> str:
         """Browser ``client_id`` watches (leaving the fight first if it played); returns what
-        became of its kite, in words."""
+        became of its kite, in words (a Said)."""
         with self._lock:
             said = self.leave(client_id)
             self._spectators.add(client_id)
-        return said or "You watch the fight."
+        return said or Said("fight.lobby.watch")
 
     def leave(self, client_id: int) -> str:
         """Browser ``client_id`` leaves the fight (it has gone, or watches now): a kite launched
         for it comes down, one it took is freed (the sky's last kite only freed). Returns what
-        happened, in words ("" if it did not play)."""
+        happened, in words (a Said; "" if it did not play)."""
         with self._lock:
             self._spectators.discard(client_id)
             p = self._players.pop(client_id, None)
@@ -169,16 +168,16 @@ class Lobby:
                 return ""
             index = self._index_of(p.kite_id)
             if index is None:
-                return "Your kite had already left the sky."
+                return Said("fight.lobby.gone")
             if p.launched:
                 try:
                     self.world.remove_kite(index)
-                    return f"Your kite (kite {index}) came down and left the sky."
+                    return Said("fight.lobby.came_down", index=index)
                 except ValueError:  # the last kite stays in the sky
                     pass
             if self.world.owner(index) == client_id:
                 self.world.set_owner(index, None)
-            return f"Kite {index} is free now."
+            return Said("fight.lobby.freed", index=index)
 
     def forget_missing(self) -> list[int]:
         """Drop players whose kite is no longer in the sky (the host removed it) to spectators;

@@ -29,13 +29,14 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
+from app.fight.said import Said
+from app.i18n import DEFAULT, catalogue, text
+
 SANJO = "sanjo"
 PATANG = "patang"
-#: Rule set -> what a class reads in the dropdown.
-RULES = {
-    SANJO: "Sanjo: 1 a kite brought down, 3 a cut",
-    PATANG: "patang: 1 a pench won, last kite uncut wins",
-}
+#: Rule set -> what a class reads in the dropdown, in English (``fight.rules.label.<key>``; a
+#: browser shows it in its language: app.gui.fight).
+RULES = {k: text(DEFAULT, f"fight.rules.label.{k}") for k in (SANJO, PATANG)}
 SANJO_DOWN_POINTS = 1
 SANJO_CUT_POINTS = 3
 PATANG_CUT_POINTS = 1
@@ -85,7 +86,8 @@ class _Track:
 
 @dataclass(frozen=True)
 class Row:
-    """One kite's line of the scoreboard: round figures, total points and a status in words."""
+    """One kite's line of the scoreboard: round figures, total points and a status in words (a
+    Said; ``name`` too where the kite has no player's name)."""
 
     kite_id: int
     index: int
@@ -121,7 +123,7 @@ class Scoreboard:
         self.round = 1
         self.over = False
         self.winners: tuple[int, ...] = ()  # kite ids
-        self.outcome = ""  # how the round ended, in words
+        self.outcome = ""  # how the round ended, in words (a Said)
         self._round: dict[int, Tally] = {}
         self._past: dict[int, Tally] = {}  # the rounds before this one
         self._tracks: dict[int, _Track] = {}
@@ -174,9 +176,9 @@ class Scoreboard:
 
     def update(self, snap: Any, name_of: Callable[[Any], str] | None = None) -> list[str]:
         """Score one look at the sky (``snap``: see the module docstring); returns what happened, in
-        words, for every viewer ("Aiko cut Ken's line", "round 2 over: Aiko wins"). ``name_of``
-        names a kite view (default "kite i")."""
-        name = name_of or (lambda v: f"kite {v.index}")
+        words (Saids: each viewer reads them in its language), for every viewer ("Aiko cut Ken's
+        line", "round 2 over: Aiko wins"). ``name_of`` names a kite view (default "kite i")."""
+        name = name_of or _kite_name
         events: list[str] = []
         t = float(snap.t)
         resets = int(getattr(snap, "resets", 0))
@@ -187,7 +189,7 @@ class Scoreboard:
         elif self._resets is not None and resets > self._resets and self._t is not None:
             # Somebody reset the sky (Reset every kite, or a recovery): a reset sky is a new round.
             self.new_round()
-            events.append(f"the sky was reset: round {self.round} begins")
+            events.append(Said("fight.event.reset", n=self.round))
         self._resets = resets
         if self._t0 is None:
             self._t0 = t
@@ -245,9 +247,10 @@ class Scoreboard:
                 win = self._round.setdefault(tr.cut_by, Tally())
                 win.cuts += 1
                 win.points += SANJO_CUT_POINTS if self.rules == SANJO else PATANG_CUT_POINTS
-                events.append(f"{names.get(tr.cut_by, 'a kite')} cut {names[kid]}'s line")
+                by_name = names.get(tr.cut_by, A_KITE)
+                events.append(Said("fight.event.cut", by=by_name, name=names[kid]))
             else:
-                events.append(f"{names[kid]}'s line parted under its own load")
+                events.append(Said("fight.event.parted", name=names[kid]))
             if self.rules == PATANG:
                 tr.out = True
             tr.contacts.clear()  # its fall is the cut's, not a kite brought down
@@ -265,7 +268,7 @@ class Scoreboard:
                 win.downs += 1
                 if self.rules == SANJO:
                     win.points += SANJO_DOWN_POINTS
-                events.append(f"{names.get(by, 'a kite')} brought {names[kid]} down")
+                events.append(Said("fight.event.down", by=names.get(by, A_KITE), name=names[kid]))
             tr.contacts.clear()  # one fall is one kite brought down, however it bounces
         tr.down, tr.touchdowns = down, touchdowns
         flight = str(getattr(v, "flight", "flying"))
@@ -277,7 +280,8 @@ class Scoreboard:
         ids = [int(v.id) for v in kites]
         uncut = [k for k in ids if not self._tracks[k].out]
         if self.rules == PATANG and len(ids) >= 2 and len(uncut) <= 1:
-            self._finish(tuple(uncut), "last kite uncut" if uncut else "every line was cut")
+            how = "last_uncut" if uncut else "all_cut"
+            self._finish(tuple(uncut), how)
         elif self.elapsed() >= self.round_seconds:
             if self.rules == PATANG:
                 best = max((self.round_tally(k).cuts for k in uncut), default=0)
@@ -287,51 +291,55 @@ class Scoreboard:
                 self._finish(tuple(k for k in ids if self.round_tally(k).points == best), "time")
         else:
             return []
-        return [f"round {self.round} over: {self.winner_text(names)}"]
+        return [Said("fight.event.over", n=self.round, winner=self.winner_text(names))]
 
     def _finish(self, winners: tuple[int, ...], how: str) -> None:
+        """The round is over: ``winners`` (kite ids), ``how`` a key of ``fight.outcome``."""
         self.over = True
         self.winners = winners
-        self.outcome = how
+        self.outcome = Said(f"fight.outcome.{how}")
         if len(winners) == 1:
             self._round.setdefault(winners[0], Tally()).rounds_won += 1
 
     def winner_text(self, names: dict[int, str]) -> str:
-        """Who won the round, in words ("" while it runs)."""
+        """Who won the round, in words (a Said; "" while it runs)."""
         if not self.over:
             return ""
         if len(self.winners) == 1:
-            return f"{names.get(self.winners[0], 'a kite')} wins ({self.outcome})"
+            return Said(
+                "fight.winner.one", name=names.get(self.winners[0], A_KITE), how=self.outcome
+            )
         if not self.winners:
-            return f"nobody wins ({self.outcome})"
-        return "a draw between " + ", ".join(names.get(k, "a kite") for k in self.winners)
+            return Said("fight.winner.nobody", how=self.outcome)
+        return Said("fight.winner.draw", names=[names.get(k, A_KITE) for k in self.winners])
 
     # ------------------------------------------------------------------ the board
 
     def status(self, view: Any, names: dict[int, str]) -> str:
-        """Kite ``view``'s state in the fight, in words ("line cut by Aiko", "out: …")."""
+        """Kite ``view``'s state in the fight, in words (a Said: "line cut by Aiko", "out: …")."""
         tr = self._tracks.get(int(view.id))
+        why: str
         if tr is not None and tr.cut:
             why = (
-                "line parted under its own load"
+                Said("fight.status.parted")
                 if tr.cut_alone or tr.cut_by is None
-                else f"line cut by {names.get(tr.cut_by, 'a kite')}"
+                else Said("fight.status.cut_by", name=names.get(tr.cut_by, A_KITE))
             )
         elif tr is not None and tr.out:
-            why = "relaunched"
+            why = Said("fight.status.relaunched")
         elif bool(view.crashed):
-            why = "on the ground"
+            why = Said("fight.status.ground")
         else:
-            why = str(getattr(view, "flight", "flying")).replace("_", " ")
+            why = flight_words(str(getattr(view, "flight", "flying")))
         if tr is not None and tr.out:
-            return f"out: {why}"
+            return Said("fight.status.out", why=why)
         if self.over and int(view.id) in self.winners:
-            return f"wins · {why}"
+            return Said("fight.status.wins", why=why)
         return why
 
     def rows(self, kites: Iterable[Any], name_of: Callable[[Any], str] | None = None) -> list[Row]:
         """The board for the kites in the sky now (by index), with names from ``name_of``."""
-        name = name_of or (lambda v: f"kite {v.index}")
+        name = name_of or _kite_name
         kites = sorted(kites, key=lambda v: int(v.index))
         names = {int(v.id): name(v) for v in kites}
         return [
@@ -345,6 +353,21 @@ class Scoreboard:
             )
             for v in kites
         ]
+
+
+A_KITE = Said("fight.name.a_kite")
+"""A kite the board cannot name (it has left the sky)."""
+
+
+def _kite_name(view: Any) -> str:
+    return Said("fight.name.kite", index=int(view.index))
+
+
+def flight_words(state: str) -> str:
+    """A flight state (physics.states) in words: ``fight.flight.<state>`` (a Said), or the
+    state with its underscores as spaces where the catalogue does not know it."""
+    key = f"fight.flight.{state}"
+    return Said(key) if key in catalogue(DEFAULT) else state.replace("_", " ")
 
 
 def check_rules(rules: str) -> str:

@@ -32,6 +32,7 @@ from app.gui import format as fmt
 from app.gui.designer import Designer
 from app.gui.fight import FightFolder
 from app.gui.notes import notify
+from app.i18n import LANGUAGES, Words, pick
 from app.world import HAND_REACH, gusts_available, terrain_names, wind_models
 from physics import limits, shapes
 
@@ -78,6 +79,8 @@ class BrowserPanel:
         self.owner = owner
         self.client = client
         self.cid: int = client.client_id
+        #: This browser's words (app.i18n): the server's language until the browser's is known.
+        self.t = Words(getattr(owner, "lang", "en"))
         self.h: dict[str, Any] = {}
         #: This browser's camera: its preset and the framing that keeps its kite in view.
         self.rig = camera.CameraRig(camera.DEFAULT)
@@ -86,175 +89,243 @@ class BrowserPanel:
         self._shown: dict[tuple[str, str], Any] = {}
         #: The Kite type dropdown's label of a kite file ("design: <name>") -> its path.
         self._kite_paths: dict[str, str] = {}
+        #: Shown option -> the world's name, per dropdown whose options are translated names.
+        self._names: dict[str, dict[str, str]] = {}
         self._build()
         self._wire()
         camera.watch(client, self.rig)
 
     # ------------------------------------------------------------------ layout
 
-    def _build(self) -> None:
+    def _build(self, draft: dict[str, Any] | None = None) -> None:
+        """Every folder in this browser's language (``draft``: the Designer's kite to keep)."""
         g = self.client.gui
         h = self.h
+        t = self.t
         world = self.owner.world
         s = world.settings
-        with g.add_folder("You"):
+        h["language"] = g.add_dropdown(
+            t("panel.language.label"), tuple(LANGUAGES.values()), initial_value=LANGUAGES[t.lang]
+        )
+        with g.add_folder(t("panel.you.folder")):
             h["role"] = g.add_markdown("")
-            h["name"] = g.add_text("Your name", "", hint="shown to the class and in hand-overs")
-            h["code"] = g.add_text("Host code", "", hint="the 6 digits the server printed")
-            h["take_control"] = g.add_button("Take control")
-            h["handover"] = g.add_dropdown("Hand control to", ("—",))
-            h["give_control"] = g.add_button("Hand over")
-        with g.add_folder("Fight", expand_by_default=self.owner.fight.open):
+            h["name"] = g.add_text(t("panel.you.name"), "", hint=t("panel.you.name_hint"))
+            h["code"] = g.add_text(t("panel.you.code"), "", hint=t("panel.you.code_hint"))
+            h["take_control"] = g.add_button(t("panel.you.take_control"))
+            h["handover"] = g.add_dropdown(t("panel.you.handover"), ("—",))
+            h["give_control"] = g.add_button(t("panel.you.give_control"))
+        with g.add_folder(t("panel.fight.folder"), expand_by_default=self.owner.fight.open):
             self.fight = FightFolder(self)
-        with g.add_folder("Your kite"):
+        with g.add_folder(t("panel.kite.folder")):
             h["state"] = g.add_markdown("")
-            h["relaunch"] = g.add_button("Relaunch (walk back)", icon=viser.Icon.REFRESH)
-            h["tug"] = g.add_button("Quick tug (T)")
-            h["reel"] = g.add_button_group("Reel", ("Reel in 5 m", "Let out 5 m"))
+            h["relaunch"] = g.add_button(t("panel.kite.relaunch"), icon=viser.Icon.REFRESH)
+            h["tug"] = g.add_button(t("panel.kite.tug"))
+            h["reel"] = g.add_button_group(
+                t("panel.kite.reel"), (t("panel.kite.reel_in"), t("panel.kite.let_out"))
+            )
             h["line_length"] = g.add_slider(
-                "Line length (m)", *limits.get("line_length").range, 1.0, s.line_length
+                t("panel.kite.line_length"), *limits.get("line_length").range, 1.0, s.line_length
             )
             h["beta_f"] = g.add_slider(
-                "βF feedback gain", *limits.get("beta_f").range, 0.01, s.beta_f
+                t("panel.kite.beta_f"),
+                *limits.get("beta_f").range,
+                0.01,
+                s.beta_f,
+                hint=t("panel.kite.beta_f_hint"),
             )
             h["feedback_bar"] = g.add_progress_bar(0.0, color="orange")
-            h["feedback_text"] = g.add_markdown("Hand feels 0.0 N")
+            h["feedback_text"] = g.add_markdown(t("panel.kite.feels", force=0.0))
             h["kite"] = g.add_dropdown(
-                "Kite type", self._kite_choices(s.kite), initial_value=self._kite_label(s.kite)
+                t("panel.kite.kite_type"),
+                self._kite_choices(s.kite),
+                initial_value=self._kite_label(s.kite),
             )
-            h["tails"] = g.add_checkbox("Tails", s.tails)
+            h["tails"] = g.add_checkbox(t("panel.kite.tails"), s.tails)
             h["painting"] = g.add_dropdown(
-                "Painting", self.owner.painting_names(), initial_value=self.owner.scene.design
+                t("panel.kite.painting"),
+                self._named("painting", "paintings", self.owner.painting_names()),
+                initial_value=t.name("paintings", self.owner.scene.design),
             )
             h["upload"] = g.add_upload_button(
-                "Upload painting",
+                t("panel.kite.upload"),
                 icon=viser.Icon.UPLOAD,
                 mime_type="image/png,image/jpeg",
-                hint="PNG or JPEG, ≤ 4 MB, ≤ 2048 px a side",
+                hint=t("panel.kite.upload_hint"),
             )
             h["hand_across"] = g.add_slider(
-                "Hand across (m)",
+                t("panel.kite.hand_across"),
                 -HAND_ACROSS,
                 HAND_ACROSS,
                 0.1,
                 0.0,
-                hint="move the hand without dragging (touch screens); + is to your left",
+                hint=t("panel.kite.hand_across_hint"),
             )
             h["hand_height"] = g.add_slider(
-                "Hand height (m)", *limits.get("hand_height").range, 0.05, 1.0
+                t("panel.kite.hand_height"), *limits.get("hand_height").range, 0.05, 1.0
             )
-        with g.add_folder("Device (haptic, gamepad)", expand_by_default=False):
+        with g.add_folder(t("panel.device.folder"), expand_by_default=False):
             h["device"] = g.add_markdown("")
             h["force_cap"] = g.add_slider(
-                "Force cap (N)",
+                t("panel.device.force_cap"),
                 0.0,
                 DEVICE_FORCE_TOP,
                 0.1,
                 FORCE_CAP_DEFAULT,
-                hint="the most the device may push on the hand: keep it low for children",
+                hint=t("panel.device.force_cap_hint"),
             )
             h["device_scale"] = g.add_slider(
-                "Hand travel per device travel",
+                t("panel.device.scale"),
                 *SCALE_RANGE,
                 0.1,
                 DEFAULT_SCALE,
-                hint="10: the device's 16 cm moves the flyer's hand 1.6 m",
+                hint=t("panel.device.scale_hint"),
             )
-            h["recentre"] = g.add_button("Re-centre device", hint="here becomes the hand's home")
-        with g.add_folder("Wind"):
+            h["recentre"] = g.add_button(
+                t("panel.device.recentre"), hint=t("panel.device.recentre_hint")
+            )
+        with g.add_folder(t("panel.wind.folder")):
             h["wind_speed"] = g.add_slider(
-                "Wind speed (m/s)", *limits.get("wind_speed").range, 0.1, s.wind_speed
+                t("panel.wind.speed"), *limits.get("wind_speed").range, 0.1, s.wind_speed
             )
             # One turn, ±180° (sync wraps the world's angle into it): the table's ±360° is for
             # setters and scripts that wind past the seam; a slider never needs to.
-            h["wind_dir_deg"] = g.add_slider("Direction (deg)", -180.0, 180.0, 1.0, s.wind_dir_deg)
+            h["wind_dir_deg"] = g.add_slider(
+                t("panel.wind.direction"), -180.0, 180.0, 1.0, s.wind_dir_deg
+            )
             h["gust_intensity"] = g.add_slider(
-                "Gust intensity",
+                t("panel.wind.gusts"),
                 *limits.get("gust_intensity").range,
                 0.01,
                 s.gust_intensity,
-                hint=None if gusts_available() else "gusts arrive with physics.wind.gusts",
+                hint=None if gusts_available() else t("panel.wind.gusts_missing"),
             )
             h["wind_model"] = g.add_dropdown(
-                "Wind model", wind_models(), initial_value=s.wind_model
+                t("panel.wind.model"),
+                self._named("wind_model", "wind_models", wind_models()),
+                initial_value=t.name("wind_models", s.wind_model),
             )
             h["terrain"] = g.add_dropdown(
-                "Terrain",
-                terrain_names(),
-                initial_value=s.terrain,
-                hint="shapes the wind in the fluid model",
+                t("panel.wind.terrain"),
+                self._named("terrain", "terrains", terrain_names()),
+                initial_value=t.name("terrains", s.terrain),
+                hint=t("panel.wind.terrain_hint"),
             )
-        with g.add_folder("Simulation"):
-            h["pause"] = g.add_checkbox("Pause", world.paused)
-            h["step"] = g.add_button("Single step")
-            h["reset"] = g.add_button("Reset every kite", color="red")
+        with g.add_folder(t("panel.sim.folder")):
+            h["pause"] = g.add_checkbox(t("panel.sim.pause"), world.paused)
+            h["step"] = g.add_button(t("panel.sim.step"))
+            h["reset"] = g.add_button(t("panel.sim.reset"), color="red")
             h["speed"] = g.add_slider(
-                "Simulation speed", *limits.get("sim_speed").range, 0.05, s.speed
+                t("panel.sim.speed"), *limits.get("sim_speed").range, 0.05, s.speed
             )
-        with g.add_folder("Read-out"):
+        with g.add_folder(t("panel.readout.folder")):
             h["readout"] = g.add_markdown("")
             h["sky"] = g.add_markdown("")
-        with g.add_folder("Overlays", expand_by_default=False):
-            h["show_forces"] = g.add_checkbox("Force arrows", False)
-            h["show_wind"] = g.add_checkbox("Wind arrows", False)
-            h["show_strips"] = g.add_checkbox("Pitch / roll strips", False)
-            h["legend"] = g.add_markdown(self.owner.force_legend())
-        with g.add_folder("Plots (kite 0, last 30 s)"):
+        with g.add_folder(t("panel.overlays.folder"), expand_by_default=False):
+            h["show_forces"] = g.add_checkbox(t("panel.overlays.forces"), False)
+            h["show_wind"] = g.add_checkbox(t("panel.overlays.wind"), False)
+            h["show_strips"] = g.add_checkbox(t("panel.overlays.strips"), False)
+            h["legend"] = g.add_markdown(self.owner.force_legend(0, t))
+        with g.add_folder(t("panel.plots.folder")):
             x = np.array([-1.0, 0.0])
             for key, title, label, colour in (
-                ("plot_tension", "Line tension", "tension (N)", "#c02"),
-                ("plot_alt", "Altitude", "altitude (m)", "#06c"),
+                ("plot_tension", t("panel.plots.tension"), t("panel.plots.tension_axis"), "#c02"),
+                ("plot_alt", t("panel.plots.altitude"), t("panel.plots.altitude_axis"), "#06c"),
             ):
                 h[key] = g.add_uplot(
                     (x, np.zeros(2)),
                     (
-                        viser.uplot.Series(label="t (s)"),
+                        viser.uplot.Series(label=t("panel.plots.time_series")),
                         viser.uplot.Series(label=label, stroke=colour, width=2),
                     ),
                     title=title,
                     height=200,
                     padding=(12, 16, 0, 0),  # room above the top tick's label
                     scales=fmt.plot_scales(),  # type: ignore[arg-type]
-                    axes=fmt.plot_axes(label),  # type: ignore[arg-type]
+                    axes=fmt.plot_axes(label, t),  # type: ignore[arg-type]
                 )
-        with g.add_folder("Kites", expand_by_default=False):
+        with g.add_folder(t("panel.kites.folder"), expand_by_default=False):
             h["own"] = g.add_markdown("")
-            h["kites"] = g.add_dropdown("Kite", self.owner.kite_options())
-            h["take_kite"] = g.add_button("Take this kite")
-            h["remove_kite"] = g.add_button("Remove this kite", color="red")
-            h["assign_to"] = g.add_dropdown("Give it to", ("nobody",))
-            h["assign"] = g.add_button("Give (host)")
-            h["new_preset"] = g.add_dropdown("New kite", shapes.preset_names())
-            h["new_length"] = g.add_slider(
-                "New line (m)", *limits.get("line_length").range, 1.0, 30.0
+            h["kites"] = g.add_dropdown(t("panel.kites.kite"), self.owner.kite_options(t))
+            h["take_kite"] = g.add_button(t("panel.kites.take"))
+            h["remove_kite"] = g.add_button(t("panel.kites.remove"), color="red")
+            h["assign_to"] = g.add_dropdown(t("panel.kites.give_to"), (t("panel.kites.nobody"),))
+            h["assign"] = g.add_button(t("panel.kites.give"))
+            h["new_preset"] = g.add_dropdown(
+                t("panel.kites.new"), self._named("new_preset", "kites", shapes.preset_names())
             )
-            h["add_kite"] = g.add_button("Launch a new kite")
+            h["new_length"] = g.add_slider(
+                t("panel.kites.new_line"), *limits.get("line_length").range, 1.0, 30.0
+            )
+            h["add_kite"] = g.add_button(t("panel.kites.launch"))
             h["kite_readout"] = g.add_markdown("")
-        with g.add_folder("Designer", expand_by_default=False):
-            self.designer = Designer(self)
-        with g.add_folder("View"):
+        with g.add_folder(t("panel.designer.folder"), expand_by_default=False):
+            self.designer = Designer(self, doc=draft)
+        with g.add_folder(t("panel.view.folder")):
             h["camera"] = g.add_dropdown(
-                "Camera",
-                self.owner.camera_presets,
-                initial_value=self.rig.mode,
-                hint="presets keep your kite framed; orbit freely, or pick Free",
+                t("panel.view.camera"),
+                self._named("camera", "cameras", self.owner.camera_presets),
+                initial_value=t.name("cameras", self.rig.mode),
+                hint=t("panel.view.camera_hint"),
             )
 
     def _kite_choices(self, current: str, name: str = "") -> tuple[str, ...]:
-        """The presets, then a kite file (a Designer test flight's temporary one) as its label."""
+        """The presets (by their names in this browser's language), then a kite file (a Designer
+        test flight's temporary one) as its label."""
         names = tuple(shapes.preset_names())
-        if current in names:
-            return names
-        self._kite_paths = {self._kite_label(current, name): current}
-        return (*names, self._kite_label(current, name))
+        self._kite_paths = {self.t.name("kites", n): n for n in names}
+        if current not in names:
+            self._kite_paths[self._kite_label(current, name)] = current
+        return tuple(self._kite_paths)
 
-    @staticmethod
-    def _kite_label(current: str, name: str = "") -> str:
+    def _kite_label(self, current: str, name: str = "") -> str:
         """What a person reads for a kite setting: a preset's name, or "design: <the kite's name>"
         for a file (its path means nothing to them)."""
         if current in shapes.preset_names():
-            return current
-        return f"design: {name or Path(current).stem}"
+            return self.t.name("kites", current)
+        return self.t("panel.kite.design", name=name or Path(current).stem)
+
+    def _named(self, key: str, kind: str, names: Any) -> tuple[str, ...]:
+        """The shown options of dropdown ``key``: each of ``names`` in this browser's language
+        (``names.<kind>.<name>`` in the catalogues), remembered so :meth:`_value` maps back."""
+        shown = {self.t.name(kind, str(n)): str(n) for n in names}
+        self._names[key] = shown
+        return tuple(shown)
+
+    def _value(self, key: str) -> Any:
+        """Widget ``key``'s value as the world knows it (a shown name mapped back)."""
+        v = self.h[key].value
+        return self._names.get(key, {}).get(v, v)
+
+    # ------------------------------------------------------------------ language
+
+    def set_language(self, lang: str) -> None:
+        """Build this browser's panel again in ``lang`` (an app.i18n code; unknown: English),
+        keeping its Designer draft, camera and overlays; nothing if it already speaks it."""
+        lang = pick(lang)
+        if lang == self.t.lang:
+            return
+        draft = getattr(getattr(self, "designer", None), "doc", None)
+        overlays = {k: bool(self.h[k].value) for k in ("show_forces", "show_wind", "show_strips")}
+        self.t = Words(lang)
+        self.client.gui.reset()
+        self.h = {}
+        self._shown = {}
+        self._names = {}
+        self._build(draft)
+        for k, v in overlays.items():
+            self.h[k].value = v
+        self._wire()
+        self.refresh_role()
+        self.owner.refresh_kite_lists()
+        self.sync(force=True)
+
+    def _pick_language(self) -> None:
+        code = next((c for c, n in LANGUAGES.items() if n == self.h["language"].value), None)
+        if code is None or code == self.t.lang:
+            return
+        self.set_language(code)
+        self.owner.remember_language(self, code)
+        notify(self.client, self.t("panel.notes.language"), self.t("panel.notes.language_body"))
 
     # ------------------------------------------------------------------ callbacks
 
@@ -271,7 +342,7 @@ class BrowserPanel:
             self._kite_action(
                 "reel",
                 lambda i: world.reel(
-                    -REEL_STEP if h["reel"].value.startswith("Reel in") else REEL_STEP,
+                    -REEL_STEP if h["reel"].value == self.t("panel.kite.reel_in") else REEL_STEP,
                     i,
                     by=self.cid,
                 ),
@@ -295,6 +366,7 @@ class BrowserPanel:
         h["take_control"].on_click(lambda _: self._take_control())
         h["give_control"].on_click(lambda _: self._give_control())
         h["camera"].on_update(lambda e: None if self._quiet(e) else self._pick_camera())
+        h["language"].on_update(lambda e: None if self._quiet(e) else self._pick_language())
         self._wire_kites()
 
     @staticmethod
@@ -306,7 +378,7 @@ class BrowserPanel:
     def _setting(self, key: str) -> Callable[[Any], None]:
         if key in SKY_KEYS:
             return self._host_action(
-                key, lambda: self.owner.world.configure(**{key: self.h[key].value})
+                key, lambda: self.owner.world.configure(**{key: self._value(key)})
             )
 
         def apply(i: int) -> None:
@@ -325,11 +397,11 @@ class BrowserPanel:
                 return
             self._touched[key] = time.monotonic()
             if not self.owner.classroom.may_control(self.cid):
+                boss = self.owner.classroom.name(self.owner.classroom.controller)
                 notify(
                     self.client,
-                    "Spectating",
-                    f"{self.owner.classroom.name(self.owner.classroom.controller)} controls the "
-                    "sky. Enter the host code under You to take over.",
+                    self.t("panel.notes.spectating"),
+                    self.t("panel.notes.spectating_body", boss=boss),
                 )
                 self._touched.pop(key, None)
                 self.sync(force=True)
@@ -338,7 +410,7 @@ class BrowserPanel:
                 fn()
                 self.owner.nudge()
             except Exception as e:  # bad input must never crash a callback
-                notify(self.client, "Not applied", str(e), error=True)
+                notify(self.client, self.t("panel.notes.not_applied"), str(e), error=True)
                 self._touched.pop(key, None)
                 self.sync(force=True)
 
@@ -353,7 +425,8 @@ class BrowserPanel:
             self._touched[key] = time.monotonic()
             index = self.owner.world.own_kite(self.cid)
             if index is None:
-                notify(self.client, "No kite", "You fly no kite: take or launch one under Kites.")
+                t = self.t
+                notify(self.client, t("panel.notes.no_kite"), t("panel.notes.no_kite_body"))
                 self._touched.pop(key, None)
                 self.sync(force=True)
                 return
@@ -361,7 +434,7 @@ class BrowserPanel:
                 fn(index)
                 self.owner.nudge()
             except Exception as e:  # a refused or bad input must never crash a callback
-                notify(self.client, "Not applied", str(e), error=True)
+                notify(self.client, self.t("panel.notes.not_applied"), str(e), error=True)
                 self._touched.pop(key, None)
                 self.sync(force=True)
 
@@ -381,21 +454,21 @@ class BrowserPanel:
             relaunch(index, by=self.cid)
         else:
             self.owner.world.reset(index)
-        notify(self.client, "Relaunch", "You walk back and throw the kite up again.")
+        notify(self.client, self.t("panel.notes.relaunch"), self.t("panel.notes.relaunch_body"))
 
     def _device_prefs(self, index: int, name: str) -> None:
         hub = self.owner.devices
         if hub is None:
-            raise ValueError("this server takes no devices (started with --device-port -1)")
+            raise ValueError(self.t("panel.device.refused"))
         key = "force_cap" if name == "force_cap" else "device_scale"
         hub.set_prefs(index, **{name: float(self.h[key].value)})
 
     def _recentre(self, index: int) -> None:
         hub = self.owner.devices
         if hub is None:
-            raise ValueError("this server takes no devices (started with --device-port -1)")
+            raise ValueError(self.t("panel.device.refused"))
         hub.recentre(index)
-        notify(self.client, "Device", "Re-centred: the device's position now is the hand's home.")
+        notify(self.client, self.t("panel.notes.device"), self.t("panel.notes.recentred"))
 
     def _touch_hand(self, index: int) -> None:
         """The hand from the two touch sliders: across the wind from the launch point, height."""
@@ -412,7 +485,7 @@ class BrowserPanel:
         self.owner.world.set_hand(p, index, by=self.cid)
 
     def _pick_painting(self, index: int) -> None:
-        name = self.h["painting"].value
+        name = self._value("painting")
         self.owner.scene.set_painting(self.owner.painting(name), name, kite_index=index)
 
     def _upload(self, index: int) -> None:
@@ -422,13 +495,15 @@ class BrowserPanel:
         try:
             rgb = textures.decode_upload(f.content, f.name)
         except textures.TextureError as e:
-            notify(self.client, "Painting not used", str(e), error=True)
+            notify(self.client, self.t("panel.notes.painting_refused"), str(e), error=True)
             return
         name = self.owner.add_painting(f.name, rgb)
         self.owner.scene.set_painting(rgb, name, kite_index=index)
-        self._set("painting", tuple(self.owner.painting_names()), "options")
-        self._set("painting", name)
-        notify(self.client, "Painting", f"{name} is on your kite and in every Painting list.")
+        options = self._named("painting", "paintings", self.owner.painting_names())
+        self._set("painting", options, "options")
+        self._set("painting", self.t.name("paintings", name))
+        t = self.t
+        notify(self.client, t("panel.notes.painting"), t("panel.notes.painting_body", name=name))
 
     def _rename(self) -> None:
         kept = self.owner.classroom.set_name(self.cid, str(self.h["name"].value))
@@ -438,22 +513,27 @@ class BrowserPanel:
 
     def _take_control(self) -> None:
         if self.owner.classroom.claim(self.cid, str(self.h["code"].value)):
-            notify(self.client, "Classroom", "You control the sky and fly kite 0.")
+            notify(self.client, self.t("panel.notes.classroom"), self.t("panel.notes.you_control"))
         else:
-            notify(self.client, "Classroom", "That is not the host code.", error=True)
+            notify(
+                self.client,
+                self.t("panel.notes.classroom"),
+                self.t("panel.notes.wrong_code"),
+                error=True,
+            )
 
     def _give_control(self) -> None:
         target = self.owner.classroom.find(str(self.h["handover"].value))
         if target is None or not self.owner.classroom.hand_over(self.cid, target):
             notify(
                 self.client,
-                "Classroom",
-                "Only the browser in control can hand over, to a connected browser.",
+                self.t("panel.notes.classroom"),
+                self.t("panel.notes.handover_refused"),
                 error=True,
             )
 
     def _pick_camera(self) -> None:
-        self.rig.set_mode(str(self.h["camera"].value))
+        self.rig.set_mode(str(self._value("camera")))
         self.owner.place_camera(self)
 
     def _wire_kites(self) -> None:
@@ -468,25 +548,30 @@ class BrowserPanel:
 
         def report(fn: Callable[[], Any]) -> None:
             try:
-                notify(self.client, "Kites", str(fn()))
+                notify(self.client, self.t("panel.notes.kites"), str(fn()))
             except (PermissionError, ValueError, TimeoutError) as e:
-                notify(self.client, "Kites", str(e), error=True)
+                notify(self.client, self.t("panel.notes.kites"), str(e), error=True)
             panel.refresh_roles()
 
         def give() -> str:
             to = str(h["assign_to"].value)
-            target = None if to == "nobody" else panel.classroom.find(to)
-            if to != "nobody" and target is None:
-                raise ValueError(f"{to} is not connected")
-            return panel.assign(self.cid, selected(), target)
+            nobody = to == self.t("panel.kites.nobody")
+            target = None if nobody else panel.classroom.find(to)
+            if not nobody and target is None:
+                raise ValueError(self.t("panel.kites.not_connected", who=to))
+            return panel.assign(self.cid, selected(), target, self.t)
 
-        h["take_kite"].on_click(lambda _: report(lambda: panel.take(self.cid, selected())))
-        h["remove_kite"].on_click(lambda _: report(lambda: panel.remove(self.cid, selected())))
+        h["take_kite"].on_click(lambda _: report(lambda: panel.take(self.cid, selected(), self.t)))
+        h["remove_kite"].on_click(
+            lambda _: report(lambda: panel.remove(self.cid, selected(), self.t))
+        )
         h["assign"].on_click(lambda _: report(give))
 
         def launch() -> str:
-            index = panel.add(self.cid, h["new_preset"].value, float(h["new_length"].value))
-            return f"kite {index} is up"
+            index = panel.add(
+                self.cid, self._value("new_preset"), float(h["new_length"].value), self.t
+            )
+            return self.t("panel.kites.up", index=index)
 
         h["add_kite"].on_click(lambda _: report(launch))
 
@@ -513,6 +598,8 @@ class BrowserPanel:
         host = self.owner.classroom.may_control(self.cid)
         now = time.monotonic()
         values: dict[str, Any] = {k: getattr(s, k) for k in SKY_KEYS}
+        values["wind_model"] = self.t.name("wind_models", s.wind_model)
+        values["terrain"] = self.t.name("terrains", s.terrain)
         values["wind_dir_deg"] = (s.wind_dir_deg + 180.0) % 360.0 - 180.0
         values["pause"] = world.paused
         shown = index if index is not None and index < len(snap.kites) else 0
@@ -528,12 +615,13 @@ class BrowserPanel:
             values["hand_height"] = float(view.hand[2])
             design = self.owner.design_of(shown)
             if design is not None:
-                values["painting"] = design
+                values["painting"] = self.t.name("paintings", design)
         if "kite" in values:
             name = snap.kites[shown].kite.name
             self._show("kite", "options", self._kite_choices(values["kite"], name))
             values["kite"] = self._kite_label(values["kite"], name)
-        self._show("painting", "options", tuple(self.owner.painting_names()))
+        painting_options = self._named("painting", "paintings", self.owner.painting_names())
+        self._show("painting", "options", painting_options)
         for key, v in values.items():
             if not force and now - self._touched.get(key, -1e9) < TOUCH_HOLD:
                 continue
@@ -553,17 +641,19 @@ class BrowserPanel:
             values["device_scale"] = prefs.scale
             status = next((d for d in hub.devices() if d.kite == shown), None)
             code = hub.code(shown) if index is not None else ""
-            self._show("device", "content", fmt.device_text(status, code, prefs.force_cap, hub))
+            text = fmt.device_text(status, code, prefs.force_cap, hub, self.t)
+            self._show("device", "content", text)
         elif hub is None:
-            self._show("device", "content", "This server takes no devices (--device-port -1).")
+            self._show("device", "content", self.t("panel.device.none"))
         for key in ("force_cap", "device_scale"):
             if key in values and (force or now - self._touched.get(key, -1e9) >= TOUCH_HOLD):
                 v = round(float(values[key]), 1)
                 if self.h[key].value != v:
                     self._set(key, v)
-        self._show("legend", "content", self.owner.force_legend(shown))
+        self._show("legend", "content", self.owner.force_legend(shown, self.t))
         # The sky's figures (rates, clock) change every frame but are read at a glance: 4 Hz.
-        self._show("sky", "content", fmt.sky_table(snap, self.owner.sent_fps, self.drawn_fps))
+        sky = fmt.sky_table(snap, self.owner.sent_fps, self.drawn_fps, self.t)
+        self._show("sky", "content", sky)
         for key in HOST_ONLY:
             self._show(key, "disabled", not host)
         self._show("gust_intensity", "disabled", not host or not gusts_available())
@@ -582,16 +672,15 @@ class BrowserPanel:
         host = room.may_control(self.cid)
         index = self.owner.world.own_kite(self.cid)
         me = room.name(self.cid)
-        flies = f"You fly **kite {index}**: drag its orange hand" if index is not None else ""
+        t = self.t
+        flies = t("panel.you.flies", index=index) if index is not None else ""
         if host:
-            role = f"**You control the sky** ({me}). {flies or 'You fly no kite.'}"
+            role = t("panel.you.host", me=me, flies=flies or t("panel.you.no_kite"))
             others = tuple(room.name(c) for c in room.clients() if c != self.cid) or ("—",)
         else:
             boss = room.name(room.controller)
-            role = (
-                f"**Spectating** ({me}): {boss} controls the sky; its controls are greyed out. "
-                + (f"{flies}." if flies else "Take a free kite under Kites to fly one.")
-            )
+            rest = t("panel.you.flies_end", flies=flies) if flies else t("panel.you.take_free")
+            role = t("panel.you.spectating", me=me, boss=boss, rest=rest)
             others = ("—",)
         self._show("role", "content", role)
         self._show("handover", "options", others)
@@ -603,9 +692,13 @@ class BrowserPanel:
         view = snap.kites[shown]
         fb = float(np.linalg.norm(view.feedback))
         self._show("feedback_bar", "value", float(min(100.0, 100.0 * fb / FEEDBACK_BAR_FULL)))
-        self._show("feedback_text", "content", f"Hand feels **{fb:.1f} N** (βF · line pull)")
-        state = fmt.flight_line(view) if index is not None else "You fly no kite."
-        self._show("state", "content", f"kite {shown}: {state}" if index is not None else state)
+        t = self.t
+        self._show("feedback_text", "content", t("panel.kite.feels", force=fb))
+        if index is None:
+            self._show("state", "content", t("panel.kite.no_kite"))
+        else:
+            state = fmt.flight_line(view, t)
+            self._show("state", "content", t("panel.kite.state", index=shown, state=state))
         self._show("readout", "content", tables[shown])
 
     def refresh_plots(self, series: tuple[np.ndarray, np.ndarray, np.ndarray]) -> None:
@@ -621,15 +714,15 @@ class BrowserPanel:
         if tuple(h["kites"].options) != options:
             keep = h["kites"].value
             index = self.owner.world.own_kite(self.cid)
-            mine = next((o for o in options if o.startswith(f"kite {index} ")), None)
+            mine = next((o for o in options if o.split()[1:2] == [str(index)]), None)
             self._set("kites", options, "options")
             self._set("kites", keep if keep in options else (mine or options[0]))
         self._show("assign_to", "options", browsers)
         index = self.owner.world.own_kite(self.cid)
         own = (
-            f"**You fly kite {index}.**"
+            self.t("panel.kites.own", index=index)
             if index is not None
-            else "You fly no kite: take a free one or launch one."
+            else self.t("panel.kites.own_none")
         )
         self._show("own", "content", own)
         try:
@@ -643,5 +736,11 @@ class BrowserPanel:
             self._show(
                 "kite_readout",
                 "content",
-                f"kite {k.index} ({k.kite.name}) · flown by {who} · {fmt.flight_line(k)}",
+                self.t(
+                    "panel.kites.readout",
+                    index=k.index,
+                    name=self.t.name("kites", k.kite.name),
+                    who=who,
+                    state=fmt.flight_line(k, self.t),
+                ),
             )

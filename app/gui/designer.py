@@ -21,11 +21,17 @@ The frame follows the sail: when an edit moves an edge of the rectangles' boundi
 ends, tail attachments and drawn-outline points at that edge (within EDGE_SNAP of the sail's size)
 move with it, so a cross spar keeps spanning a widened sail and corner tails stay at the corners;
 points inside stay put (the spine stays on the centreline). The bridle is the player's to place.
+
+Every word it shows comes from the ``designer`` catalogue (app/i18n/messages/<lang>/designer.toml)
+in its panel's language (``panel.t``); a dropdown's shown label maps back to an internal key, so
+no callback reads English. The shapes and physics modules' own messages (a refusal's reason, a
+warning, an evaluation's status other than ok) are shown as they are, inside translated text.
 """
 
 from __future__ import annotations
 
 import atexit
+import functools
 import json
 import math
 import re
@@ -43,6 +49,8 @@ from PIL import Image, ImageDraw, ImageFont
 
 from app.gui import format as fmt
 from app.gui.notes import notify
+from app.i18n import DEFAULT, Words
+from app.i18n import text as catalogue_text
 from physics import shapes
 
 if TYPE_CHECKING:
@@ -73,8 +81,30 @@ ROLL_RGB = (235, 120, 20)
 #: A point this close to an edge of the sail's box (a fraction of its largest side) moves with the
 #: edge: the yakko's hem spar sits 2 cm (2 %) above its hem.
 EDGE_SNAP = 0.05
-#: The test flight's choices: in place of this browser's kite, or a free kite beside it.
-FLY_AS = ("instead of your kite", "beside your kite")
+#: The test flight's choices (keys of ``designer.fly.*``): in place of this browser's kite, or a
+#: free kite beside it.
+FLY_AS = ("instead", "beside")
+#: Fonts with Japanese glyphs, looked up by file name in the system's font folders (Pillow
+#: searches them), for a drawing's label the default (Latin) font cannot draw; the first found.
+CJK_FONTS = (
+    "NotoSansCJK-Regular.ttc",
+    "NotoSansCJKjp-Regular.otf",
+    "NotoSansJP-Regular.otf",
+    "NotoSansJP-Regular.ttf",
+    "ipaexg.ttf",
+    "ipag.ttf",
+    "TakaoPGothic.ttf",
+    "VL-PGothic-Regular.ttf",
+    "DroidSansFallbackFull.ttf",
+    "HiraginoSans-W3.ttc",
+    "ヒラギノ角ゴシック W3.ttc",
+    "YuGothM.ttc",
+    "meiryo.ttc",
+    "msgothic.ttc",
+    "Arial Unicode.ttf",
+)
+LABEL_PX = 26
+"""px: the drawing's label size (smaller when a label would not fit its panel)."""
 KEY = "designer_"
 """Prefix of the designer's widget keys in the browser panel's handle dict."""
 
@@ -148,18 +178,34 @@ def start_doc(kite: str) -> dict[str, Any]:
     return doc
 
 
-def validate(doc: dict[str, Any]) -> tuple[shapes.KiteParams | None, str]:
-    """The draft's KiteParams and an OK line, or None and the shapes module's message."""
+def check(doc: dict[str, Any]) -> tuple[shapes.KiteParams | None, str]:
+    """The draft's KiteParams and "", or None and the shapes module's message (it names the
+    field)."""
     try:
-        kite = shapes.from_dict(doc, str(doc.get("name", "design")))
+        return shapes.from_dict(doc, str(doc.get("name", "design"))), ""
     except (ValueError, TypeError, IndexError) as e:  # a field's error names the field
-        return None, f"**Not valid:** {e}"
-    ok = (
-        f"OK: {kite.area:.2f} m² sail, {kite.mass:.2f} kg, {len(kite.pitch_strips)} pitch + "
-        f"{len(kite.roll_strips)} roll strips"
+        return None, str(e)
+
+
+def validate(
+    doc: dict[str, Any], words: Words | None = None
+) -> tuple[shapes.KiteParams | None, str]:
+    """The draft's KiteParams and an OK line, or None and a line with the shapes module's
+    message; in ``words``' language (the default language's when None)."""
+    t = words if words is not None else Words(DEFAULT)
+    kite, why = check(doc)
+    if kite is None:
+        return None, t("designer.status.invalid", reason=why)
+    ok = t(
+        "designer.status.ok",
+        area=kite.area,
+        mass=kite.mass,
+        pitch=len(kite.pitch_strips),
+        roll=len(kite.roll_strips),
     )
     # An asymmetric kite is allowed (a warning, not a refusal): say what it will do.
-    return kite, "  \n".join([ok, *(f"**Warning:** {w}" for w in kite.warnings)])
+    warnings = (t("designer.status.warning", warning=w) for w in kite.warnings)
+    return kite, "  \n".join([ok, *warnings])
 
 
 def _box(rects: list[list[float]]) -> tuple[float, float, float, float] | None:
@@ -186,15 +232,57 @@ def _map_point(p: list[float], old: tuple[float, ...], new: tuple[float, ...]) -
 # ----------------------------------------------------------------------------- the drawing
 
 
-def render(doc: dict[str, Any], kite: shapes.KiteParams | None, selected: int = 0) -> np.ndarray:
+Font = ImageFont.FreeTypeFont | ImageFont.ImageFont
+
+
+@functools.cache
+def _font(size: int, latin: bool) -> Font | None:
+    """The drawing's font at ``size`` px: Pillow's default for Latin text, else the first of
+    CJK_FONTS the system has (None when it has none)."""
+    if latin:
+        return ImageFont.load_default(size)
+    for name in CJK_FONTS:
+        try:
+            return ImageFont.truetype(name, size)
+        except OSError:
+            continue
+    return None
+
+
+def _label(
+    d: ImageDraw.ImageDraw, words: Words, key: str, width: float, **values: Any
+) -> tuple[str, Font]:
+    """Message ``key`` and a font that draws it within ``width`` px: the language's message if a
+    font has its glyphs, else the default language's (a server without Japanese fonts)."""
+    label = words(key, **values)
+    latin = all(ord(c) < 0x250 for c in label)
+    font = _font(LABEL_PX, latin)
+    if font is None:
+        label, latin = catalogue_text(DEFAULT, key, **values), True
+        font = _font(LABEL_PX, latin)
+    assert font is not None  # the default font draws Latin text
+    size = LABEL_PX
+    while size > 12 and d.textlength(label, font=font) > width:
+        size -= 2
+        font = _font(size, latin) or font
+    return label, font
+
+
+def render(
+    doc: dict[str, Any],
+    kite: shapes.KiteParams | None,
+    selected: int = 0,
+    words: Words | None = None,
+) -> np.ndarray:
     """RGB (H, W, 3) uint8 of the draft, sail frame, two panels: pitch strips and roll strips.
 
     Each shows the outline (filled), the strips (valid drafts only), the rectangles (the selected
     one green, all red when the draft is not valid), the spars (the bowing one thicker), the tail
-    attachments, the bridle point (red) and the CG (cross).
+    attachments, the bridle point (red) and the CG (cross); its label is in ``words``' language
+    (the default language's when None).
     """
+    t = words if words is not None else Words(DEFAULT)
     w, h_max = DRAW_SIZE
-    font = ImageFont.load_default(26)
     sail = doc.get("sail", {})
     rects = np.asarray([_plain_rect(r) for r in sail.get("rectangles", [])], dtype=float)
     rects = rects.reshape(-1, 4)
@@ -242,9 +330,9 @@ def render(doc: dict[str, Any], kite: shapes.KiteParams | None, selected: int = 
             for s in np.asarray(strips) + np.tile(shift, 2):
                 d.rectangle(box(s), fill=(*colour, 36), outline=colour, width=3)
             n = len(strips)  # type: ignore[arg-type]
-            label = f"{title}: {n} strips"
+            label, font = _label(d, t, f"designer.drawing.{title}", pw - 16, n=n)
         else:
-            label = f"{title}: not valid"
+            label, font = _label(d, t, f"designer.drawing.{title}_invalid", pw - 16)
         for i, r in enumerate(rects):
             bad = kite is None
             edge = (200, 30, 30) if bad else (40, 160, 60) if i == selected else (90, 90, 90)
@@ -270,10 +358,14 @@ def render(doc: dict[str, Any], kite: shapes.KiteParams | None, selected: int = 
 
 
 class Designer:
-    """The Designer folder of one browser's panel (build it inside that folder)."""
+    """The Designer folder of one browser's panel (build it inside that folder), in the panel's
+    language. ``doc``: the draft to start from (a kite document, e.g. the draft of the Designer
+    this one replaces when the panel is rebuilt in another language), else the flown kite's."""
 
-    def __init__(self, panel: BrowserPanel) -> None:
+    def __init__(self, panel: BrowserPanel, doc: dict[str, Any] | None = None) -> None:
         self.panel = panel
+        #: This browser's words, as the widgets were built (a new language builds a new Designer).
+        self.t: Words = panel.t
         self.client = panel.client
         self.cid = panel.cid
         self.world = panel.owner.world
@@ -282,10 +374,19 @@ class Designer:
         self._flights = 0
         self._dir: Path | None = None
         self._beside_id: int | None = None  # the slot id of the free kite flying beside
-        snap = self.world.snapshot()
-        own = self.world.own_kite(self.cid)
-        view = snap.kites[own if own is not None and own < len(snap.kites) else 0]
-        self.doc = start_doc(view.settings.kite)
+        if doc is None:
+            snap = self.world.snapshot()
+            own = self.world.own_kite(self.cid)
+            view = snap.kites[own if own is not None and own < len(snap.kites) else 0]
+            self.doc = start_doc(view.settings.kite)
+        else:
+            self.doc = tomllib.loads(to_toml(doc))  # its own copy, as a file would read
+            rects = self.doc["sail"]["rectangles"]
+            self.doc["sail"]["rectangles"] = [_plain_rect(r) for r in rects]
+        #: The shown label of each preset ("Start from") -> its name.
+        self._presets = {self.t.name("kites", p): p for p in shapes.preset_names()}
+        #: The shown label of each test flight choice -> its key (FLY_AS).
+        self._fly_as = {self.t(f"designer.fly.{k}"): k for k in FLY_AS}
         self._frame_box = _box(self.doc["sail"]["rectangles"])
         self._outline_kept: list[Any] | None = self.doc["sail"].get("outline")
         self.h: dict[str, Any] = {}
@@ -300,68 +401,94 @@ class Designer:
     def _build(self) -> None:
         g = self.client.gui
         h = self.h
+        t = self.t
         h["status"] = g.add_markdown("")
-        h["drawing"] = g.add_image(render(self.doc, None), format="png")
-        h["name"] = g.add_text("Name", str(self.doc.get("name", "design")))
-        h["base"] = g.add_dropdown("Start from", tuple(shapes.preset_names()))
-        h["restart"] = g.add_button("Start over from it", hint="your draft is replaced")
-        with g.add_folder("Rectangles (sail frame, m)"):
-            h["rect"] = g.add_dropdown("Rectangle", ("rectangle 1",))
-            h["add_rect"] = g.add_button("Add", hint="a new one inside the selected one")
-            h["remove_rect"] = g.add_button("Remove", color="red")
+        h["drawing"] = g.add_image(render(self.doc, None, words=t), format="png")
+        h["name"] = g.add_text(t("designer.draft.name"), str(self.doc.get("name", "design")))
+        h["base"] = g.add_dropdown(t("designer.draft.base"), tuple(self._presets))
+        h["restart"] = g.add_button(
+            t("designer.draft.restart"), hint=t("designer.draft.restart_hint")
+        )
+        with g.add_folder(t("designer.rect.folder")):
+            h["rect"] = g.add_dropdown(t("designer.rect.choose"), self._rect_options(1))
+            h["add_rect"] = g.add_button(t("designer.rect.add"), hint=t("designer.rect.add_hint"))
+            h["remove_rect"] = g.add_button(t("designer.rect.remove"), color="red")
             for k in ("x0", "y0", "x1", "y1"):
-                h[k] = g.add_slider(k, -1.0, 1.0, 0.005, 0.0)
+                h[k] = g.add_slider(t(f"designer.rect.{k}"), -1.0, 1.0, 0.005, 0.0)
             h["keep_outline"] = g.add_checkbox(
-                "Drawn outline", False, hint="off: the outline is the rectangles' boundary"
+                t("designer.rect.keep_outline"), False, hint=t("designer.rect.keep_outline_hint")
             )
-            h["density"] = g.add_slider("Sail areal density (kg/m²)", 0.005, 0.3, 0.001, 0.045)
-        with g.add_folder("Bridle and tails"):
+            h["density"] = g.add_slider(t("designer.rect.density"), 0.005, 0.3, 0.001, 0.045)
+        with g.add_folder(t("designer.bridle.folder")):
             for k in ("bridle_x", "bridle_y"):
-                h[k] = g.add_slider(f"Bridle {k[-1]} (m)", -1.0, 1.0, 0.005, 0.0)
+                h[k] = g.add_slider(t(f"designer.bridle.{k[-1]}"), -1.0, 1.0, 0.005, 0.0)
             h["bridle_z"] = g.add_slider(
-                "Bridle z (m)", -1.0, 0.0, 0.005, -0.2, hint="< 0: in front of the sail"
+                t("designer.bridle.z"), -1.0, 0.0, 0.005, -0.2, hint=t("designer.bridle.z_hint")
             )
             h["tails"] = g.add_slider(
-                "Tails", 0, shapes.MAX_TAILS, 1, 0, hint="a new count spreads them along the hem"
+                t("designer.tail.count"),
+                0,
+                shapes.MAX_TAILS,
+                1,
+                0,
+                hint=t("designer.tail.count_hint"),
             )
-            h["tail_length"] = g.add_slider("Tail length (m)", 0.05, 10.0, 0.05, 1.6)
-            h["tail_width"] = g.add_slider("Tail width (m)", 0.005, 0.2, 0.005, 0.04)
-        with g.add_folder("Spars"):
-            h["spar"] = g.add_dropdown("Spar", ("none",))
-            h["spar_width"] = g.add_slider("Width (mm)", 0.5, 30.0, 0.5, 6.0)
-            h["spar_thickness"] = g.add_slider("Thickness (mm)", 0.5, 30.0, 0.5, 3.0)
-            h["spar_e"] = g.add_slider("Young's modulus (GPa)", 0.1, 300.0, 0.1, 18.0)
+            h["tail_length"] = g.add_slider(t("designer.tail.length"), 0.05, 10.0, 0.05, 1.6)
+            h["tail_width"] = g.add_slider(t("designer.tail.width"), 0.005, 0.2, 0.005, 0.04)
+        with g.add_folder(t("designer.spar.folder")):
+            h["spar"] = g.add_dropdown(t("designer.spar.choose"), self._spar_options([]))
+            h["spar_width"] = g.add_slider(t("designer.spar.width"), 0.5, 30.0, 0.5, 6.0)
+            h["spar_thickness"] = g.add_slider(t("designer.spar.thickness"), 0.5, 30.0, 0.5, 3.0)
+            h["spar_e"] = g.add_slider(t("designer.spar.modulus"), 0.1, 300.0, 0.1, 18.0)
         h["fly_as"] = g.add_dropdown(
-            "Test flight flies it",
-            FLY_AS,
-            hint="beside: a free kite next to yours (a browser flies one kite)",
+            t("designer.fly.label"), tuple(self._fly_as), hint=t("designer.fly.hint")
         )
-        h["test_flight"] = g.add_button("Test flight", icon=viser.Icon.PLAYER_PLAY)
+        h["test_flight"] = g.add_button(t("designer.fly.button"), icon=viser.Icon.PLAYER_PLAY)
         h["evaluate"] = g.add_button(
-            "Evaluate",
-            hint=f"one {EVAL_SECONDS:g} s flight at the sky's wind speed and gusts, flat ground",
+            t("designer.evaluate.button"),
+            hint=t("designer.evaluate.hint", seconds=EVAL_SECONDS),
         )
         h["results"] = g.add_markdown("")
+        elevation = t("designer.plot.elevation")
         h["plot"] = g.add_uplot(
             (np.array([0.0, 1.0]), np.zeros(2)),
             (
-                viser.uplot.Series(label="t (s)"),
-                viser.uplot.Series(label="elevation (deg)", stroke="#06c", width=2),
+                viser.uplot.Series(label=t("designer.plot.t")),
+                viser.uplot.Series(label=elevation, stroke="#06c", width=2),
             ),
-            title="Elevation over the evaluated flight",
+            title=t("designer.plot.title"),
             height=200,
             padding=(12, 16, 0, 0),  # room above the top tick's label
             scales=fmt.plot_scales(),  # type: ignore[arg-type]
             axes=(
-                {**fmt.plot_axes("elevation (deg)")[0], "label": "s into the flight"},
-                fmt.plot_axes("elevation (deg)")[1],
+                {**fmt.plot_axes(elevation)[0], "label": t("designer.plot.x_axis")},
+                fmt.plot_axes(elevation)[1],
             ),  # type: ignore[arg-type]
             visible=False,
         )
-        h["download"] = g.add_button("Download TOML", icon=viser.Icon.DOWNLOAD)
+        h["download"] = g.add_button(t("designer.file.download"), icon=viser.Icon.DOWNLOAD)
         h["upload"] = g.add_upload_button(
-            "Upload TOML", icon=viser.Icon.UPLOAD, mime_type=".toml,application/toml,text/plain"
+            t("designer.file.upload"),
+            icon=viser.Icon.UPLOAD,
+            mime_type=".toml,application/toml,text/plain",
         )
+
+    def _rect_options(self, n: int) -> tuple[str, ...]:
+        """The Rectangle dropdown's labels for ``n`` rectangles (the index is the rectangle's)."""
+        return tuple(self.t("designer.rect.option", n=k + 1) for k in range(n))
+
+    def _spar_options(self, spars: list[dict[str, Any]]) -> tuple[str, ...]:
+        """The Spar dropdown's labels (the index is the spar's; one "none" label for no spar)."""
+        keys = ("designer.spar.option", "designer.spar.option_bows")
+        opts = tuple(self.t(keys[bool(s.get("bows"))], n=k + 1) for k, s in enumerate(spars))
+        return opts or (self.t("designer.spar.none"),)
+
+    def _spar_index(self) -> int | None:
+        """The index of the spar the Spar dropdown shows; None for none."""
+        spars = self.doc.get("spar", [])
+        opts = self._spar_options(spars)
+        value = str(self.h["spar"].value)
+        return opts.index(value) if spars and value in opts else None
 
     def _wire(self) -> None:
         h = self.h
@@ -402,7 +529,7 @@ class Designer:
             try:
                 fn()
             except Exception as e:  # a GUI value must never crash a callback
-                notify(self.client, "Designer", str(e), error=True)
+                notify(self.client, self.t("designer.note.title"), str(e), error=True)
 
         return cb
 
@@ -423,11 +550,10 @@ class Designer:
 
     @property
     def selected(self) -> int:
-        try:
-            i = int(str(self.h["rect"].value).split()[-1]) - 1
-        except ValueError:
-            i = 0
-        return min(max(i, 0), len(self.doc["sail"]["rectangles"]) - 1)
+        """The index of the rectangle the Rectangle dropdown shows (0 if it shows none)."""
+        opts = self._rect_options(len(self.doc["sail"]["rectangles"]))
+        value = str(self.h["rect"].value)
+        return opts.index(value) if value in opts else 0
 
     def _set_rect(self, field: int, value: float) -> None:
         self.doc["sail"]["rectangles"][self.selected][field] = float(value)
@@ -436,7 +562,7 @@ class Designer:
     def _add_rect(self) -> None:
         rects = self.doc["sail"]["rectangles"]
         if len(rects) >= shapes.MAX_RECTANGLES:
-            raise ValueError(f"a sail has at most {shapes.MAX_RECTANGLES} rectangles")
+            raise ValueError(self.t("designer.rect.too_many", n=shapes.MAX_RECTANGLES))
         x0, y0, x1, y1 = rects[self.selected]
         cx, cy, hw, hh = (x0 + x1) / 2, (y0 + y1) / 2, abs(x1 - x0) / 4, abs(y1 - y0) / 4
         rects.append([cx - hw, cy - hh, cx + hw, cy + hh])
@@ -445,15 +571,15 @@ class Designer:
     def _remove_rect(self) -> None:
         rects = self.doc["sail"]["rectangles"]
         if len(rects) == 1:
-            raise ValueError("the sail needs at least one rectangle")
+            raise ValueError(self.t("designer.rect.last"))
         rects.pop(self.selected)
         self._select(min(self.selected, len(rects) - 1))
         self._follow_sail()
 
     def _select(self, i: int) -> None:
-        n = len(self.doc["sail"]["rectangles"])
-        self.h["rect"].options = tuple(f"rectangle {k + 1}" for k in range(n))
-        self.h["rect"].value = f"rectangle {i + 1}"
+        opts = self._rect_options(len(self.doc["sail"]["rectangles"]))
+        self.h["rect"].options = opts
+        self.h["rect"].value = opts[i]
 
     def _follow_sail(self) -> None:
         """Map the spars, tail attachments and outline with the rectangles' box (module doc)."""
@@ -504,16 +630,13 @@ class Designer:
             t[field] = float(value)
 
     def _set_spar(self, field: str, value: float) -> None:
-        spars = self.doc.get("spar", [])
-        try:
-            i = int(str(self.h["spar"].value).split()[1]) - 1
-        except (IndexError, ValueError):
-            return
-        if 0 <= i < len(spars):
-            spars[i][field] = value
+        i = self._spar_index()
+        if i is not None:
+            self.doc["spar"][i][field] = value
 
     def _restart(self) -> None:
-        self.doc = start_doc(str(self.h["base"].value))
+        shown = str(self.h["base"].value)
+        self.doc = start_doc(self._presets.get(shown, shown))
         self._frame_box = _box(self.doc["sail"]["rectangles"])
         self._outline_kept = self.doc["sail"].get("outline")
         self._select(0)
@@ -559,7 +682,7 @@ class Designer:
         doc, h = self.doc, self.h
         sail = doc["sail"]
         rects = sail["rectangles"]
-        opts = tuple(f"rectangle {k + 1}" for k in range(len(rects)))
+        opts = self._rect_options(len(rects))
         if tuple(h["rect"].options) != opts:
             h["rect"].options = opts
         i = self.selected
@@ -575,29 +698,28 @@ class Designer:
             self._put("tail_length", float(tails[0]["length"]))
             self._put("tail_width", float(tails[0]["width"]))
         spars = doc.get("spar", [])
-        sopts = tuple(
-            f"spar {k + 1}" + (" (bows)" if s.get("bows") else "") for k, s in enumerate(spars)
-        ) or ("none",)
+        sopts = self._spar_options(spars)
         if tuple(h["spar"].options) != sopts:
             keep = h["spar"].value
             h["spar"].options = sopts
-            h["spar"].value = (
-                keep if keep in sopts else next((o for o in sopts if "bows" in o), sopts[0])
-            )
+            bows = next((k for k, s in enumerate(spars) if s.get("bows")), 0)
+            h["spar"].value = keep if keep in sopts else sopts[bows]
+        j = self._spar_index()
         try:
-            s = spars[int(str(h["spar"].value).split()[1]) - 1]
-            self._put("spar_width", round(float(s["width"]) * 1e3, 1))
-            self._put("spar_thickness", round(float(s["thickness"]) * 1e3, 1))
-            self._put("spar_e", round(float(s["youngs_modulus"]) / 1e9, 1))
-        except (IndexError, ValueError, KeyError):
+            if j is not None:
+                s = spars[j]
+                self._put("spar_width", round(float(s["width"]) * 1e3, 1))
+                self._put("spar_thickness", round(float(s["thickness"]) * 1e3, 1))
+                self._put("spar_e", round(float(s["youngs_modulus"]) / 1e9, 1))
+        except (ValueError, KeyError, TypeError):
             pass
         for k in ("spar_width", "spar_thickness", "spar_e"):
             h[k].disabled = not spars
         self._put("keep_outline", "outline" in sail)
         h["keep_outline"].disabled = self._outline_kept is None
-        kite, line = validate(doc)
+        kite, line = validate(doc, self.t)
         h["status"].content = line
-        h["drawing"].image = render(doc, kite, i)
+        h["drawing"].image = render(doc, kite, i, self.t)
 
     # ------------------------------------------------------------------ actions
 
@@ -619,9 +741,9 @@ class Designer:
     def _valid_copy(self) -> tuple[dict[str, Any], shapes.KiteParams]:
         with self._lock:
             doc = tomllib.loads(to_toml(self.doc))  # a deep copy, as a file would read
-        kite, line = validate(doc)
+        kite, why = check(doc)
         if kite is None:
-            raise ValueError(line.replace("**Not valid:** ", "the draft is not valid: "))
+            raise ValueError(self.t("designer.fly.invalid", reason=why))
         return doc, kite
 
     def test_flight(self) -> None:
@@ -629,22 +751,24 @@ class Designer:
         beside it, as a free kite (FLY_AS; the module docstring)."""
         doc, _ = self._valid_copy()
         path = str(self._write(doc))
-        name = doc.get("name", "your design")
+        name = doc.get("name", self.t("designer.fly.unnamed"))
         index = self.world.own_kite(self.cid)
         if index is None:
             index = self.world.add_kite(path, owner=self.cid)
             self.panel.owner.refresh_roles()
-        elif self.h["fly_as"].value == FLY_AS[1]:
+        elif self._fly_as.get(str(self.h["fly_as"].value)) == "beside":
             line = self.world.kite_settings(index).line_length
             index = self._fly_beside(path, line)
             self.panel.owner.refresh_roles()
             self.panel.owner.nudge()
-            notify(self.client, "Test flight", f"kite {index} flies {name} beside yours (free).")
+            body = self.t("designer.fly.flies_beside", index=index, name=name)
+            notify(self.client, self.t("designer.fly.note"), body)
             return
         else:
             self.world.configure(kite=path, tails=True, kite_index=index, by=self.cid)
         self.panel.owner.nudge()
-        notify(self.client, "Test flight", f"kite {index} flies {name}.")
+        body = self.t("designer.fly.flies", index=index, name=name)
+        notify(self.client, self.t("designer.fly.note"), body)
 
     def _fly_beside(self, path: str, line_length: float) -> int:
         """The free kite beside this browser's flies ``path``: the one this designer launched
@@ -662,9 +786,10 @@ class Designer:
         doc, kite = self._valid_copy()
         with self._lock:
             if self._job is not None and self._job.is_alive():
-                raise ValueError("an evaluation is running")
+                raise ValueError(self.t("designer.evaluate.running"))
             self.h["evaluate"].disabled = True
-            self.h["results"].content = f"Evaluating {doc.get('name', 'the design')}…"
+            name = doc.get("name", self.t("designer.evaluate.unnamed"))
+            self.h["results"].content = self.t("designer.evaluate.busy", name=name)
             s = self.world.settings
             self._job = threading.Thread(
                 target=self._evaluate, args=(kite, s.wind_speed, s.gust_intensity), daemon=True
@@ -690,21 +815,22 @@ class Designer:
             log = flight.fly(params, air, flight.FlightPlan(seconds=cond.seconds)).log
             t = log[:, flight.COLUMNS.index("t")]
             elev = log[:, flight.COLUMNS.index("elevation_deg")]
-            self.h["results"].content = results_table(result)
+            self.h["results"].content = results_table(result, self.t)
             self.h["plot"].data = (t, elev)
             self.h["plot"].visible = True
         except Exception as e:  # a design that breaks the flight is a result to show
-            self.h["results"].content = f"**Evaluation failed:** {e}"
+            self.h["results"].content = self.t("designer.evaluate.failed", reason=e)
         finally:
             self.h["evaluate"].disabled = False
 
     def download(self) -> None:
+        """Send the draft as a TOML file (an invalid draft too, with a notification why)."""
         with self._lock:
             text = to_toml(self.doc)
-            kite, line = validate(self.doc)
+            kite, why = check(self.doc)
         self.client.send_file_download(f"{self._slug(self.doc)}.toml", text.encode("utf-8"))
         if kite is None:
-            notify(self.client, "Downloaded, not valid", line.replace("**Not valid:** ", ""))
+            notify(self.client, self.t("designer.file.downloaded_invalid"), why)
 
     def upload(self) -> None:
         """Load an uploaded kite file into the draft, through shapes.load's every check; a file
@@ -722,19 +848,25 @@ class Designer:
             doc = tomllib.loads(path.read_text(encoding="utf-8"))
         except ValueError as e:
             msg = str(e).replace(str(path), str(f.name))
-            notify(self.client, "Design not loaded", f"{msg}. Your draft is unchanged.", error=True)
+            body = self.t("designer.file.not_loaded_body", reason=msg)
+            notify(self.client, self.t("designer.file.not_loaded"), body, error=True)
             return
         doc.setdefault("name", stem)
         self.replace(doc)
-        notify(self.client, "Designer", f"{f.name} is your draft now.")
+        body = self.t("designer.file.loaded", file=f.name)
+        notify(self.client, self.t("designer.note.title"), body)
 
 
-def results_table(result: Any) -> str:
-    """A markdown table of an Evaluation's figures (mean, ± spread when there is one)."""
+def results_table(result: Any, words: Words | None = None) -> str:
+    """A markdown table of an Evaluation's figures (mean, ± spread when there is one), in
+    ``words``' language (the default language's when None). A figure's label is the catalogue's
+    (``designer.metric.<key>``) or the metrics table's; a status other than ok is evaluate's."""
     from physics.design import evaluate as ev
 
-    rows = [f"**{result.status}** ({result.simulated_s:.0f} s flown)", "", "| figure | value |"]
-    rows.append("| --- | --- |")
+    t = words if words is not None else Words(DEFAULT)
+    status = t("designer.results.ok") if result.status == "ok" else result.status
+    rows = [t("designer.results.flown", status=status, seconds=result.simulated_s), ""]
+    rows += [f"| {t('designer.results.figure')} | {t('designer.results.value')} |", "| --- | --- |"]
     for m in ev.METRICS:
         sp = result.metrics[m.key]
         unit = "" if m.unit == "1" or math.isnan(sp.mean) else f" {m.unit}"
@@ -742,10 +874,7 @@ def results_table(result: Any) -> str:
         v = v.replace("inf", "∞")
         if math.isfinite(sp.std):
             v += f" ± {sp.std:.2g}"
-        rows.append(f"| {m.label} | {v}{unit} |")
-    rows += [
-        "",
-        f"Quick: one {EVAL_SECONDS:g} s flight, no wind range (∞ recovery: not within it); "
-        "`takoage evaluate` gives the full figures.",
-    ]
+        key = f"designer.metric.{m.key}"
+        rows.append(f"| {t(key) if t.has(key) else m.label} | {v}{unit} |")
+    rows += ["", t("designer.results.quick", seconds=EVAL_SECONDS)]
     return "\n".join(rows)

@@ -21,6 +21,13 @@ The controls a mouse (or a test) can press, each on the browser's own kite:
   the lines touching, the pull goes through it (the assist holds the line's length otherwise).
 - *Let out (dheel)*: :data:`LET_OUT` m of line paid out under load — fresh line runs over the
   other line, which is rubbed on one spot (through the hook assist, at :data:`DHEEL_RATE`).
+
+Words: every label, hint, option and message comes from the ``fight`` catalogue (app.i18n,
+``app/i18n/messages/<lang>/fight.toml``). The lobby and the scoreboard speak in
+:class:`app.fight.said.Said` (a key and its values); each browser reads them rendered with its
+own ``panel.t``, read when it is shown (a panel rebuilt in another language reads its new words).
+Options that are words (line materials, rules, strengths) are mapped back to their keys, so the
+fight works whatever language a browser shows.
 """
 
 from __future__ import annotations
@@ -33,8 +40,10 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from app.fight import scoring
-from app.fight.lobby import Lobby, LobbyError
+from app.fight.lobby import NAME_MAX, Lobby, LobbyError
+from app.fight.said import Said, render, render_error
 from app.gui.notes import notify
+from app.i18n import DEFAULT, Words, catalogue
 
 if TYPE_CHECKING:
     from app.gui.browser import BrowserPanel
@@ -58,6 +67,8 @@ STRENGTHS = ("easy", "medium", "hard")
 ROUND_RANGE = (30.0, 600.0)
 """s simulated: the round-length slider's ends."""
 FALLBACK_MATERIALS = ("cotton", "braided polyester", "manja", "hemp")
+BOARD_COLUMNS = ("player", "kite", "cuts", "downs", "aloft", "points", "status")
+"""The scoreboard's columns: keys of ``fight.board.column``."""
 
 
 def line_materials() -> tuple[str, ...]:
@@ -76,10 +87,44 @@ def _clock(seconds: float) -> str:
     return f"{s // 60}:{s % 60:02d}"
 
 
+def _named(kind: str, name: str) -> str:
+    """Thing ``name`` of ``kind`` ("material", "strength", "source") in words: a Said of
+    ``fight.<kind>.<name>`` (spaces as underscores), or ``name`` itself where the catalogue has
+    no such key (a material a newer physics ships)."""
+    key = f"fight.{kind}.{str(name).replace(' ', '_')}"
+    return Said(key) if key in catalogue(DEFAULT) else str(name)
+
+
+def _label(words: Words, kind: str, name: str) -> str:
+    """What ``words``' browser reads for thing ``name`` of ``kind`` (see :func:`_named`)."""
+    return render(_named(kind, name), words)
+
+
+def _key_of(words: Words, kind: str, label: str, keys: tuple[str, ...]) -> str:
+    """The key among ``keys`` whose label (in ``words``' language) is ``label``; ``label`` itself
+    when it is none's (a key sent as it is: the caller's check refuses a bad one)."""
+    return next((k for k in keys if _label(words, kind, k) == label), label)
+
+
+def _words(panel: Any) -> Words:
+    """Browser ``panel``'s words now (its ``t``; the default language's for a panel without)."""
+    t = getattr(panel, "t", None)
+    return t if isinstance(t, Words) else Words(DEFAULT)
+
+
+def _capital(text: str) -> str:
+    """``text`` with its first letter upper-case (a scoreboard event as a notification's body)."""
+    return text[:1].upper() + text[1:]
+
+
 class FightPanel:
     """The fight of ``control``'s world, shared by every browser. ``open``: the Fight folder opens
     expanded (``takoage serve --fight``). Thread-safe: :meth:`on_frame` from the publishing thread,
-    the rest from viser's callbacks."""
+    the rest from viser's callbacks.
+
+    What it tells one browser it returns (or raises) as a :class:`app.fight.said.Said`, which the
+    caller renders in that browser's words; what it tells many it renders for each with that
+    browser's own ``panel.t``."""
 
     def __init__(self, control: ControlPanel, open: bool = False) -> None:
         self.control = control
@@ -94,16 +139,24 @@ class FightPanel:
         self._hooks: dict[int, Any] = {}  # client id -> its hook assist (app.fight.computer)
         self._told_touch: set[int] = set()  # clients told their hook's lines touch
 
-    # ------------------------------------------------------------------ names
+    # ------------------------------------------------------------------ names and words
 
     def name_of(self, view: Any) -> str:
-        """Who flies kite ``view``: the player's name, the computer, a browser or nobody."""
+        """Who flies kite ``view``: the player's name, the computer, a browser or nobody (a Said
+        where it is not a name)."""
         name = self.lobby.name_of_kite(int(view.id))
         if name:
             return name
         if view.owner is not None:
             return self.control.classroom.name(view.owner)
-        return "free kite" if view.source == "hand marker" else str(view.source)
+        if view.source == "hand marker":
+            return Said("fight.name.free")
+        return _named("source", str(view.source))
+
+    def words_of(self, cid: int | None) -> Words:
+        """The words of browser ``cid`` now (the default language's for a browser not known)."""
+        views = getattr(self.control, "_views", {})
+        return _words(views.get(cid) if cid is not None else None)
 
     # ------------------------------------------------------------------ the sky, each frame
 
@@ -114,72 +167,94 @@ class FightPanel:
             for kid in [k for k in self._computers if self.lobby.name_of_kite(k) is None]:
                 del self._computers[kid]
             events = self.board.update(snap, self.name_of)
-        for text in events:
+        for said in events:
             for panel in self.control.panels():
-                notify(panel.client, "Fight", text[:1].upper() + text[1:])
+                t = _words(panel)
+                notify(panel.client, t("fight.note.fight"), _capital(render(said, t)))
 
-    def round_text(self) -> str:
-        """The round line: number, rules, time left or the winner."""
+    def round_said(self) -> Said:
+        """The round line as data: number, rules, time left or the winner, the next rules."""
         with self._lock:
             b = self.board
             snap = self.world.snapshot()
             names = {int(v.id): self.name_of(v) for v in snap.kites}
-            rules = scoring.RULES[b.rules].split(":")[0]
+            values: dict[str, Any] = {"n": b.round, "rules": Said(f"fight.rules.name.{b.rules}")}
             if b.over:
-                text = f"**Round {b.round} over** ({rules}): {b.winner_text(names)}."
+                key = "fight.round.over"
+                values["winner"] = b.winner_text(names)
             else:
-                text = f"**Round {b.round}** · {rules} · **{_clock(b.time_left())}** left"
+                key = "fight.round.running"
+                values["clock"] = _clock(b.time_left())
             if self.next_rules is not None and self.next_rules != b.rules:
-                text += f" · next round: {scoring.RULES[self.next_rules].split(':')[0]}"
-        return text
+                key += "_next"
+                values["next"] = Said(f"fight.rules.name.{self.next_rules}")
+        return Said(key, **values)
 
-    def scoreboard(self, me: int | None = None) -> str:
-        """The scoreboard as a markdown table (browser ``me``'s row marked "you")."""
+    def round_text(self, t: Words | None = None) -> str:
+        """The round line in ``t``'s words (the default language's without)."""
+        return render(self.round_said(), t or Words(DEFAULT))
+
+    def scoreboard(self, me: int | None = None, t: Words | None = None) -> str:
+        """The scoreboard as a markdown table in ``t``'s words (browser ``me``'s row marked
+        "you"; ``t`` by default ``me``'s)."""
+        t = t or self.words_of(me)
         snap = self.world.snapshot()
         with self._lock:
             rows = self.board.rows(snap.kites, self.name_of)
         views = {v.id: v for v in snap.kites}
-        out = [
-            "| player | kite | cuts | downs | aloft | points (total) | status |",
-            "|---|---|---|---|---|---|---|",
-        ]
+        head = [t(f"fight.board.column.{c}") for c in BOARD_COLUMNS]
+        out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
         for r in rows:
             v = views[r.kite_id]
-            who = f"**{r.name}** (you)" if me is not None and v.owner == me else r.name
+            name = render(r.name, t)
+            who = t("fight.board.you", name=name) if me is not None and v.owner == me else name
             line = getattr(v.settings, "line_material", None)
-            kite = f"{r.index}" + (f", {line}" if line else "")
-            out.append(
-                f"| {who} | {kite} | {r.round.cuts} | {r.round.downs} | "
-                f"{r.round.aloft_s:.0f} s | {r.round.points} ({r.total.points}) | {r.status} |"
+            kite = (
+                t("fight.board.kite_line", index=r.index, line=_label(t, "material", line))
+                if line
+                else str(r.index)
             )
+            cells = (
+                who,
+                kite,
+                str(r.round.cuts),
+                str(r.round.downs),
+                t("fight.board.aloft", seconds=r.round.aloft_s),
+                t("fight.board.points", points=r.round.points, total=r.total.points),
+                render(r.status, t),
+            )
+            out.append("| " + " | ".join(cells) + " |")
         out.append("")
-        out.append("*downs*: kites brought down; figures for this round, points (all rounds)")
+        out.append(t("fight.board.note"))
         return "\n".join(out)
 
-    def own_text(self, cid: int) -> str:
-        """What browser ``cid`` is in the fight, and how its line fares."""
+    def own_text(self, cid: int, t: Words | None = None) -> str:
+        """What browser ``cid`` is in the fight, and how its line fares, in ``t``'s words (by
+        default ``cid``'s)."""
+        t = t or self.words_of(cid)
         p = self.lobby.player(cid)
         index = self.world.own_kite(cid)
         if index is None:
             if cid in self.lobby.spectators():
-                return "**Watching** the fight: you fly no kite."
-            return "Type a name and *Join as player* to get a kite, or *Watch*."
+                return t("fight.me.watching")
+            return t("fight.me.none")
         snap = self.world.snapshot()
         if index >= len(snap.kites):
             return ""
         v = snap.kites[index]
         who = p.name if p is not None else self.control.classroom.name(cid)
-        text = f"**{who}** flies **kite {index}**"
         if bool(getattr(v, "cut", False)):
-            return text + ": its line is cut. *Relaunch* (Your kite) or wait for the next round."
+            return t("fight.me.cut", name=who, index=index)
+        parts = [t("fight.me.flies", name=who, index=index)]
         other = getattr(v, "contact_with", None)
         if other is not None and other < len(snap.kites):
             force = float(getattr(v, "contact_force", 0.0) or 0.0)
-            text += f" · touching {self.name_of(snap.kites[other])}'s line ({force:.1f} N)"
+            them = render(self.name_of(snap.kites[other]), t)
+            parts.append(t("fight.me.touching", name=them, force=force))
         wear = getattr(v, "wear", None)
         if wear is not None and float(wear) > 0.0:
-            text += f" · your line worn {100 * float(wear):.0f} %"
-        return text
+            parts.append(t("fight.me.worn", percent=100 * float(wear)))
+        return t("fight.list.dot").join(parts)
 
     # ------------------------------------------------------------------ lobby
 
@@ -194,7 +269,7 @@ class FightPanel:
                 panel._set("name", p.name)  # and in the You folder
         self.control.refresh_roles()
         index = self.lobby.kite_index(cid)
-        return f"You fight as {p.name} with kite {index}. Step across to cross a line, then saw."
+        return Said("fight.lobby.joined", name=p.name, index=index)
 
     def watch(self, cid: int) -> str:
         with self._lock:
@@ -217,43 +292,45 @@ class FightPanel:
     # ------------------------------------------------------------------ rounds (the host's)
 
     def _host(self, cid: int | None, what: str) -> None:
+        """PermissionError unless ``cid`` controls the sky; ``what`` it asked: a key of
+        ``fight.host`` (new_round, rules, round_s)."""
         room = self.control.classroom
         if not room.may_control(cid):
-            raise PermissionError(
-                f"only {room.name(room.controller)}, who controls the sky, {what}"
-            )
+            raise PermissionError(Said(f"fight.host.{what}", name=room.name(room.controller)))
 
     def new_round(self, cid: int | None) -> str:
         """The host starts the next round: scores of this one go to the totals, the sky resets."""
-        self._host(cid, "starts a new round")
+        self._host(cid, "new_round")
         with self._lock:
             self.board.new_round(self.world.snapshot().resets, rules=self.next_rules)
             self.next_rules = None
             self.world.reset()
-            return f"Round {self.board.round}: the sky is reset."
+            return Said("fight.round.new", n=self.board.round)
 
-    def set_rules(self, cid: int | None, label: str) -> str:
-        self._host(cid, "picks the rules")
-        key = scoring.check_rules(label)
+    def set_rules(self, cid: int | None, rules: str) -> str:
+        """The host picks the rules (a key of scoring.RULES, or its English label)."""
+        self._host(cid, "rules")
+        key = scoring.check_rules(rules)
+        label = Said(f"fight.rules.label.{key}")
         with self._lock:
             if key == self.board.rules and self.board.elapsed() == 0.0:
                 self.next_rules = None
-                return f"This round is scored {scoring.RULES[key]}."
+                return Said("fight.round.scored", rules=label)
             self.next_rules = key
-        return f"From the next round: {scoring.RULES[key]}."
+        return Said("fight.round.from_next", rules=label)
 
     def set_round_seconds(self, cid: int | None, seconds: float) -> str:
-        self._host(cid, "sets the round's length")
+        self._host(cid, "round_s")
         with self._lock:
             self.board.round_seconds = scoring.check_round_seconds(seconds)
-        return f"Rounds last {_clock(seconds)} (simulated)."
+        return Said("fight.round.seconds", clock=_clock(seconds))
 
     # ------------------------------------------------------------------ one's own kite
 
     def _own(self, cid: int) -> int:
         index = self.world.own_kite(cid)
         if index is None:
-            raise LobbyError("You fly no kite: Join as player first.")
+            raise LobbyError(Said("fight.kite.none"))
         return index
 
     def step_across(self, cid: int, sign: float) -> None:
@@ -275,12 +352,12 @@ class FightPanel:
         if walking is not None:  # pressed again: a toggle, so a hook that finds no line ends
             walking.stop()
             if walking.gave_up:
-                return "Hook stopped: your kite is yours again."
-            return "Your line is on theirs: the hook walks on home first."
+                return Said("fight.hook.stopped")
+            return Said("fight.hook.walks_home")
         assist = _computer().hook(self.world, index, seed=cid)
         with self._lock:
             self._hooks[cid] = assist
-        return "Walking round the nearest flyer to drop your line on theirs…"
+        return Said("fight.hook.walking")
 
     def hooking(self, cid: int) -> bool:
         """Whether a hook assist steers ``cid``'s kite now."""
@@ -309,32 +386,30 @@ class FightPanel:
                 self._hooks.pop(c)
                 self._told_touch.discard(c)
         for cid in touched:
-            self._tell(cid, "Your line is on theirs: pull (khench) or let out (dheel) now.")
+            self._tell(cid, Said("fight.hook.touched"))
         for cid, assist in done:
             try:
                 _computer().unhook(self.world, assist)
             except Exception:
                 pass
             if not assist.gave_up:
-                self._tell(cid, "The hook is done: your kite is yours again.")
+                self._tell(cid, Said("fight.hook.done"))
             elif assist.gave_up == "time":
-                self._tell(
-                    cid,
-                    f"The hook found no line in {assist.GIVE_UP_S:g} s: your kite is yours again "
-                    "(short lines flown side by side may never meet; let out line and try again).",
-                )
+                self._tell(cid, Said("fight.hook.gave_up", seconds=assist.GIVE_UP_S))
 
-    def _tell(self, cid: int, text: str) -> None:
+    def _tell(self, cid: int, said: str) -> None:
+        """A Fight notification on browser ``cid``, in its words."""
         for panel in self.control.panels():
             if panel.cid == cid:
-                notify(panel.client, "Fight", text)
+                t = _words(panel)
+                notify(panel.client, t("fight.note.fight"), render(said, t))
 
     def pull(self, cid: int) -> str | None:
         """Khench: a tug and PULL_IN m of line reeled in fast (while the hook assist walks on
         round, PULL_IN_HOOKED m drawn in through it at KHENCH_RATE)."""
         index = self._own(cid)
         if self._saw(cid, -KHENCH_RATE, PULL_IN_HOOKED):
-            return "Pulling in across their line (khench)."
+            return Said("fight.hook.pulling")
         self.world.tug(index, by=cid)
         self.world.reel(-PULL_IN, index, by=cid)
         return None
@@ -344,7 +419,7 @@ class FightPanel:
         on round)."""
         index = self._own(cid)
         if self._saw(cid, DHEEL_RATE, LET_OUT):
-            return "Letting out over their line (dheel)."
+            return Said("fight.hook.letting_out")
         self.world.reel(LET_OUT, index, by=cid)
         return None
 
@@ -359,19 +434,22 @@ class FightPanel:
         return True
 
     def set_material(self, cid: int, material: str) -> str:
+        """``cid``'s kite flies on line of ``material`` (a physics material's name)."""
         index = self._own(cid)
         try:
             self.world.configure(kite_index=index, by=cid, line_material=material)
         except ValueError as e:
-            raise ValueError(f"this sky cannot change line materials yet ({e})") from e
-        return f"Your kite flies on {material} line."
+            raise ValueError(Said("fight.kite.material_refused", error=str(e))) from e
+        return Said("fight.kite.material", material=_named("material", material))
 
     # ------------------------------------------------------------------ computer opponents
 
     def add_computer(self, cid: int | None, strength: str) -> str:
-        """A computer opponent of ``strength`` that fights ``cid``'s kite (any kite if none)."""
+        """A computer opponent of ``strength`` (one of STRENGTHS) that fights ``cid``'s kite (any
+        kite if none)."""
         if strength not in STRENGTHS:
-            raise ValueError(f"strength must be one of {', '.join(STRENGTHS)}")
+            choices = [_named("strength", s) for s in STRENGTHS]
+            raise ValueError(Said("fight.computer.bad_strength", choices=choices))
         computer = _computer()
         target = None if cid is None else self.world.own_kite(cid)
         with self._lock:
@@ -379,10 +457,12 @@ class FightPanel:
             seed = self._seed
         index = int(computer.add_computer(self.world, strength=strength, target=target, seed=seed))
         kid = int(self.world.snapshot().kites[index].id)
+        strong = _named("strength", strength)
         with self._lock:
             self._computers[kid] = (strength, cid)
-            self.lobby.reserved[kid] = f"computer {len(self._computers)} ({strength})"
-        return f"A {strength} computer opponent flies kite {index}."
+            n = len(self._computers)
+            self.lobby.reserved[kid] = Said("fight.computer.name", n=n, strength=strong)
+        return Said("fight.computer.added", strength=strong, index=index)
 
     def remove_computer(self, cid: int | None) -> str:
         """Take down the last computer opponent ``cid`` added (the host: any)."""
@@ -391,7 +471,7 @@ class FightPanel:
             if not mine and self.control.classroom.may_control(cid):
                 mine = list(self._computers)
         if not mine:
-            raise ValueError("You added no computer opponent.")
+            raise ValueError(Said("fight.computer.none"))
         return self._remove_computer_kite(mine[-1])
 
     def _remove_computer_kite(self, kid: int) -> str:
@@ -401,21 +481,24 @@ class FightPanel:
         with self._lock:
             self._computers.pop(kid, None)
             self.lobby.reserved.pop(kid, None)
-        return "The computer opponent left the sky."
+        return Said("fight.computer.gone")
 
     # ------------------------------------------------------------------ browsers
 
     def refresh_all(self) -> None:
-        """Every browser's Fight folder (called with ControlPanel.sync, a few times a second)."""
+        """Every browser's Fight folder (called with ControlPanel.sync, a few times a second),
+        each in its own words."""
         self._release_hooks()
-        round_text = self.round_text()
+        round_said = self.round_said()
         host = self.control.classroom.controller
         for panel in self.control.panels():
             folder = getattr(panel, "fight", None)
             if folder is None:
                 continue
             try:
-                folder.refresh(round_text, self.scoreboard(panel.cid), panel.cid == host)
+                t = _words(panel)
+                board = self.scoreboard(panel.cid, t)
+                folder.refresh(render(round_said, t), board, panel.cid == host)
             except Exception:  # the browser may have just gone
                 pass
 
@@ -425,64 +508,95 @@ def _computer() -> Any:
     try:
         from app.fight import computer
     except Exception as e:
-        raise ValueError(f"the computer opponent is not available here yet ({e})") from e
+        raise ValueError(Said("fight.computer.unavailable", error=str(e))) from e
     return computer
 
 
 class FightFolder:
-    """The Fight folder of browser ``panel`` (built inside the folder the caller opened)."""
+    """The Fight folder of browser ``panel`` (built inside the folder the caller opened), in the
+    panel's words (``panel.t``)."""
 
     def __init__(self, panel: BrowserPanel) -> None:
         self.panel = panel
         self.fight: FightPanel = panel.owner.fight
         self.h: dict[str, Any] = {}
         self._shown: dict[tuple[str, str], Any] = {}
+        self.materials = line_materials()
+        """The line materials the Your line dropdown offers (physics names: its options' keys)."""
+        t = self.t
         g = panel.client.gui
         h = self.h
+
+        def label(key: str, **values: Any) -> str:
+            return t(f"fight.control.{key}", **values)
+
         h["round"] = g.add_markdown("")
         h["board"] = g.add_markdown("")
         h["me"] = g.add_markdown("")
-        h["name"] = g.add_text("Fighter name", "", hint="shown on the scoreboard; at most 24")
-        h["join"] = g.add_button("Join as player")
-        h["watch"] = g.add_button("Watch (spectator)")
-        h["left"] = g.add_button("Step across ←", hint=f"hand {STEP_ACROSS:g} m to your left")
-        h["right"] = g.add_button("Step across →", hint=f"hand {STEP_ACROSS:g} m to your right")
-        h["hook"] = g.add_button(
-            "Hook their line",
-            hint="walk round the nearest flyer: your line drops onto theirs (again: stop)",
-        )
-        h["pull"] = g.add_button("Pull (khench)", hint=f"a tug and {PULL_IN:g} m pulled in fast")
-        h["let_out"] = g.add_button("Let out (dheel)", hint=f"{LET_OUT:g} m paid out under load")
+        h["name"] = g.add_text(label("name"), "", hint=label("name_hint", max=NAME_MAX))
+        h["join"] = g.add_button(label("join"))
+        h["watch"] = g.add_button(label("watch"))
+        h["left"] = g.add_button(label("left"), hint=label("left_hint", metres=STEP_ACROSS))
+        h["right"] = g.add_button(label("right"), hint=label("right_hint", metres=STEP_ACROSS))
+        h["hook"] = g.add_button(label("hook"), hint=label("hook_hint"))
+        h["pull"] = g.add_button(label("pull"), hint=label("pull_hint", metres=PULL_IN))
+        h["let_out"] = g.add_button(label("let_out"), hint=label("let_out_hint", metres=LET_OUT))
         h["material"] = g.add_dropdown(
-            "Your line", line_materials(), hint="manja saws fast; hemp is strong"
+            label("material"),
+            tuple(_label(t, "material", m) for m in self.materials),
+            hint=label("material_hint"),
         )
         h["rules"] = g.add_dropdown(
-            "Scoring", tuple(scoring.RULES.values()), hint="the host's; from the next round"
+            label("rules"),
+            tuple(self._rules_label(k) for k in scoring.RULES),
+            hint=label("rules_hint"),
         )
         h["round_s"] = g.add_slider(
-            "Round (s)", *ROUND_RANGE, 30.0, scoring.ROUND_SECONDS, hint="simulated seconds"
+            label("round_s"), *ROUND_RANGE, 30.0, scoring.ROUND_SECONDS, hint=label("round_s_hint")
         )
-        h["new_round"] = g.add_button("New round", hint="the host's: resets the sky")
-        h["strength"] = g.add_dropdown("Computer opponent", STRENGTHS, initial_value="medium")
-        h["add_computer"] = g.add_button("Add computer")
-        h["remove_computer"] = g.add_button("Remove computer")
+        h["new_round"] = g.add_button(label("new_round"), hint=label("new_round_hint"))
+        h["strength"] = g.add_dropdown(
+            label("strength"),
+            tuple(_label(t, "strength", s) for s in STRENGTHS),
+            initial_value=_label(t, "strength", "medium"),
+        )
+        h["add_computer"] = g.add_button(label("add_computer"))
+        h["remove_computer"] = g.add_button(label("remove_computer"))
         self._wire()
 
+    @property
+    def t(self) -> Words:
+        """This browser's words now (its panel's)."""
+        return _words(self.panel)
+
+    def _rules_label(self, key: str) -> str:
+        """Rule set ``key`` as the Scoring dropdown shows it."""
+        return self.t(f"fight.rules.label.{key}")
+
+    def _rules_key(self, label: str) -> str:
+        """The rule set whose label (in this browser's words) is ``label``; ``label`` itself
+        for none's (FightPanel.set_rules checks it)."""
+        return next((k for k in scoring.RULES if self._rules_label(k) == label), label)
+
     def _act(self, fn: Callable[[int], str | None]) -> Callable[[Any], None]:
-        """A callback running ``fn(client id)``: its words (or its refusal) as a notification."""
+        """A callback running ``fn(client id)``: its words (or its refusal) as a notification, in
+        this browser's language."""
 
         def cb(event: Any) -> None:
             if getattr(event, "client_id", None) is None:  # a change the server made
                 return
+            t = self.t
             try:
                 said = fn(self.panel.cid)
                 if said:
-                    notify(self.panel.client, "Fight", said)
+                    notify(self.panel.client, t("fight.note.fight"), render(said, t))
                 self.panel.owner.nudge()
             except PermissionError as e:
-                notify(self.panel.client, "Not your kite", str(e), error=True)
+                notify(
+                    self.panel.client, t("fight.note.not_your_kite"), render_error(e, t), error=True
+                )
             except Exception as e:  # a refused or bad input must never crash a callback
-                notify(self.panel.client, "Fight", str(e), error=True)
+                notify(self.panel.client, t("fight.note.fight"), render_error(e, t), error=True)
             try:
                 self.fight.refresh_all()
             except Exception:
@@ -492,6 +606,16 @@ class FightFolder:
 
     def _wire(self) -> None:
         h, f = self.h, self.fight
+
+        def material(c: int) -> str:
+            m = _key_of(self.t, "material", str(h["material"].value), self.materials)
+            return f.set_material(c, m)
+
+        def computer(c: int) -> str:
+            return f.add_computer(
+                c, _key_of(self.t, "strength", str(h["strength"].value), STRENGTHS)
+            )
+
         h["join"].on_click(self._act(lambda c: f.join(c, str(h["name"].value))))
         h["watch"].on_click(self._act(f.watch))
         h["left"].on_click(self._act(lambda c: f.step_across(c, +1.0)))
@@ -499,13 +623,15 @@ class FightFolder:
         h["hook"].on_click(self._act(f.hook))
         h["pull"].on_click(self._act(f.pull))
         h["let_out"].on_click(self._act(f.let_out))
-        h["material"].on_update(self._act(lambda c: f.set_material(c, str(h["material"].value))))
-        h["rules"].on_update(self._act(lambda c: f.set_rules(c, str(h["rules"].value))))
+        h["material"].on_update(self._act(material))
+        h["rules"].on_update(
+            self._act(lambda c: f.set_rules(c, self._rules_key(str(h["rules"].value))))
+        )
         h["round_s"].on_update(
             self._act(lambda c: f.set_round_seconds(c, float(h["round_s"].value)))
         )
         h["new_round"].on_click(self._act(f.new_round))
-        h["add_computer"].on_click(self._act(lambda c: f.add_computer(c, str(h["strength"].value))))
+        h["add_computer"].on_click(self._act(computer))
         h["remove_computer"].on_click(self._act(f.remove_computer))
 
     def _show(self, key: str, attr: str, value: Any) -> None:
@@ -516,25 +642,27 @@ class FightFolder:
         self._shown[(key, attr)] = value
 
     def refresh(self, round_text: str, board: str, host: bool) -> None:
-        """The round line, the scoreboard, this browser's place in the fight and which controls it
-        may use."""
+        """The round line, the scoreboard (both in this browser's words), this browser's place
+        in the fight and which controls it may use."""
         cid = self.panel.cid
+        t = self.t
         self._show("round", "content", round_text)
         self._show("board", "content", board)
-        self._show("me", "content", self.fight.own_text(cid))
+        self._show("me", "content", self.fight.own_text(cid, t))
         index = self.fight.world.own_kite(cid)
         flies = index is not None
         snap = self.fight.world.snapshot()
         if index is not None and index < len(snap.kites):  # the line it flies on now
             line = getattr(snap.kites[index].settings, "line_material", None)
-            if line in self.h["material"].options and self.h["material"].value != line:
-                self.h["material"].value = line  # a refused pick goes back
+            shown = None if line is None else _label(t, "material", line)
+            if shown in self.h["material"].options and self.h["material"].value != shown:
+                self.h["material"].value = shown  # a refused pick goes back
         for key in ("left", "right", "pull", "let_out", "material"):
             self._show(key, "disabled", not flies)
         for key in ("rules", "round_s", "new_round"):
             self._show(key, "disabled", not host)
         b = self.fight.board
-        self._show("rules", "value", scoring.RULES[self.fight.next_rules or b.rules])
+        self._show("rules", "value", self._rules_label(self.fight.next_rules or b.rules))
         self._show("round_s", "value", float(b.round_seconds))
         if not self.h["name"].value:
             p = self.fight.lobby.player(cid)

@@ -9,6 +9,10 @@ from typing import Any
 
 import numpy as np
 
+from app.i18n import Words
+
+ENGLISH = Words("en")
+
 #: Tick increments the plots may use (uPlot ``incrs``): 1-2-5 steps from 1 mm to 1 km, so a tick
 #: label never needs more digits than the plotted range shows.
 TICK_STEPS = tuple(m * 10.0**e for e in range(-3, 4) for m in (1.0, 2.0, 5.0))
@@ -18,14 +22,8 @@ MIN_SPAN = {"tension": 2.0, "altitude": 2.0}
 #: CSS px of the y axis' values column: room for "1000.5" (50 px cut "30.718" to "0.718").
 Y_AXIS_PX = 64
 
-FLIGHT_WORDS = {
-    "flying": "flying",
-    "launching": "launching",
-    "crashed": "**crashed** — on the ground",
-    "stalled": "**stalled**",
-    "overpowered": "**overpowered**",
-    "tumbled": "**tumbled**",
-}
+FLIGHT_STATES = ("flying", "launching", "crashed", "stalled", "overpowered", "tumbled")
+"""Flight states with words in the catalogues (panel.flight.<state>)."""
 
 
 def nice_range(values: np.ndarray, min_span: float) -> tuple[float, float]:
@@ -47,10 +45,10 @@ def nice_range(values: np.ndarray, min_span: float) -> tuple[float, float]:
     return lo, hi
 
 
-def plot_axes(y_label: str) -> tuple[dict[str, Any], dict[str, Any]]:
+def plot_axes(y_label: str, t: Words = ENGLISH) -> tuple[dict[str, Any], dict[str, Any]]:
     """uPlot axes: seconds before now on x (not dates), ``y_label`` on a y axis wide enough for
     its values, 1-2-5 ticks on both."""
-    x = {"label": "seconds before now", "incrs": TICK_STEPS, "space": 40}
+    x = {"label": t("panel.plots.time_axis"), "incrs": TICK_STEPS, "space": 40}
     y = {"label": y_label, "size": Y_AXIS_PX, "incrs": TICK_STEPS, "space": 24}
     return x, y  # type: ignore[return-value]
 
@@ -73,98 +71,119 @@ def history_series(history: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray] | 
     return a[:, 0] - a[-1, 0], a[:, 1], a[:, 2]
 
 
-def force_legend(rows: Any, scale_text: str) -> str:
+def force_legend(rows: Any, scale_text: str, t: Words = ENGLISH) -> str:
     """Markdown legend of the force arrows: ``rows`` of (name, colour "#rrggbb", meaning) as
-    app.scene.FORCE_LEGEND, and the arrows' scale in words."""
+    app.scene.FORCE_LEGEND (each name's words in panel.legend.<name>), and the arrows' scale in
+    words."""
     body = "\n".join(
-        f"| <span style='color:{c}'>■</span> {name} | {what} |" for name, c, what in rows
+        f"| <span style='color:{c}'>■</span> {t(f'panel.legend.{name}')} | "
+        f"{t(f'panel.legend.{name}_means')} |"
+        for name, c, _ in rows
     )
-    return f"| arrow | force |\n|---|---|\n{body}\n\nScale: {scale_text}."
+    head = t("panel.legend.head")
+    return f"{head}\n|---|---|\n{body}\n\n{t('panel.legend.scale', scale=scale_text)}"
 
 
-def flight_line(view: Any) -> str:
+def cue_text(cue: Any, t: Words = ENGLISH) -> str:
+    """A "why" cue (physics.states.Cue) in ``t``'s language; its own English words when the
+    catalogues do not know its code (or it is plain text)."""
+    code = getattr(cue, "code", None)
+    if not code or not t.has(f"panel.cues.{code}"):
+        return str(cue or "")
+    values = dict(getattr(cue, "values", {}))
+    if "kite" in values:
+        values["kite"] = t.name("kites", str(values["kite"]))
+    return t(f"panel.cues.{code}", **values)
+
+
+def flight_line(view: Any, t: Words = ENGLISH) -> str:
     """One line on how kite ``view`` (app.world.KiteView) flies, with the "why" cue if any."""
     state = str(getattr(view, "flight", "flying") or "flying")
-    words = FLIGHT_WORDS.get(state, state)
-    cue = str(getattr(view, "cue", "") or "")
-    return f"{words}. {cue}" if cue else words
+    words = t(f"panel.flight.{state}") if state in FLIGHT_STATES else state
+    cue = cue_text(getattr(view, "cue", ""), t)
+    return t("panel.flight.line", words=words, cue=cue) if cue else words
 
 
-def kite_table(view: Any, who: str) -> str:
+def kite_table(view: Any, who: str, t: Words = ENGLISH) -> str:
     """Markdown read-out of one kite (an app.world.KiteView) for the player and the kite maker."""
     fb = float(np.linalg.norm(view.feedback))
     k = view.kite
     hand = view.hand
+    p = "panel.table."
     rows = [
-        ("state", flight_line(view)),
-        ("altitude", f"{view.pos[2]:.1f} m"),
-        ("elevation", f"{view.elevation_deg:.0f}°"),
-        ("line tension", f"{view.tension:.1f} N"),
-        ("hand feels", f"{fb:.1f} N (βF {view.settings.beta_f:.2f})"),
-        ("airspeed", f"{view.airspeed:.1f} m/s"),
-        ("angle of attack α", f"{math.degrees(view.alpha):.1f}°"),
-        ("line out", f"{view.line_length:.1f} m"),
-        ("hand", f"{hand[0]:.1f}, {hand[1]:.1f} m; height {hand[2]:.2f} m"),
-        ("kite mass", f"{k.mass * 1000:.0f} g, {len(k.tails)} tail(s)"),
-        ("sail area S₀", f"{k.area:.3f} m²"),
-        (
-            "bridle point",
-            f"{k.bridle[1] * 100:+.1f} cm up the centreline, {-k.bridle[2] * 100:.0f} cm in front",
-        ),
-        ("bow", f"{view.bow * 1000:.0f} mm, S/S₀ {view.area_ratio:.3f}"),
+        (t(p + "state"), flight_line(view, t)),
+        (t(p + "altitude"), t(p + "altitude_value", value=view.pos[2])),
+        (t(p + "elevation"), t(p + "elevation_value", value=view.elevation_deg)),
+        (t(p + "tension"), t(p + "tension_value", value=view.tension)),
+        (t(p + "feels"), t(p + "feels_value", value=fb, beta_f=view.settings.beta_f)),
+        (t(p + "airspeed"), t(p + "airspeed_value", value=view.airspeed)),
+        (t(p + "alpha"), t(p + "alpha_value", value=math.degrees(view.alpha))),
+        (t(p + "line_out"), t(p + "line_out_value", value=view.line_length)),
+        (t(p + "hand"), t(p + "hand_value", x=hand[0], y=hand[1], z=hand[2])),
+        (t(p + "mass"), t(p + "mass_value", grams=k.mass * 1000, tails=len(k.tails))),
+        (t(p + "area"), t(p + "area_value", value=k.area)),
+        (t(p + "bridle"), t(p + "bridle_value", up=k.bridle[1] * 100, front=-k.bridle[2] * 100)),
+        (t(p + "bow"), t(p + "bow_value", mm=view.bow * 1000, ratio=view.area_ratio)),
     ]
     body = "\n".join(f"| {a} | {b} |" for a, b in rows)
-    head = f"**kite {view.index}** · {k.name} · flown by {who} ({view.source})"
+    head = t(
+        p + "head", index=view.index, name=t.name("kites", k.name), who=who, source=view.source
+    )
     return f"{head}\n\n| | |\n|---|---|\n{body}"
 
 
-def sky_table(snap: Any, sent_fps: float, drawn_fps: float | None) -> str:
+def sky_table(snap: Any, sent_fps: float, drawn_fps: float | None, t: Words = ENGLISH) -> str:
     """Markdown read-out of the sky: wind, physics rate and what this browser gets."""
     s = snap.settings
-    status = "paused" if snap.paused else f"{snap.physics_rate:.2f}× real time"
-    drawn = "measuring…" if drawn_fps is None else f"{drawn_fps:.1f} frames/s"
+    p = "panel.sky."
+    status = t(p + "paused") if snap.paused else t(p + "rate", rate=snap.physics_rate)
+    drawn = t(p + "measuring") if drawn_fps is None else t(p + "drawn", fps=drawn_fps)
+    model = t.name("wind_models", s.wind_model)
     rows = [
-        ("wind", f"{s.wind_speed:.1f} m/s toward {s.wind_dir_deg:.0f}° ({s.wind_model})"),
-        ("simulated time", f"{snap.t:.1f} s"),
-        ("physics", f"{snap.steps_per_s:.0f} steps/s, {status}"),
-        ("server sends", f"{sent_fps:.0f} scene updates/s"),
-        ("your browser draws", drawn),
+        (t(p + "wind"), t(p + "wind_value", speed=s.wind_speed, dir=s.wind_dir_deg, model=model)),
+        (t(p + "time"), t(p + "time_value", value=snap.t)),
+        (t(p + "physics"), t(p + "physics_value", steps=snap.steps_per_s, status=status)),
+        (t(p + "sends"), t(p + "sends_value", fps=sent_fps)),
+        (t(p + "draws"), drawn),
     ]
     body = "\n".join(f"| {a} | {b} |" for a, b in rows)
     return f"| | |\n|---|---|\n{body}"
 
 
-def device_text(status: Any, code: str, cap: float, hub: Any) -> str:
+def device_text(status: Any, code: str, cap: float, hub: Any, t: Words = ENGLISH) -> str:
     """The Device folder's text: the paired device's model, rates (Hz), round trip (ms), the
     force it renders (N) against the cap, its active limits, or how to pair one (``code``: this
     kite's pairing code, "" for a browser without a kite)."""
+    p = "panel.device."
     if status is None:
-        where = f"{hub.host}:{hub.port}"
-        lines = [
-            "No device. On this computer run `takoage device --backend sim` (or `omni`, "
-            f"`gamepad`); it pairs with a free kite through UDP {where}."
-        ]
+        lines = [t(p + "unpaired", where=f"{hub.host}:{hub.port}")]
         if code:
-            lines.append(f"From another computer: `--server HOST:{hub.port} --code {code}`.")
+            lines.append(t(p + "remote", port=hub.port, code=code))
         return "  \n".join(lines)
     if status.lost:
-        return (
-            f"**{status.backend} device lost** (no word for over 100 ms): the hand stands still "
-            "until it is back."
-        )
-    limits = ", ".join(status.limits) if status.limits else "none"
+        return t(p + "lost", backend=status.backend)
+    limits = ", ".join(status.limits) if status.limits else t(p + "limits_none")
     rtt = "—" if math.isnan(status.rtt_ms) else f"{status.rtt_ms:.1f} ms"
     lines = [
-        f"**{status.backend}**: {status.model} ({status.address})",
-        f"Renders **{status.force_n:.2f} N** (cap {min(cap, status.max_force):.1f} N, "
-        f"peak {status.max_force:.1f} N)",
-        f"Limits active: {limits}",
-        f"State {status.state_hz:.0f} Hz · commands {status.cmd_hz:.0f} Hz · servo "
-        f"{status.servo_hz:.0f} Hz · round trip {rtt}",
+        t(p + "paired", backend=status.backend, model=status.model, address=status.address),
+        t(
+            p + "renders",
+            force=status.force_n,
+            cap=min(cap, status.max_force),
+            peak=status.max_force,
+        ),
+        t(p + "limits", limits=limits),
+        t(
+            p + "rates",
+            state_hz=status.state_hz,
+            cmd_hz=status.cmd_hz,
+            servo_hz=status.servo_hz,
+            rtt=rtt,
+        ),
     ]
     if status.error:
-        lines.append(f"Device error: **{status.error}**")
+        lines.append(t(p + "error", error=status.error))
     dropped = sum(status.dropped.values())
     if dropped:
-        lines.append(f"Packets dropped: {dropped}")
+        lines.append(t(p + "dropped", dropped=dropped))
     return "  \n".join(lines)

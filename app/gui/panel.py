@@ -28,12 +28,16 @@ from app.gui.browser import REEL_STEP, BrowserPanel
 from app.gui.classroom import Classroom
 from app.gui.fight import FightPanel
 from app.gui.notes import notify
+from app.i18n import Words, pick
 from app.world import World
 
 VIEWER_POLL = 2.0
 """s between readings of each browser's drawn frame rate."""
 FPS_KEY = "takoage.fps"
 NAME_KEY = "takoage.name"
+LANG_KEY = "takoage.lang"
+"""localStorage key of the browser's language: ?lang in its address, its own choice in the panel,
+else navigator.language (written by PAGE_SCRIPT; app.i18n.pick reads it)."""
 FONT = Path(__file__).resolve().parents[2] / "assets" / "fonts" / "takoage-cjk.otf"
 """The few CJK glyphs the page shows (凧揚げ in the title), for browsers without a CJK font."""
 
@@ -55,6 +59,12 @@ PAGE_SCRIPT = """
     requestAnimationFrame(tick);
   }
   requestAnimationFrame(tick);
+  try {
+    var asked = new URLSearchParams(window.location.search).get("lang");
+    var kept = localStorage.getItem("viser-user:takoage.lang.chosen");
+    var lang = asked || kept || navigator.language || "";
+    localStorage.setItem("viser-user:takoage.lang", lang);
+  } catch (e) {}
   var font = "FONT_DATA";
   if (font) {
     var style = document.createElement("style");
@@ -95,8 +105,11 @@ class ControlPanel:
         classroom: Classroom,
         scene: scene_mod.KiteScene,
         fight: bool = False,
+        lang: str = "en",
     ) -> None:
         self.server = server
+        #: The server's language (app.i18n code): a browser's panel starts in it.
+        self.lang = lang
         self.world = world
         self.classroom = classroom
         self.scene = scene
@@ -120,15 +133,17 @@ class ControlPanel:
         gui = server.gui
         gui.configure_theme(control_width="medium", dark_mode=False)
 
-        # Hotkeys (the command palette): tug and reel act on the asking browser's own kite.
+        # Hotkeys (the command palette, one for the server: in its language): tug and reel act on
+        # the asking browser's own kite.
+        t = Words(lang)
         for label, hot, fn in (
-            ("Quick tug", "T", lambda i, by: world.tug(i, by=by)),
-            ("Reel in 5 m", "I", lambda i, by: world.reel(-REEL_STEP, i, by=by)),
-            ("Let out 5 m", "O", lambda i, by: world.reel(REEL_STEP, i, by=by)),
+            ("tug", "T", lambda i, by: world.tug(i, by=by)),
+            ("reel_in", "I", lambda i, by: world.reel(-REEL_STEP, i, by=by)),
+            ("let_out", "O", lambda i, by: world.reel(REEL_STEP, i, by=by)),
         ):
-            cmd = gui.add_command(label, hotkey=hot)  # type: ignore[arg-type]
+            cmd = gui.add_command(t(f"panel.commands.{label}"), hotkey=hot)  # type: ignore[arg-type]
             cmd.on_trigger(self._steer(fn))
-        cmd = gui.add_command("Reset the kites", hotkey="R")  # type: ignore[arg-type]
+        cmd = gui.add_command(t("panel.commands.reset"), hotkey="R")  # type: ignore[arg-type]
         cmd.on_trigger(self._host(lambda: world.reset()))
 
         scene.on_hand_drag = self._hand_drag
@@ -155,26 +170,28 @@ class ControlPanel:
         def cb(event: Any) -> None:
             cid = event.client_id
             index = 0 if cid is None else self.world.own_kite(cid)
+            t = self.words(cid)
             if index is None:
-                notify(event.client, "No kite", "You fly no kite: take or launch one under Kites.")
+                notify(event.client, t("panel.notes.no_kite"), t("panel.notes.no_kite_body"))
                 return
             try:
                 fn(index, cid)
                 self.nudge()
             except Exception as e:  # a refused or bad input must never crash a callback
-                notify(event.client, "Not applied", str(e), error=True)
+                notify(event.client, t("panel.notes.not_applied"), str(e), error=True)
 
         return cb
 
     def _host(self, fn: Any) -> Any:
         def cb(event: Any) -> None:
+            t = self.words(event.client_id)
             if not self.classroom.may_control(event.client_id):
-                notify(event.client, "Spectating", "Only the browser in control may do that.")
+                notify(event.client, t("panel.notes.spectating"), t("panel.notes.host_only"))
                 return
             try:
                 fn()
             except Exception as e:
-                notify(event.client, "Not applied", str(e), error=True)
+                notify(event.client, t("panel.notes.not_applied"), str(e), error=True)
 
         return cb
 
@@ -188,9 +205,9 @@ class ControlPanel:
         except PermissionError as e:
             self.refused.append((cid, index))
             if event.phase == "start":
-                notify(event.client, "Not your kite", str(e))
+                notify(event.client, self.words(cid)("panel.notes.not_your_kite"), str(e))
         except ValueError as e:
-            notify(event.client, "Hand", str(e), error=True)
+            notify(event.client, self.words(cid)("panel.notes.hand"), str(e), error=True)
 
     # ------------------------------------------------------------------ browsers
 
@@ -220,6 +237,19 @@ class ControlPanel:
         self.world.release(client.client_id)
         self.classroom.leave(client.client_id)
 
+    def words(self, cid: int | None) -> Words:
+        """Browser ``cid``'s words (the server's language for the server or a browser gone)."""
+        with self._lock:
+            panel = self._views.get(cid) if cid is not None else None
+        return panel.t if panel is not None else Words(self.lang)
+
+    def remember_language(self, panel: BrowserPanel, lang: str) -> None:
+        """Keep a browser's own choice of language in its localStorage (a reload keeps it)."""
+        try:
+            panel.client.local_storage.set_item(LANG_KEY + ".chosen", lang)
+        except Exception:
+            pass
+
     def panels(self) -> list[BrowserPanel]:
         with self._lock:
             return list(self._views.values())
@@ -234,12 +264,18 @@ class ControlPanel:
     def _poll_viewers(self) -> None:
         """Every VIEWER_POLL s: each browser's drawn frame rate (and once, the name it kept)."""
         asked_name: set[int] = set()
+        asked_lang: set[int] = set()
         while not self._stop.wait(VIEWER_POLL):
             for panel in self.panels():
                 if self._stop.is_set():
                     return
                 try:
                     store = panel.client.local_storage
+                    if panel.cid not in asked_lang:
+                        tag = store.get_item(LANG_KEY, timeout=1.0)
+                        if tag is not None:  # the page script has run: its language is known
+                            asked_lang.add(panel.cid)
+                            panel.set_language(pick(str(tag), default=self.lang))
                     v = store.get_item(FPS_KEY, timeout=1.0)
                     panel.drawn_fps = None if v is None else float(v)
                     if panel.cid not in asked_name:
@@ -286,58 +322,73 @@ class ControlPanel:
             pass
         return None
 
-    def force_legend(self, kite_index: int = 0) -> str:
-        """The force arrows' legend and scale for kite ``kite_index`` (app.scene)."""
+    def force_legend(self, kite_index: int = 0, t: Words | None = None) -> str:
+        """The force arrows' legend and scale for kite ``kite_index`` (app.scene), in ``t``'s
+        language (the server's by default)."""
+        t = t or Words(self.lang)
         snap = self.world.snapshot()
         kite = snap.kites[min(kite_index, len(snap.kites) - 1)].kite
-        return fmt.force_legend(scene_mod.FORCE_LEGEND, scene_mod.force_scale_text(kite))
+        ref = scene_mod.FORCE_REFERENCE_N
+        scale = t("panel.legend.scale_text", length=scene_mod.force_scale(kite) * ref, force=ref)
+        return fmt.force_legend(scene_mod.FORCE_LEGEND, scale, t)
 
     # ------------------------------------------------------------------ kite policy
 
-    def take(self, cid: int, index: int | None) -> str:
-        """Browser ``cid`` takes kite ``index`` if nobody flies it (the host may take any)."""
+    def take(self, cid: int, index: int | None, t: Words | None = None) -> str:
+        """Browser ``cid`` takes kite ``index`` if nobody flies it (the host may take any); the
+        answer in ``t``'s words."""
+        t = t or Words(self.lang)
         if index is None:
-            raise ValueError("pick a kite first")
+            raise ValueError(t("panel.kites.pick_first"))
         if self.classroom.may_control(cid):
             self.world.set_owner(index, cid)
         else:
             self.world.take_kite(index, cid)
-        return f"You fly kite {index}. Drag its hand marker; T tugs, I / O reel."
+        return t("panel.kites.took", index=index)
 
-    def remove(self, cid: int | None, index: int | None) -> str:
+    def remove(self, cid: int | None, index: int | None, t: Words | None = None) -> str:
         """The host removes any kite, a browser its own (never the last one)."""
+        t = t or Words(self.lang)
         if index is None:
-            raise ValueError("pick a kite first")
+            raise ValueError(t("panel.kites.pick_first"))
         if not self.classroom.may_control(cid) and self.world.owner(index) != cid:
-            raise PermissionError(f"kite {index} is not yours to remove")
+            raise PermissionError(t("panel.kites.not_yours", index=index))
         self.world.remove_kite(index)
-        return f"kite {index} is down"
+        return t("panel.kites.removed", index=index)
 
-    def add(self, cid: int | None, preset: str, line_length: float) -> int:
+    def add(self, cid: int | None, preset: str, line_length: float, t: Words | None = None) -> int:
         """Launch a kite: the host launches a free one; another browser one it then flies (if it
         flies none yet)."""
+        t = t or Words(self.lang)
         host = self.classroom.may_control(cid)
         if not host and cid is not None and self.world.own_kite(cid) is not None:
-            raise PermissionError("you already fly a kite: remove it or let it go first")
+            raise PermissionError(t("panel.kites.already"))
         owner = None if host else cid
         return self.world.add_kite(preset, line_length=line_length, owner=owner)
 
-    def assign(self, cid: int | None, index: int | None, to: int | None) -> str:
+    def assign(
+        self, cid: int | None, index: int | None, to: int | None, t: Words | None = None
+    ) -> str:
         """The host gives kite ``index`` to browser ``to`` (None frees it)."""
+        t = t or Words(self.lang)
         if index is None:
-            raise ValueError("pick a kite first")
+            raise ValueError(t("panel.kites.pick_first"))
         if not self.classroom.may_control(cid):
-            raise PermissionError("only the host gives kites to browsers")
+            raise PermissionError(t("panel.kites.host_only"))
         if to is not None and to not in self.classroom.clients():
-            raise ValueError(f"browser {to} is not connected")
+            raise ValueError(t("panel.kites.not_connected", who=to))
         self.world.set_owner(index, to)
-        return f"kite {index} goes to {self.classroom.name(to)}"
+        return t("panel.kites.given", index=index, who=self.classroom.name(to))
 
-    def kite_options(self) -> tuple[str, ...]:
+    def kite_options(self, t: Words | None = None) -> tuple[str, ...]:
+        """The Kites dropdown's options in ``t``'s words ("kite 3 · rokkaku · Aiko"); the
+        second word is the kite's index (BrowserPanel reads it back)."""
+        t = t or Words(self.lang)
         out = []
         for k in self.world.snapshot().kites:
-            who = "free" if k.owner is None else self.classroom.name(k.owner)
-            out.append(f"kite {k.index} · {k.kite.name} · {who}")
+            who = t("panel.kites.free") if k.owner is None else self.classroom.name(k.owner)
+            name = t.name("kites", k.kite.name)
+            out.append(t("panel.kites.option", index=k.index, name=name, who=who))
         return tuple(out)
 
     def refresh_roles(self) -> None:
@@ -364,11 +415,11 @@ class ControlPanel:
                 pass
 
     def refresh_kite_lists(self) -> None:
-        opts = self.kite_options()
-        browsers = ("nobody", *(self.classroom.name(c) for c in self.classroom.clients()))
+        names = tuple(self.classroom.name(c) for c in self.classroom.clients())
         for panel in self.panels():
             try:
-                panel.refresh_kites(opts, browsers)
+                browsers = (panel.t("panel.kites.nobody"), *names)
+                panel.refresh_kites(self.kite_options(panel.t), browsers)
             except Exception:
                 pass
 
@@ -391,14 +442,20 @@ class ControlPanel:
 
     def on_frame(self, snap: Any) -> None:
         """After each scene frame: every browser's read-outs (as fast as the scene) and camera."""
-        tables = {k.index: fmt.kite_table(k, self.classroom.name(k.owner)) for k in snap.kites}
+        tables: dict[str, dict[int, str]] = {}
         try:
             self.fight.on_frame(snap)
         except Exception:  # the scoreboard must never stop the stream
             pass
         for panel in self.panels():
             try:
-                panel.refresh_readouts(snap, tables)
+                lang = panel.t.lang
+                if lang not in tables:  # each language's tables once per frame
+                    tables[lang] = {
+                        k.index: fmt.kite_table(k, self.classroom.name(k.owner), panel.t)
+                        for k in snap.kites
+                    }
+                panel.refresh_readouts(snap, tables[lang])
                 index = self.world.own_kite(panel.cid)
                 camera.drive(panel.client, panel.rig, snap, 0 if index is None else index)
             except Exception:  # the browser may have just gone

@@ -175,10 +175,10 @@ def test_after_a_test_flight_kite_type_names_the_design_not_its_file(app: App) -
 
 
 def test_fly_beside_flies_the_design_as_a_free_kite_next_to_yours(app: App) -> None:
-    cid, _, notes = _browser(app)
+    cid, panel, notes = _browser(app)
     assert wait_for(lambda: app.world.own_kite(cid) == 0)
     mine = app.world.kite_settings(0).kite
-    browser_sets(app, cid, "designer_fly_as", designer.FLY_AS[1])
+    browser_sets(app, cid, "designer_fly_as", panel.t("designer.fly.beside"))  # its shown label
     browser_sets(app, cid, "designer_name", "first")
     browser_sets(app, cid, "designer_test_flight", None)
     assert "beside yours" in notes[-1], notes

@@ -1,0 +1,167 @@
+"""The message catalogues (app.i18n) and a panel in Japanese: every key in every language with the
+same placeholders, every template fills, the language a browser gets, physics cues said in both
+languages, and no English left in a Japanese panel."""
+
+from __future__ import annotations
+
+import re
+import threading
+
+import pytest
+
+from app import i18n, probe
+from app.gui import format as fmt
+from app.server import App
+from app.world import Settings
+from physics import shapes, sim, states
+from tests.app.conftest import browser_sets, connect_browsers, wait_for
+
+
+class _Any:
+    """A stand-in for any placeholder value: formats under any spec ("{x:.1f}", "{x:+.0f}")."""
+
+    def __format__(self, spec: str) -> str:
+        return "0"
+
+
+def test_every_language_has_every_key_and_the_same_placeholders() -> None:
+    en, ja = i18n.catalogue("en"), i18n.catalogue("ja")
+    assert len(en) > 300
+    assert set(en) == set(ja), sorted(set(en) ^ set(ja))[:20]
+    differ = [k for k in en if i18n.fields(en[k]) != i18n.fields(ja[k])]
+    assert not differ, differ[:20]
+
+
+@pytest.mark.parametrize("lang", sorted(i18n.LANGUAGES))
+def test_every_template_fills_and_no_japanese_is_left_empty(lang: str) -> None:
+    for key, template in i18n.catalogue(lang).items():
+        values = {f: _Any() for f in i18n.fields(template)}
+        template.format(**values)  # a stray brace or a bad spec raises here
+        assert template.strip() or key.endswith(".empty"), key
+
+
+def test_the_japanese_catalogue_is_japanese() -> None:
+    # Each Japanese message that has English words in it must have kana or kanji too (units,
+    # names of commands and specialist terms beside a pupil's word are fine).
+    kana = re.compile(r"[\u3040-\u30ff\u4e00-\u9fff]")
+    english_only = [
+        k
+        for k, v in i18n.catalogue("ja").items()
+        if re.search(r"[A-Za-z]{4,}", re.sub(r"\{[^}]*\}", "", v))
+        and not kana.search(v)
+        and k != "panel.language.label"
+    ]
+    assert english_only == [], english_only
+
+
+def test_a_link_beats_the_browser_which_beats_the_server() -> None:
+    assert i18n.pick("ja", "en-US", "en") == "ja"
+    assert i18n.pick(None, "ja-JP", "en") == "ja"
+    assert i18n.pick("", "en-GB", "ja") == "en"
+    assert i18n.pick("fr", "de-DE", "ja") == "ja"  # neither is ours: the server's
+    assert i18n.pick("xx", None, "zz") == "en"
+    with pytest.raises(ValueError, match="unknown language"):
+        i18n.catalogue("fr")
+
+
+def test_a_missing_key_is_a_programming_error_and_a_missing_name_shows_as_it_is() -> None:
+    t = i18n.Words("ja")
+    with pytest.raises(KeyError):
+        t("panel.no.such.key")
+    assert t.name("kites", "rectangular") == "角凧"
+    assert t.name("kites", "my own kite") == "my own kite"
+
+
+def _cues() -> list[states.Cue]:
+    """Cues of every kind physics.states makes, from a placed kite's state."""
+    k = shapes.load("rectangular")
+    params = sim.SimParams(kites=(k,))
+    st = sim.initial_state(params)
+    st.spar_broke_at[0] = 3.25
+    out = [states._tails_cue(params, 0), states._spar_cue(st, 0)]
+    out.append(states._light_wind(params, st, 0, 0.5))
+    st.tension[0] = 1e4
+    out.append(states.classify(params, st, 0, 5.0)[1])
+    for reason in (0, 1, 2):
+        st.status_reason[0] = reason
+        out.append(states._tumble_cue(params, st, 0, False))
+    return out
+
+
+def test_the_physics_cues_read_the_same_in_the_english_catalogue_and_have_japanese() -> None:
+    en, ja = i18n.Words("en"), i18n.Words("ja")
+    cues = _cues()
+    assert {c.code for c in cues} >= {"no_tails", "spar_broke", "light_wind", "overpowered.line"}
+    for cue in cues:
+        assert cue and en.has(f"panel.cues.{cue.code}"), cue.code
+        assert fmt.cue_text(cue, en) == str(cue)
+        said = fmt.cue_text(cue, ja)
+        assert said != str(cue) and re.search(r"[\u3040-\u30ff]", said), said
+    assert "角凧" in fmt.cue_text(cues[0], ja)  # the kite's name said in Japanese too
+
+
+# --------------------------------------------------------------------------- a panel in Japanese
+
+#: ASCII words a Japanese panel may show beside its Japanese ones: units, file types, the terms
+#: the catalogue itself gives, numbers' letters, and names people type (browser names).
+ASCII_OK = re.compile(r"^(?:[0-9.,:+\-−×%°/()]*|[A-Za-z]{1,2}\d*)$")
+
+
+def _ascii_vocabulary(lang: str) -> set[str]:
+    words: set[str] = set()
+    for v in i18n.catalogue(lang).values():
+        words |= set(re.findall(r"[A-Za-z][A-Za-z_\-']*", v))
+    return words
+
+
+@pytest.fixture
+def ja_app():
+    a = App(Settings(), host="127.0.0.1", port=0, fps=30.0, lang="ja").start()
+    try:
+        yield a
+    finally:
+        a.stop()
+
+
+def test_a_japanese_panel_shows_no_english_word_the_catalogue_does_not_have(ja_app: App) -> None:
+    got: dict[str, probe.ProbeStats] = {}
+
+    def browse() -> None:
+        got["stats"] = probe.watch_sync(
+            f"ws://127.0.0.1:{ja_app.port}", 6.0, viewer=True, collect_texts=True
+        )
+
+    th = threading.Thread(target=browse, daemon=True)
+    th.start()
+    th.join(30.0)
+    texts = got["stats"].texts
+    assert any("あなたの凧" in x for x in texts)
+    assert any("風の速さ" in x for x in texts)
+    # The default browser names, and the switch's own "English".
+    allowed = _ascii_vocabulary("ja") | {"Browser", "browser", *i18n.LANGUAGES.values()}
+    stray = set()
+    for text in texts:
+        plain = re.sub(r"<[^>]+>|`[^`]*`|\*\*", " ", text)  # markup and typed commands
+        for word in re.findall(r"[A-Za-z][A-Za-z_\-']*", plain):
+            if word not in allowed and not ASCII_OK.match(word):
+                stray.add((word, text[:60]))
+    assert not stray, sorted(stray)[:15]
+
+
+def test_switching_language_rebuilds_the_panel_and_keeps_the_draft(app: App) -> None:
+    (cid,) = connect_browsers(app, 1, seconds=30.0)
+    panel = app.panel._views[cid]
+    assert panel.h["wind_speed"].label == "Wind speed (m/s)"
+    panel.designer.doc["name"] = "my test kite"
+    browser_sets(app, cid, "language", "日本語")
+    assert wait_for(lambda: app.panel._views[cid].t.lang == "ja")
+    assert panel.h["wind_speed"].label == "風の速さ (m/s)"
+    assert panel.designer.doc["name"] == "my test kite"
+    assert "角凧" in panel.h["kite"].options
+    # A shown Japanese name maps back to the world's: pick the diamond by its Japanese name.
+    browser_sets(app, cid, "kite", "菱凧")
+    assert wait_for(lambda: app.world.snapshot().kites[0].settings.kite == "diamond", 10.0)
+    browser_sets(app, cid, "wind_model", "一様な風")
+    assert app.world.settings.wind_model == "uniform"
+    browser_sets(app, cid, "language", "English")
+    assert wait_for(lambda: panel.h["wind_speed"].label == "Wind speed (m/s)")
