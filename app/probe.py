@@ -46,6 +46,8 @@ class ProbeStats:
     texts: set[str] = field(default_factory=set)
     """Every text a person could read in the GUI messages received (labels, hints, options,
     markdown, notifications), when ``collect_texts``."""
+    kept: list[dict[str, Any]] = field(default_factory=list)
+    """The messages received whose type is one of ``keep`` (decoded dicts, in order)."""
 
     @property
     def seconds(self) -> float:
@@ -116,6 +118,7 @@ async def watch(
     viewer: bool = False,
     script: Script = (),
     collect_texts: bool = False,
+    keep: Iterable[str] = (),
 ) -> ProbeStats:
     """Connect to ``url`` (ws://host:port), receive for ``seconds`` s, disconnect.
 
@@ -124,9 +127,11 @@ async def watch(
     ``"type"``, e.g. :func:`drag_message`), sent ``at_s`` seconds after connecting; a callable
     is polled whenever nothing is queued and returns the next batch, usually ``[]`` (for
     messages that depend on server state; it must return each batch once). collect_texts: keep
-    the GUI's readable texts in ``ProbeStats.texts`` (:func:`gui_texts`).
+    the GUI's readable texts in ``ProbeStats.texts`` (:func:`gui_texts`). keep: message types
+    to keep whole in ``ProbeStats.kept`` (e.g. ``{"ThemeConfigurationMessage"}``).
     """
     st = ProbeStats()
+    keep = frozenset(keep)
     dctx = zstandard.ZstdDecompressor()
     proto = websockets.Subprotocol(f"viser-v{viser.__version__}")
     async with websockets.connect(
@@ -171,6 +176,8 @@ async def watch(
                 st.types[t] = st.types.get(t, 0) + 1
                 if collect_texts:
                     st.texts |= gui_texts(m)
+                if t in keep:
+                    st.kept.append(m)
                 if t == "SetPositionMessage" and m.get("name") == KITE_NODE:
                     st.frames += 1
                     st.steady_frames += steady

@@ -11,6 +11,7 @@ the scene); widget values follow the world at 4 Hz, plots at 2 Hz, the wind-arro
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import threading
 import time
@@ -70,7 +71,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--fight",
         action="store_true",
-        help="a kite fight: every browser's Fight folder opens expanded (docs/fighting.md)",
+        help="a kite fight: every browser's Fight folder opens expanded and rounds run from the "
+        "start (without it, only while someone plays; docs/fighting.md)",
     )
     parser.add_argument(
         "--lang",
@@ -78,6 +80,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default="en",
         help="the panel's language before a browser's own is known (each browser then uses "
         "?lang=ja|en in its address, or its own language, and can switch in the panel)",
+    )
+    parser.add_argument(
+        "--lesson",
+        default=None,
+        metavar="FILE",
+        help="a lesson file the class steps through, or a shipped lesson's name "
+        "(wind_and_tension, tails_and_bow, wind_over_hill; docs/teaching.md)",
     )
     parser.add_argument(
         "--seconds-limit",
@@ -93,7 +102,8 @@ class App:
     fps: scene frames per second. host_code: classroom code (random if None).
     device_host, device_port: the UDP endpoint for haptic-device daemons (port 0: any free one,
     see ``.devices.port``; None or < 0: no devices). device_port_or_any: when device_port is
-    taken, any free one instead. fight: open every browser's Fight folder (a fighting lesson).
+    taken, any free one instead. fight: open every browser's Fight folder and run the fight's
+    rounds from the start (a fighting lesson; without it rounds run only while someone plays).
     """
 
     def __init__(
@@ -109,6 +119,7 @@ class App:
         device_port_or_any: bool = False,
         fight: bool = False,
         lang: str = "en",
+        lesson: Any = None,
     ) -> None:
         import viser
 
@@ -142,13 +153,23 @@ class App:
         self.classroom = gui.Classroom(host_code)
         self.scene = scene.KiteScene(self.server, self.world.snapshot())
         self.panel = gui.ControlPanel(
-            self.server, self.world, self.classroom, self.scene, fight=fight, lang=lang
+            self.server,
+            self.world,
+            self.classroom,
+            self.scene,
+            fight=fight,
+            lang=lang,
+            lesson=lesson,
         )
         self._stop = threading.Event()
         self._nudged = threading.Event()
         self._eager_serial: int | None = None  # publish the first snapshot from this serial on
         self.panel.nudge = self.nudge
         self.panel.devices = self.devices
+        from app.gui import guards
+
+        #: Client ids whose (forged) share requests were refused: no public address for a class.
+        self.share_refused: list[int] = guards.install(self)
         self._thread: threading.Thread | None = None
         self.frames = 0
         self._last_terrain: tuple[str, int, float] | None = None
@@ -289,6 +310,18 @@ def run(args: argparse.Namespace) -> int:
     if not -1 <= port <= 65535:
         print(f"takoage serve: error: --device-port must be -1..65535, got {port}", file=sys.stderr)
         return 2
+    lesson = None
+    if getattr(args, "lesson", None):
+        from app import lessons
+
+        try:
+            lesson = lessons.load(args.lesson)
+        except ValueError as e:
+            print(f"takoage serve: error: --lesson: {e}", file=sys.stderr)
+            return 2
+        # The sky starts at the lesson's first step.
+        first = lesson.steps[0].sky
+        settings = dataclasses.replace(settings, **first.sky, **first.kite)
     try:
         app = App(
             settings,
@@ -302,6 +335,7 @@ def run(args: argparse.Namespace) -> int:
             device_port_or_any=args.device_port is None,
             fight=bool(getattr(args, "fight", False)),
             lang=str(getattr(args, "lang", "en")),
+            lesson=lesson,
         )
     except (ValueError, OSError) as e:
         print(f"takoage serve: error: {e}", file=sys.stderr)

@@ -5,8 +5,10 @@
 free kite pairs without a code; beyond loopback the daemon must present the code the kite's panel
 shows), every ``state`` moves that kite's hand and is answered at once with the newest line model
 (a ``cmd``), and a device silent for LOST_AFTER s is *lost*: its kite's hand stands still and
-every browser is told. After each physics block the world hands each device its line's first
-segment (:class:`physics.sim.LineEnd`) and the hub sends the fresh model.
+every browser is told. Pairing codes are guessed no faster than app.lockout allows, per sender
+address and overall (a lock-out is told to ``alarms``: the app tells the host). After each
+physics block the world hands each device its line's first segment
+(:class:`physics.sim.LineEnd`) and the hub sends the fresh model.
 
 Device frame → world: the flyer faces downwind; device +x (the user's right) is the flyer's
 right, +y up, +z toward the user (upwind). A device position p (mm) puts the hand at
@@ -30,6 +32,7 @@ from typing import Any
 
 import numpy as np
 
+from app import lockout
 from app.device import protocol
 
 LOST_AFTER = 0.1
@@ -255,7 +258,9 @@ class DeviceHub:
     instead (``takoage serve``'s default port, so that a second server on one computer still
     starts: deciding at bind time, not by a probe seconds before it, leaves no race between two
     servers starting together). on_event(kind, message): told of pairings and lost devices
-    (the app shows them to every browser). clock: s, monotonic."""
+    (the app shows them to every browser). clock: s, monotonic (also the pairing codes'
+    lock-outs'). ``alarms``: called with an app.lockout.Alarm when a sender (``who``: its host
+    address) or every sender (``who`` None) is locked out of trying pairing codes."""
 
     def __init__(
         self,
@@ -297,6 +302,9 @@ class DeviceHub:
         self._next_bound_check = 0.0
         self._thread: threading.Thread | None = None
         self._rng = random.Random(secrets.randbits(64))
+        #: Tries of pairing codes, by sender host (a daemon picks any source port it likes).
+        self.guard = lockout.Guard(lambda: self.clock())
+        self.alarms: list[Callable[[lockout.Alarm], None]] = self.guard.listeners
 
     # ------------------------------------------------------------------ lifecycle
 
@@ -515,11 +523,21 @@ class DeviceHub:
         steered = {d.kite for d in self._devices.values()}
         free = [k for k in range(len(snap.kites)) if k not in steered]
         if m.code:
-            for k in range(len(snap.kites)):
-                if secrets.compare_digest(self.code(k), m.code):
-                    if k not in free:
-                        raise ValueError(f"kite {k} already has a device")
-                    return k
+            codes = [self.code(k) for k in range(len(snap.kites))]
+            verdict = self.guard.check(str(address[0]), m.code, codes)
+            if verdict.match is not None:
+                if verdict.match not in free:
+                    raise ValueError(f"kite {verdict.match} already has a device")
+                return verdict.match
+            if verdict.wait_s > 0.0:
+                wait = math.ceil(verdict.wait_s)
+                if verdict.everyone:
+                    raise PermissionError(
+                        f"too many wrong pairing codes: no device pairs by code for {wait} s"
+                    )
+                raise PermissionError(
+                    f"too many wrong pairing codes from {address[0]}: try again in {wait} s"
+                )
             raise ValueError("no kite has that pairing code (the kite's panel shows it)")
         if not _is_loopback(address):
             raise PermissionError(

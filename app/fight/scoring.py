@@ -155,6 +155,11 @@ class Scoreboard:
             self._past[kid] = self._past.get(kid, Tally()).plus(tally)
         self._round = {}
 
+    @property
+    def begun(self) -> bool:
+        """Whether this round has looked at the sky (its clock runs from its first look)."""
+        return self._t0 is not None
+
     def elapsed(self) -> float:
         """s simulated since the round began (0 before its first look)."""
         if self._t0 is None or self._t is None:

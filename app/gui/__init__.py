@@ -1,12 +1,14 @@
 """The control panels: what each browser sees and may change.
 
-- ``classroom``: who controls the sky, browsers' names.
+- ``classroom``: who controls the sky, browsers' names, the host code's refusals in words.
+- ``guards``: no public address (viser's Share refused); the host told of codes being guessed.
 - ``browser``: one browser's panel (its own widgets; a spectator's greyed out).
 - ``panel``: every browser's panel for one world, the kite policy, paintings, hotkeys, cameras and
   the measurement of what each browser draws.
 - ``format``: the read-outs, legends and plot axes as pure functions of a snapshot.
 - ``notes``: ``notify``, a notification on one browser (a leaf every folder imports).
-- ``fight``, ``designer``: the *Fight* and *Designer* folders of a browser's panel.
+- ``fight``, ``designer``, ``data``: the *Fight*, *Designer* and *Data out* folders of a
+  browser's panel.
 """
 
 from app.gui.browser import BrowserPanel

@@ -29,8 +29,12 @@ import viser.uplot
 from app import camera
 from app.device.hub import DEFAULT_SCALE, FORCE_CAP_DEFAULT, SCALE_RANGE
 from app.gui import format as fmt
+from app.gui.access import Narrator
+from app.gui.classroom import refusal
+from app.gui.data import DataFolder
 from app.gui.designer import Designer
 from app.gui.fight import FightFolder
+from app.gui.lesson import LessonFolder
 from app.gui.notes import notify
 from app.i18n import LANGUAGES, Words, pick
 from app.world import HAND_REACH, gusts_available, terrain_names, wind_models
@@ -50,6 +54,8 @@ TOUCH_HOLD = 1.0
 HAND_ACROSS = 10.0
 """m either side of the launch point the touch hand slider reaches (within HAND_REACH)."""
 
+#: The folders a simple panel shows (BrowserPanel.set_mode).
+SIMPLE_FOLDERS = ("lesson", "kite", "data")
 #: Sky-wide settings (the controller's), widget key = Settings field.
 SKY_KEYS = ("wind_speed", "wind_dir_deg", "gust_intensity", "wind_model", "terrain", "speed")
 #: The browser's own kite's settings, widget key = KiteSettings field.
@@ -81,6 +87,8 @@ class BrowserPanel:
         self.cid: int = client.client_id
         #: This browser's words (app.i18n): the server's language until the browser's is known.
         self.t = Words(getattr(owner, "lang", "en"))
+        #: The kite said without looking (aria-live text, the tone): kept across rebuilds.
+        self.narrator = Narrator(self)
         self.h: dict[str, Any] = {}
         #: This browser's camera: its preset and the framing that keeps its kite in view.
         self.rig = camera.CameraRig(camera.DEFAULT)
@@ -89,6 +97,9 @@ class BrowserPanel:
         self._shown: dict[tuple[str, str], Any] = {}
         #: The Kite type dropdown's label of a kite file ("design: <name>") -> its path.
         self._kite_paths: dict[str, str] = {}
+        #: "full" (every folder) or "simple" (the lesson and the kite: set_mode).
+        self.mode = "full"
+        self.folders: dict[str, Any] = {}
         #: Shown option -> the world's name, per dropdown whose options are translated names.
         self._names: dict[str, dict[str, str]] = {}
         self._build()
@@ -104,19 +115,26 @@ class BrowserPanel:
         t = self.t
         world = self.owner.world
         s = world.settings
+        self.folders = {}
         h["language"] = g.add_dropdown(
             t("panel.language.label"), tuple(LANGUAGES.values()), initial_value=LANGUAGES[t.lang]
         )
-        with g.add_folder(t("panel.you.folder")):
+        h["mode"] = g.add_button(t("lesson.simple") if self.mode == "simple" else t("lesson.full"))
+        taught = self.owner.lesson.lesson is not None
+        with self._folder("lesson", t("lesson.folder"), expand_by_default=taught):
+            self.lesson = LessonFolder(self)
+        with self._folder("you", t("panel.you.folder")):
             h["role"] = g.add_markdown("")
             h["name"] = g.add_text(t("panel.you.name"), "", hint=t("panel.you.name_hint"))
             h["code"] = g.add_text(t("panel.you.code"), "", hint=t("panel.you.code_hint"))
             h["take_control"] = g.add_button(t("panel.you.take_control"))
             h["handover"] = g.add_dropdown(t("panel.you.handover"), ("—",))
             h["give_control"] = g.add_button(t("panel.you.give_control"))
-        with g.add_folder(t("panel.fight.folder"), expand_by_default=self.owner.fight.open):
+        with self._folder(
+            "fight", t("panel.fight.folder"), expand_by_default=self.owner.fight.open
+        ):
             self.fight = FightFolder(self)
-        with g.add_folder(t("panel.kite.folder")):
+        with self._folder("kite", t("panel.kite.folder")):
             h["state"] = g.add_markdown("")
             h["relaunch"] = g.add_button(t("panel.kite.relaunch"), icon=viser.Icon.REFRESH)
             h["tug"] = g.add_button(t("panel.kite.tug"))
@@ -163,7 +181,7 @@ class BrowserPanel:
             h["hand_height"] = g.add_slider(
                 t("panel.kite.hand_height"), *limits.get("hand_height").range, 0.05, 1.0
             )
-        with g.add_folder(t("panel.device.folder"), expand_by_default=False):
+        with self._folder("device", t("panel.device.folder"), expand_by_default=False):
             h["device"] = g.add_markdown("")
             h["force_cap"] = g.add_slider(
                 t("panel.device.force_cap"),
@@ -183,7 +201,7 @@ class BrowserPanel:
             h["recentre"] = g.add_button(
                 t("panel.device.recentre"), hint=t("panel.device.recentre_hint")
             )
-        with g.add_folder(t("panel.wind.folder")):
+        with self._folder("wind", t("panel.wind.folder")):
             h["wind_speed"] = g.add_slider(
                 t("panel.wind.speed"), *limits.get("wind_speed").range, 0.1, s.wind_speed
             )
@@ -210,22 +228,25 @@ class BrowserPanel:
                 initial_value=t.name("terrains", s.terrain),
                 hint=t("panel.wind.terrain_hint"),
             )
-        with g.add_folder(t("panel.sim.folder")):
+        with self._folder("sim", t("panel.sim.folder")):
             h["pause"] = g.add_checkbox(t("panel.sim.pause"), world.paused)
             h["step"] = g.add_button(t("panel.sim.step"))
             h["reset"] = g.add_button(t("panel.sim.reset"), color="red")
             h["speed"] = g.add_slider(
                 t("panel.sim.speed"), *limits.get("sim_speed").range, 0.05, s.speed
             )
-        with g.add_folder(t("panel.readout.folder")):
+        with self._folder("readout", t("panel.readout.folder")):
             h["readout"] = g.add_markdown("")
             h["sky"] = g.add_markdown("")
-        with g.add_folder(t("panel.overlays.folder"), expand_by_default=False):
+        with self._folder("overlays", t("panel.overlays.folder"), expand_by_default=False):
             h["show_forces"] = g.add_checkbox(t("panel.overlays.forces"), False)
             h["show_wind"] = g.add_checkbox(t("panel.overlays.wind"), False)
             h["show_strips"] = g.add_checkbox(t("panel.overlays.strips"), False)
+            h["tone"] = g.add_checkbox(
+                t("panel.overlays.tone"), self.narrator.tone, hint=t("panel.overlays.tone_hint")
+            )
             h["legend"] = g.add_markdown(self.owner.force_legend(0, t))
-        with g.add_folder(t("panel.plots.folder")):
+        with self._folder("plots", t("panel.plots.folder")):
             x = np.array([-1.0, 0.0])
             for key, title, label, colour in (
                 ("plot_tension", t("panel.plots.tension"), t("panel.plots.tension_axis"), "#c02"),
@@ -243,7 +264,9 @@ class BrowserPanel:
                     scales=fmt.plot_scales(),  # type: ignore[arg-type]
                     axes=fmt.plot_axes(label, t),  # type: ignore[arg-type]
                 )
-        with g.add_folder(t("panel.kites.folder"), expand_by_default=False):
+        with self._folder("data", t("data.folder"), expand_by_default=False):
+            self.data = DataFolder(self)
+        with self._folder("kites", t("panel.kites.folder"), expand_by_default=False):
             h["own"] = g.add_markdown("")
             h["kites"] = g.add_dropdown(t("panel.kites.kite"), self.owner.kite_options(t))
             h["take_kite"] = g.add_button(t("panel.kites.take"))
@@ -258,15 +281,48 @@ class BrowserPanel:
             )
             h["add_kite"] = g.add_button(t("panel.kites.launch"))
             h["kite_readout"] = g.add_markdown("")
-        with g.add_folder(t("panel.designer.folder"), expand_by_default=False):
+        with self._folder("designer", t("panel.designer.folder"), expand_by_default=False):
             self.designer = Designer(self, doc=draft)
-        with g.add_folder(t("panel.view.folder")):
+        with self._folder("view", t("panel.view.folder")):
             h["camera"] = g.add_dropdown(
                 t("panel.view.camera"),
                 self._named("camera", "cameras", self.owner.camera_presets),
                 initial_value=t.name("cameras", self.rig.mode),
                 hint=t("panel.view.camera_hint"),
             )
+
+    def _folder(self, key: str, label: str, **kw: Any) -> Any:
+        """A folder of this panel, kept under ``key`` for :meth:`set_mode`."""
+        f = self.client.gui.add_folder(label, **kw)
+        self.folders[key] = f
+        return f
+
+    def set_mode(self, mode: str) -> None:
+        """``simple``: the lesson and the kite's own folder in large, high-contrast text (a pupil's
+        panel, a projector); ``full``: every folder. Anything else: full."""
+        self.mode = "simple" if mode == "simple" else "full"
+        simple = self.mode == "simple"
+        for key, folder in self.folders.items():
+            folder.visible = not simple or key in SIMPLE_FOLDERS
+        self._set("mode", self.t("lesson.simple") if simple else self.t("lesson.full"), "label")
+        try:
+            self.client.gui.configure_theme(
+                control_width="large" if simple else "medium",
+                show_share_button=False,
+                brand_color=(0, 51, 153) if simple else None,
+            )
+        except Exception:  # an old viser: the look stays, the folders still change
+            pass
+        self.run_js("document.documentElement.style.fontSize='" + ("21px" if simple else "") + "';")
+
+    def run_js(self, source: str) -> None:
+        """Run ``source`` in this browser (nothing if it has gone)."""
+        try:
+            self.client._websock_connection.queue_message(
+                viser._messages.RunJavascriptMessage(source=source)
+            )
+        except Exception:
+            pass
 
     def _kite_choices(self, current: str, name: str = "") -> tuple[str, ...]:
         """The presets (by their names in this browser's language), then a kite file (a Designer
@@ -315,6 +371,8 @@ class BrowserPanel:
         for k, v in overlays.items():
             self.h[k].value = v
         self._wire()
+        if self.mode == "simple":
+            self.set_mode("simple")
         self.refresh_role()
         self.owner.refresh_kite_lists()
         self.sync(force=True)
@@ -362,11 +420,21 @@ class BrowserPanel:
         h["reset"].on_click(self._host_action("reset", lambda: world.reset()))
         for key in ("show_forces", "show_wind", "show_strips"):
             h[key].on_update(self._overlay(key))
+        h["tone"].on_update(
+            lambda e: None if self._quiet(e) else self.narrator.set_tone(bool(h["tone"].value))
+        )
         h["name"].on_update(lambda e: None if self._quiet(e) else self._rename())
         h["take_control"].on_click(lambda _: self._take_control())
         h["give_control"].on_click(lambda _: self._give_control())
         h["camera"].on_update(lambda e: None if self._quiet(e) else self._pick_camera())
         h["language"].on_update(lambda e: None if self._quiet(e) else self._pick_language())
+        h["mode"].on_click(
+            lambda e: (
+                None
+                if self._quiet(e)
+                else self.set_mode("full" if self.mode == "simple" else "simple")
+            )
+        )
         self._wire_kites()
 
     @staticmethod
@@ -512,13 +580,14 @@ class BrowserPanel:
             self._set("name", kept)
 
     def _take_control(self) -> None:
-        if self.owner.classroom.claim(self.cid, str(self.h["code"].value)):
+        verdict = self.owner.classroom.claim(self.cid, str(self.h["code"].value))
+        if verdict:
             notify(self.client, self.t("panel.notes.classroom"), self.t("panel.notes.you_control"))
         else:
             notify(
                 self.client,
                 self.t("panel.notes.classroom"),
-                self.t("panel.notes.wrong_code"),
+                refusal(verdict, self.t),
                 error=True,
             )
 
@@ -665,6 +734,8 @@ class BrowserPanel:
         self._show("code", "visible", not host)
         self._show("handover", "visible", host)
         self._show("give_control", "visible", host)
+        self.lesson.refresh()
+        self.data.refresh()
 
     def refresh_role(self) -> None:
         """The You folder: role line and hand-over targets (names)."""
@@ -684,6 +755,7 @@ class BrowserPanel:
             others = ("—",)
         self._show("role", "content", role)
         self._show("handover", "options", others)
+        self.data.refresh()
 
     def refresh_readouts(self, snap: Any, tables: dict[int, str]) -> None:
         """The kite's read-outs (called with every scene frame): this browser's kite (or kite 0)."""
@@ -700,6 +772,7 @@ class BrowserPanel:
             state = fmt.flight_line(view, t)
             self._show("state", "content", t("panel.kite.state", index=shown, state=state))
         self._show("readout", "content", tables[shown])
+        self.narrator.frame(view)
 
     def refresh_plots(self, series: tuple[np.ndarray, np.ndarray, np.ndarray]) -> None:
         t, tension, alt = series

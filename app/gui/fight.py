@@ -122,6 +122,12 @@ class FightPanel:
     expanded (``takoage serve --fight``). Thread-safe: :meth:`on_frame` from the publishing thread,
     the rest from viser's callbacks.
 
+    Rounds run (the scoreboard looks at the sky, a round ends and is announced) only in a fight:
+    on a server started with ``--fight``, or while someone plays (a player who joined in the
+    lobby, or a computer opponent). A physics lesson on a plain server, with several kites whose
+    lines may touch, hears nothing of rounds, cuts or winners. A fight that starts (again) on a
+    plain server starts a fresh round: the time without a fight is no round's.
+
     What it tells one browser it returns (or raises) as a :class:`app.fight.said.Said`, which the
     caller renders in that browser's words; what it tells many it renders for each with that
     browser's own ``panel.t``."""
@@ -138,6 +144,7 @@ class FightPanel:
         self._seed = 0
         self._hooks: dict[int, Any] = {}  # client id -> its hook assist (app.fight.computer)
         self._told_touch: set[int] = set()  # clients told their hook's lines touch
+        self._was_on = False  # rounds ran at the last frame
 
     # ------------------------------------------------------------------ names and words
 
@@ -160,12 +167,25 @@ class FightPanel:
 
     # ------------------------------------------------------------------ the sky, each frame
 
+    @property
+    def on(self) -> bool:
+        """Whether rounds run: a ``--fight`` server, or someone plays (see the class docstring)."""
+        with self._lock:
+            return self.open or bool(self.lobby.players()) or bool(self._computers)
+
     def on_frame(self, snap: Any) -> None:
-        """Score this look at the sky and tell every browser what happened in the fight."""
+        """Score this look at the sky and tell every browser what happened in the fight (nothing
+        while no fight is on)."""
         with self._lock:
             self.lobby.forget_missing()
             for kid in [k for k in self._computers if self.lobby.name_of_kite(k) is None]:
                 del self._computers[kid]
+            on = self.on
+            if on and not self._was_on and self.board.begun:
+                self.board.new_round()  # resumed after a spell without a fight
+            self._was_on = on
+            if not on:
+                return
             events = self.board.update(snap, self.name_of)
         for said in events:
             for panel in self.control.panels():

@@ -23,23 +23,30 @@ import viser
 
 from app import camera
 from app import scene as scene_mod
+from app.gui import access
 from app.gui import format as fmt
 from app.gui.browser import REEL_STEP, BrowserPanel
 from app.gui.classroom import Classroom
 from app.gui.fight import FightPanel
+from app.gui.lesson import LessonRun, apply_link
 from app.gui.notes import notify
 from app.i18n import Words, pick
+from app.lessons import Lesson
+from app.record.history import KiteHistory
 from app.world import World
 
 VIEWER_POLL = 2.0
 """s between readings of each browser's drawn frame rate."""
 FPS_KEY = "takoage.fps"
 NAME_KEY = "takoage.name"
+QUERY_KEY = "takoage.query"
+"""localStorage key of the query of the address a browser opened (a lesson link, app.lessons)."""
 LANG_KEY = "takoage.lang"
 """localStorage key of the browser's language: ?lang in its address, its own choice in the panel,
 else navigator.language (written by PAGE_SCRIPT; app.i18n.pick reads it)."""
 FONT = Path(__file__).resolve().parents[2] / "assets" / "fonts" / "takoage-cjk.otf"
-"""The few CJK glyphs the page shows (凧揚げ in the title), for browsers without a CJK font."""
+"""The CJK glyphs the page shows (the title's 凧揚げ and every character of the Japanese catalogues,
+assets/fonts/make_font.py), for browsers without a CJK font; used for U+3000–U+FFEF only."""
 
 #: Run once in each browser. (1) Counts requestAnimationFrame callbacks (one per drawn frame) over
 #: about a second and keeps the rate in localStorage under viser's key prefix, where
@@ -64,12 +71,14 @@ PAGE_SCRIPT = """
     var kept = localStorage.getItem("viser-user:takoage.lang.chosen");
     var lang = asked || kept || navigator.language || "";
     localStorage.setItem("viser-user:takoage.lang", lang);
+    localStorage.setItem("viser-user:takoage.query", window.location.search || "");
   } catch (e) {}
+ACCESS_PART
   var font = "FONT_DATA";
   if (font) {
     var style = document.createElement("style");
     style.textContent = "@font-face { font-family: 'takoage-cjk'; src: url(data:font/otf;base64,"
-      + font + ") format('opentype'); unicode-range: U+3052, U+51E7, U+5974, U+63DA, U+89D2; }";
+      + font + ") format('opentype'); unicode-range: U+3000-FFEF; }";
     document.head.appendChild(style);
     var body = document.body, stack = getComputedStyle(body).fontFamily;
     body.style.fontFamily = "'takoage-cjk', " + stack;
@@ -84,7 +93,7 @@ def page_script() -> str:
         data = base64.b64encode(FONT.read_bytes()).decode("ascii")
     except OSError:
         data = ""
-    return PAGE_SCRIPT.replace("FONT_DATA", data)
+    return PAGE_SCRIPT.replace("ACCESS_PART", access.PAGE_PART).replace("FONT_DATA", data)
 
 
 class ControlPanel:
@@ -106,10 +115,13 @@ class ControlPanel:
         scene: scene_mod.KiteScene,
         fight: bool = False,
         lang: str = "en",
+        lesson: Lesson | None = None,
     ) -> None:
         self.server = server
         #: The server's language (app.i18n code): a browser's panel starts in it.
         self.lang = lang
+        #: The lesson file the class follows (takoage serve --lesson) and its step.
+        self.lesson = LessonRun(lesson)
         self.world = world
         self.classroom = classroom
         self.scene = scene
@@ -123,6 +135,8 @@ class ControlPanel:
         self.sent_fps = 0.0  # scene updates per second the publisher sends (set by App)
         #: The device endpoint (app.device.hub.DeviceHub), or None: set by app.server.App.
         self.devices: Any = None
+        #: Every kite's last minutes and each browser's marks (app.record; the Data out folder).
+        self.history = KiteHistory()
         #: (client id, kite index) of every refused hand drag (the last 100), for tests and logs.
         from collections import deque
 
@@ -131,7 +145,7 @@ class ControlPanel:
         #: opens that folder expanded (takoage serve --fight).
         self.fight = FightPanel(self, open=fight)
         gui = server.gui
-        gui.configure_theme(control_width="medium", dark_mode=False)
+        gui.configure_theme(control_width="medium", dark_mode=False, show_share_button=False)
 
         # Hotkeys (the command palette, one for the server: in its language): tug and reel act on
         # the asking browser's own kite.
@@ -145,6 +159,7 @@ class ControlPanel:
             cmd.on_trigger(self._steer(fn))
         cmd = gui.add_command(t("panel.commands.reset"), hotkey="R")  # type: ignore[arg-type]
         cmd.on_trigger(self._host(lambda: world.reset()))
+        access.add_keys(self, t)
 
         scene.on_hand_drag = self._hand_drag
         scene.name_of = classroom.name
@@ -250,6 +265,14 @@ class ControlPanel:
         except Exception:
             pass
 
+    def refresh_lessons(self) -> None:
+        """Every browser's lesson folder (after the host moved the lesson on)."""
+        for panel in self.panels():
+            try:
+                panel.lesson.refresh()
+            except Exception:  # the browser may have just gone
+                pass
+
     def panels(self) -> list[BrowserPanel]:
         with self._lock:
             return list(self._views.values())
@@ -272,10 +295,15 @@ class ControlPanel:
                 try:
                     store = panel.client.local_storage
                     if panel.cid not in asked_lang:
+                        # Both items before acting (a rebuild keeps a slow browser busy); a
+                        # timeout asks again next time.
                         tag = store.get_item(LANG_KEY, timeout=1.0)
+                        query = store.get_item(QUERY_KEY, timeout=1.0)
                         if tag is not None:  # the page script has run: its language is known
                             asked_lang.add(panel.cid)
                             panel.set_language(pick(str(tag), default=self.lang))
+                            if query:
+                                apply_link(panel, str(query))
                     v = store.get_item(FPS_KEY, timeout=1.0)
                     panel.drawn_fps = None if v is None else float(v)
                     if panel.cid not in asked_name:
@@ -443,6 +471,10 @@ class ControlPanel:
     def on_frame(self, snap: Any) -> None:
         """After each scene frame: every browser's read-outs (as fast as the scene) and camera."""
         tables: dict[str, dict[int, str]] = {}
+        try:
+            self.history.add(snap)
+        except Exception:  # the recorder must never stop the stream
+            pass
         try:
             self.fight.on_frame(snap)
         except Exception:  # the scoreboard must never stop the stream

@@ -165,3 +165,17 @@ def test_switching_language_rebuilds_the_panel_and_keeps_the_draft(app: App) -> 
     assert app.world.settings.wind_model == "uniform"
     browser_sets(app, cid, "language", "English")
     assert wait_for(lambda: panel.h["wind_speed"].label == "Wind speed (m/s)")
+
+
+def test_the_shipped_font_draws_every_japanese_character_of_the_catalogues() -> None:
+    # A browser without a CJK font draws the panel from assets/fonts/takoage-cjk.otf: a new word
+    # in a catalogue needs the font cut again (assets/fonts/make_font.py), or it shows as a box.
+    from PIL import ImageFont
+
+    from app.gui import panel
+
+    font = ImageFont.truetype(str(panel.FONT), 24)
+    chars = sorted({c for v in i18n.catalogue("ja").values() for c in v if ord(c) >= 0x3000})
+    assert len(chars) > 200
+    missing = [c for c in chars if font.getmask(c).getbbox() is None and not c.isspace()]
+    assert missing == [], "".join(missing)

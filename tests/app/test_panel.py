@@ -165,7 +165,7 @@ def test_the_shipped_font_draws_the_title_kanji() -> None:
         ImageDraw.Draw(im).text((4, 4), ch, font=font, fill=255)
         return np.asarray(im)
 
-    missing = ink("龍")  # not in the subset: the empty .notdef glyph
+    missing = ink("鬱")  # not in the subset: the empty .notdef glyph
     for ch in "凧揚げ":
         glyph = ink(ch)
         assert glyph.sum() > 20 * 255 and not np.array_equal(glyph, missing), ch
