@@ -202,7 +202,7 @@ class DataFolder:
             notify(self.client, self.t("data.note_title"), self.t("data.nothing_yet"))
             return
         name, text = made
-        self.client.send_file_download(name, rec.csv_bytes(text))
+        self.client.send_file_download(name, rec.csv_bytes(text), save_immediately=True)
 
     def mark(self) -> rec.Mark:
         """Mark the shown kite's figures now, with the typed note; returns the mark."""
@@ -221,7 +221,9 @@ class DataFolder:
             notify(self.client, self.t("data.note_title"), self.t("data.no_marks"))
             return
         name = f"takoage-{'class-' if self.host else ''}marks-{stamp()}.csv"
-        self.client.send_file_download(name, rec.csv_bytes(rec.marks_csv(marks, self.t)))
+        self.client.send_file_download(
+            name, rec.csv_bytes(rec.marks_csv(marks, self.t)), save_immediately=True
+        )
 
     def remove_mark(self) -> None:
         """Take back this browser's last mark."""
