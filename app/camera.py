@@ -19,7 +19,8 @@ The framing of one preset (:func:`pose`), in words:
    direction is turned toward the normal until it does not (no edge-on kites).
 3. The distance makes the outline's projected bounding box cover ``share`` of the view height
    (of the width in a portrait window), and the camera stays :data:`GROUND_CLEARANCE` m above
-   the ground. A kite lying on the ground is looked down on from above.
+   the ground. A kite lying on the ground is looked down on from above, except in a preset
+   that sees it from the side (``ground_elevation_deg``: *Side view* stays low, across the wind).
 4. The look-at point is moved off the kite toward the flyer by ``lead`` × distance, across the
    view, so the kite sits above the centre and the line runs down the screen.
 5. The line's first half camera-distance stays in view: where it would leave the bottom of the
@@ -109,6 +110,10 @@ class Framing:
     lead: the look-at point moves from the kite toward the flyer by ``lead`` × distance.
     zone: dead zone, in normalised view coordinates (−1..1): how far the kite may wander from
         where the framing put it before the camera moves. tau: s, the time constant of the glide.
+    ground_elevation_deg: the least elevation of the camera direction, deg above the horizontal,
+        for a kite lying on the ground; 50 looks down on it, a small one sees it from the side.
+    ground_face: whether a grounded kite is still turned to show its painted face (or its back):
+        False keeps the camera where ``azimuth_deg`` and ``ground_elevation_deg`` put it.
     """
 
     share: float
@@ -118,6 +123,8 @@ class Framing:
     lead: float
     zone: float
     tau: float
+    ground_elevation_deg: float = 50.0
+    ground_face: bool = True
 
 
 FRAMINGS: dict[str, Framing] = {
@@ -127,7 +134,11 @@ FRAMINGS: dict[str, Framing] = {
     # Up the line as the flyer sees it, from just above the line a few metres below the kite.
     "Flyer's eye": Framing(0.32, 0.0, 7.0, True, lead=0.18, zone=0.4, tau=0.5),
     # From across the wind, as far round as the face allows: the line's sag, the angle of attack.
-    "Side view": Framing(0.22, 80.0, -10.0, False, lead=0.3, zone=0.45, tau=0.8),
+    # A kite on the ground is seen from the side too (how it lies, the line leaving it), from
+    # about a child's eye height (GROUND_CLEARANCE), not looked down on.
+    "Side view": Framing(
+        0.22, 80.0, -10.0, False, 0.3, 0.45, 0.8, ground_elevation_deg=10.0, ground_face=False
+    ),
     # A tight chase camera with a small dead zone, above the line.
     "Follow kite": Framing(0.38, 15.0, 10.0, True, lead=0.08, zone=0.18, tau=0.3),
     # Every kite in the sky (share applies when there is one kite).
@@ -315,14 +326,14 @@ def _frame(
     el = math.radians(fr.elevation_deg)
     if fr.from_line:
         el += math.asin(float(np.clip(to_flyer[2], -1, 1)))
-    if on_ground:  # a kite lying on the ground: look down on it from the flyer's side
-        el = max(el, math.radians(50.0))
+    if on_ground:  # a kite lying on the ground: look down on it (or from the side)
+        el = max(el, math.radians(fr.ground_elevation_deg))
     el = float(np.clip(el, math.radians(-80.0), math.radians(80.0)))
     u = _direction(az, el)
     n = _unit(sum((g.normal for g in geo), np.zeros(3)))
     if on_ground and n[2] < 0:  # a kite lying face down: its back (the painting shows through)
         n = -n
-    if n.any():
+    if n.any() and (fr.ground_face or not on_ground):
         u = _turn_toward(u, n, math.radians(FACE_LIMIT_DEG))
     horiz = _unit(np.array([u[0], u[1], 0.0]))
     if not horiz.any():

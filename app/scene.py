@@ -46,6 +46,7 @@ import numpy as np
 import trimesh
 from PIL import Image, ImageDraw
 
+from app.i18n import Words
 from app.world import KiteView, Snapshot
 from physics import kite as kite_mod
 from physics import shapes
@@ -807,15 +808,16 @@ class KiteNodes:
         self._update_tails(view)
         self.hand_position = np.asarray(view.hand, dtype=float).copy()
         self.hand.position = tuple(float(v) for v in view.hand)
+        t = self.scene.t
         if view.owner is not None:
             who = str(self.scene.name_of(view.owner))
         elif view.source in ("computer", "hook assist"):
-            who = view.source  # flown by the app (app.fight.computer)
+            who = t(f"panel.scene.{view.source.replace(' ', '_')}")  # flown by the app
         else:
-            who = "free"
-        text = f"kite {view.index} · {who}"
+            who = t("panel.kites.free")
+        text = t("panel.scene.label", index=view.index, who=who)
         if view.status != 0:
-            text += " · tumbled"
+            text = t("panel.scene.tumbled", label=text)
         if text != self._label_text:
             self.label.text = text
             self._label_text = text
@@ -869,6 +871,9 @@ class KiteScene:
         self.show_strips = False
         self.on_hand_drag: Any = None
         self.name_of: Any = lambda cid: f"browser {cid}"
+        #: The words of the labels in the 3-D view (app.i18n.Words): one scene for every browser,
+        #: so they are in the server's language (App sets it: takoage serve --lang).
+        self.t: Any = Words("en")
         self._index: dict[int, int] = {}  # slot id -> index in the last snapshot
         self._mine: dict[int, _Mine] = {}  # client id -> that browser's own overlays
         self._last: Snapshot | None = None

@@ -5,6 +5,8 @@ Threads: viser's own (websocket event loop, callback pool); ``takoage-physics`` 
 ``takoage-publish``, which every 1/fps s takes the latest snapshot and streams it through the
 scene adapter, never from inside a physics step, and then every browser's read-outs (as fast as
 the scene); widget values follow the world at 4 Hz, plots at 2 Hz, the wind-arrow overlay at 2 Hz.
+Every published snapshot also feeds the replay recorder; while the host replays the sky to the
+class (app.gui.replay) the publisher draws the replay's frames instead of the world's.
 ``takoage-viewers`` (app.gui.panel) reads each browser's drawn frame rate every 2 s.
 """
 
@@ -152,6 +154,9 @@ class App:
         )
         self.classroom = gui.Classroom(host_code)
         self.scene = scene.KiteScene(self.server, self.world.snapshot())
+        from app.i18n import Words
+
+        self.scene.t = Words(lang)
         self.panel = gui.ControlPanel(
             self.server,
             self.world,
@@ -166,6 +171,9 @@ class App:
         self._eager_serial: int | None = None  # publish the first snapshot from this serial on
         self.panel.nudge = self.nudge
         self.panel.devices = self.devices
+        #: The recorder and the class replay (app.gui.replay): fed every frame; while a replay is
+        #: on the scene draws its frames instead of the world's.
+        self.replay = self.panel.replay
         from app.gui import guards
 
         #: Client ids whose (forged) share requests were refused: no public address for a class.
@@ -257,8 +265,13 @@ class App:
                         next_t = now + period  # the frame clock restarts from this frame
                     last_frame = now
                     serial = snap.serial
-                    self.scene.update(snap)
-                    self.panel.on_frame(snap)
+                    self.replay.feed(snap)
+                    if not self.replay.active:
+                        self.scene.update(snap)
+                        self.panel.on_frame(snap)
+                        self.frames += 1
+                        count += 1
+                if due and self.replay.draw():  # a replay on every screen (app.gui.replay)
                     self.frames += 1
                     count += 1
                 if now - last_read > 0.25:

@@ -146,8 +146,9 @@ def outline_mask(kite: HasOutline, size: int) -> np.ndarray:
 #: The painting a preset wears unless its flyer picks another: kite name (``KiteParams.name``) ->
 #: design name. Each of these designs is laid out for that kite's outline (make_textures.py). A
 #: kite not listed wears the scene's choice (app.scene.KiteScene: kite 0 the scene's design, each
-#: further kite the next shipped design).
-PRESET_DESIGNS = {"rokkaku": "musha_e", "edo": "kabuki", "hata": "hata"}
+#: further kite the next shipped design). A kite changed to another type puts on the new type's
+#: own painting (or the scene's choice) unless its flyer picked or uploaded one for it.
+PRESET_DESIGNS = {"rokkaku": "musha_e", "edo": "kabuki", "hata": "hata", "yakko": "yakko"}
 
 
 def preset_design(kite_name: str) -> str | None:

@@ -77,8 +77,6 @@ HAND_REACH = 25.0  # m, the hand stays within this horizontal radius of its laun
 HAND_Z_RANGE = limits.get("hand_height").range
 TUG_DISTANCE = 1.0  # m, how far a quick tug moves the hand upwind
 TUG_SECONDS = 0.4  # s, out and back
-HISTORY_SECONDS = 30.0  # s of plotted history
-HISTORY_EVERY = 0.1  # s between history samples
 RUNAWAY_DISTANCE = 1.0e4  # m: a kite further than this from its flyer counts as diverged
 MAX_KITES = 8  # kites in one sky (each costs physics time and a GLB per browser)
 LAUNCH_SPACING = 10.0  # m between flyers across the wind
@@ -533,10 +531,6 @@ class World:
         self._serial = 0
         self._next_id = 0
         self._rate_window: deque[tuple[float, float, int]] = deque(maxlen=240)
-        self.history: deque[tuple[float, float, float]] = deque(
-            maxlen=int(HISTORY_SECONDS / HISTORY_EVERY) + 1
-        )
-        self._next_history = 0.0
         self._wind_building = False
         #: The settings key of the last wind build started: only it may land (an earlier build
         #: finishing after it would otherwise replace it in the pending queue, for good).
@@ -663,9 +657,6 @@ class World:
             self._slots = slots
             self.kite = slots[0].kite
             self._settings = self._mirror(s, slots)
-        if not keep and not keep_clock:
-            self.history.clear()
-            self._next_history = 0.0
 
     @staticmethod
     def _mirror(s: Settings, slots: list[_Slot]) -> Settings:
@@ -1259,7 +1250,8 @@ class World:
             new_slots.append(sl)
         if relaunch:
             keep = {i: i for i, sl in enumerate(new_slots) if sl.id not in relaunch}
-            self._relaunch(new_slots, keep, new)
+            # Another kite is launched into the same sky: its clock runs on (a Reset restarts it).
+            self._relaunch(new_slots, keep, new, keep_clock=not p.reset)
             if p.reset:
                 self._resets += 1
         else:
@@ -1430,10 +1422,6 @@ class World:
                 self._on_event("error", f"kite {k}'s {_source_name(src)} line model failed: {e}")
         self._outcomes()
         self._rate_window.append((time.perf_counter(), span, n))
-        t = self.state.time
-        if t >= self._next_history:
-            self.history.append((t, float(self.state.tension[0]), float(self.state.kite_pos[0, 2])))
-            self._next_history = t + HISTORY_EVERY
         snap = self._make_snapshot(*self._rates())
         with self._lock:
             self._snapshot = snap

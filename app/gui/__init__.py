@@ -9,6 +9,7 @@
 - ``notes``: ``notify``, a notification on one browser (a leaf every folder imports).
 - ``fight``, ``designer``, ``data``: the *Fight*, *Designer* and *Data out* folders of a
   browser's panel.
+- ``replay``: the class replay every screen sees and each browser's *Record and replay* folder.
 """
 
 from app.gui.browser import BrowserPanel

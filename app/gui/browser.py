@@ -26,9 +26,10 @@ import numpy as np
 import viser
 import viser.uplot
 
-from app import camera
+from app import camera, wind_range
 from app.device.hub import DEFAULT_SCALE, FORCE_CAP_DEFAULT, SCALE_RANGE
 from app.gui import format as fmt
+from app.gui import plots
 from app.gui.access import Narrator
 from app.gui.classroom import refusal
 from app.gui.data import DataFolder
@@ -36,6 +37,7 @@ from app.gui.designer import Designer
 from app.gui.fight import FightFolder
 from app.gui.lesson import LessonFolder
 from app.gui.notes import notify
+from app.gui.replay import ReplayFolder
 from app.i18n import LANGUAGES, Words, pick
 from app.world import HAND_REACH, gusts_available, terrain_names, wind_models
 from physics import limits, shapes
@@ -102,6 +104,8 @@ class BrowserPanel:
         self.folders: dict[str, Any] = {}
         #: Shown option -> the world's name, per dropdown whose options are translated names.
         self._names: dict[str, dict[str, str]] = {}
+        #: What this browser chose itself that the world no longer offers ("new": a New kite).
+        self._chosen: set[str] = set()
         self._build()
         self._wire()
         camera.watch(client, self.rig)
@@ -246,8 +250,10 @@ class BrowserPanel:
                 t("panel.overlays.tone"), self.narrator.tone, hint=t("panel.overlays.tone_hint")
             )
             h["legend"] = g.add_markdown(self.owner.force_legend(0, t))
-        with self._folder("plots", t("panel.plots.folder")):
-            x = np.array([-1.0, 0.0])
+        shown = plots.shown_index(world, self.cid, world.snapshot())
+        plots_title = t("panel.teacher.plots_folder", index=shown, seconds=plots.SECONDS)
+        with self._folder("plots", plots_title):
+            x = np.array([-plots.SECONDS, 0.0])
             for key, title, label, colour in (
                 ("plot_tension", t("panel.plots.tension"), t("panel.plots.tension_axis"), "#c02"),
                 ("plot_alt", t("panel.plots.altitude"), t("panel.plots.altitude_axis"), "#06c"),
@@ -261,11 +267,13 @@ class BrowserPanel:
                     title=title,
                     height=200,
                     padding=(12, 16, 0, 0),  # room above the top tick's label
-                    scales=fmt.plot_scales(),  # type: ignore[arg-type]
+                    scales=fmt.plot_scales(seconds=plots.SECONDS),  # type: ignore[arg-type]
                     axes=fmt.plot_axes(label, t),  # type: ignore[arg-type]
                 )
         with self._folder("data", t("data.folder"), expand_by_default=False):
             self.data = DataFolder(self)
+        with self._folder("replay", t("replay.folder"), expand_by_default=False):
+            self.replay = ReplayFolder(self)
         with self._folder("kites", t("panel.kites.folder"), expand_by_default=False):
             h["own"] = g.add_markdown("")
             h["kites"] = g.add_dropdown(t("panel.kites.kite"), self.owner.kite_options(t))
@@ -274,7 +282,9 @@ class BrowserPanel:
             h["assign_to"] = g.add_dropdown(t("panel.kites.give_to"), (t("panel.kites.nobody"),))
             h["assign"] = g.add_button(t("panel.kites.give"))
             h["new_preset"] = g.add_dropdown(
-                t("panel.kites.new"), self._named("new_preset", "kites", shapes.preset_names())
+                t("panel.kites.new"),
+                self._named("new_preset", "kites", shapes.preset_names()),
+                initial_value=t.name("kites", wind_range.suited(s.wind_speed)),
             )
             h["new_length"] = g.add_slider(
                 t("panel.kites.new_line"), *limits.get("line_length").range, 1.0, 30.0
@@ -517,12 +527,21 @@ class BrowserPanel:
         return cb
 
     def _relaunch(self, index: int) -> None:
+        # A relaunch flies the kite afresh: say so when that mends a broken spar or a cut line.
+        view = self.owner.world.snapshot().kites[index]
+        body = (
+            "panel.teacher.relaunch_new"
+            if view.cut
+            else "panel.teacher.relaunch_mended"
+            if view.spar_broken
+            else "panel.notes.relaunch_body"
+        )
         relaunch = getattr(self.owner.world, "relaunch", None)
         if relaunch is not None:
             relaunch(index, by=self.cid)
         else:
             self.owner.world.reset(index)
-        notify(self.client, self.t("panel.notes.relaunch"), self.t("panel.notes.relaunch_body"))
+        notify(self.client, self.t("panel.notes.relaunch"), self.t(body))
 
     def _device_prefs(self, index: int, name: str) -> None:
         hub = self.owner.devices
@@ -643,6 +662,8 @@ class BrowserPanel:
             return self.t("panel.kites.up", index=index)
 
         h["add_kite"].on_click(lambda _: report(launch))
+        # Until this browser picks a type itself, the New kite offer follows the wind (sync).
+        h["new_preset"].on_update(lambda e: None if self._quiet(e) else self._chosen.add("new"))
 
     # ------------------------------------------------------------------ refresh
 
@@ -671,6 +692,8 @@ class BrowserPanel:
         values["terrain"] = self.t.name("terrains", s.terrain)
         values["wind_dir_deg"] = (s.wind_dir_deg + 180.0) % 360.0 - 180.0
         values["pause"] = world.paused
+        if "new" not in self._chosen:  # a kite that flies in this wind (app.wind_range)
+            values["new_preset"] = self.t.name("kites", wind_range.suited(s.wind_speed))
         shown = index if index is not None and index < len(snap.kites) else 0
         if shown < len(snap.kites):  # a browser without a kite sees kite 0's (greyed out)
             view = snap.kites[shown]
@@ -736,6 +759,7 @@ class BrowserPanel:
         self._show("give_control", "visible", host)
         self.lesson.refresh()
         self.data.refresh()
+        self.replay.refresh()
 
     def refresh_role(self) -> None:
         """The You folder: role line and hand-over targets (names)."""
@@ -774,12 +798,21 @@ class BrowserPanel:
         self._show("readout", "content", tables[shown])
         self.narrator.frame(view)
 
-    def refresh_plots(self, series: tuple[np.ndarray, np.ndarray, np.ndarray]) -> None:
+    def refresh_plots(
+        self, series: tuple[np.ndarray, np.ndarray, np.ndarray], index: int = 0
+    ) -> None:
+        """The plots of kite ``index`` (the one the read-out shows): ``series`` from
+        app.gui.plots.series, on the fixed window of the last plots.SECONDS s."""
         t, tension, alt = series
         for key, y, kind in (("plot_tension", tension, "tension"), ("plot_alt", alt, "altitude")):
             plot = self.h[key]
             plot.data = (t, y)
-            self._show(key, "scales", fmt.plot_scales(fmt.nice_range(y, fmt.MIN_SPAN[kind])))
+            y_range = fmt.nice_range(y, fmt.MIN_SPAN[kind])
+            self._show(key, "scales", fmt.plot_scales(y_range, seconds=plots.SECONDS))
+        title = self.t("panel.teacher.plots_folder", index=index, seconds=plots.SECONDS)
+        if self._shown.get(("plots", "label")) != title:
+            self.folders["plots"].label = title
+            self._shown[("plots", "label")] = title
 
     def refresh_kites(self, options: tuple[str, ...], browsers: tuple[str, ...]) -> None:
         """The Kites folder's lists (on change only)."""

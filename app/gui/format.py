@@ -53,22 +53,17 @@ def plot_axes(y_label: str, t: Words = ENGLISH) -> tuple[dict[str, Any], dict[st
     return x, y  # type: ignore[return-value]
 
 
-def plot_scales(y_range: tuple[float, float] | None = None) -> dict[str, Any]:
-    """uPlot scales: x is plain seconds (uPlot's default would read it as a date)."""
+def plot_scales(
+    y_range: tuple[float, float] | None = None, seconds: float | None = None
+) -> dict[str, Any]:
+    """uPlot scales: x is plain seconds (uPlot's default would read it as a date), over the fixed
+    window −``seconds``..0 when given (else uPlot's own range around the data)."""
     out: dict[str, Any] = {"x": {"time": False}}
+    if seconds is not None:
+        out["x"] = {"time": False, "auto": False, "range": (-float(seconds), 0.0)}
     if y_range is not None:
         out["y"] = {"auto": False, "range": (float(y_range[0]), float(y_range[1]))}
     return out
-
-
-def history_series(history: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-    """(t s before now ≤ 0, tension N, altitude m) from World.history rows (t, tension, z), or
-    None while there are fewer than two rows."""
-    rows = list(history)
-    if len(rows) < 2:
-        return None
-    a = np.asarray(rows, dtype=np.float64)
-    return a[:, 0] - a[-1, 0], a[:, 1], a[:, 2]
 
 
 def force_legend(rows: Any, scale_text: str, t: Words = ENGLISH) -> str:
@@ -133,15 +128,18 @@ def kite_table(view: Any, who: str, t: Words = ENGLISH) -> str:
 
 
 def sky_table(snap: Any, sent_fps: float, drawn_fps: float | None, t: Words = ENGLISH) -> str:
-    """Markdown read-out of the sky: wind, physics rate and what this browser gets."""
+    """Markdown read-out of the sky: wind, physics rate and what this browser gets. The simulated
+    time to 0.1 s while the sky runs, to the millisecond while it is paused (a single step
+    advances one 8 ms block, which 0.1 s would not show)."""
     s = snap.settings
     p = "panel.sky."
+    clock = t("panel.teacher.time_paused", value=snap.t) if snap.paused else None
     status = t(p + "paused") if snap.paused else t(p + "rate", rate=snap.physics_rate)
     drawn = t(p + "measuring") if drawn_fps is None else t(p + "drawn", fps=drawn_fps)
     model = t.name("wind_models", s.wind_model)
     rows = [
         (t(p + "wind"), t(p + "wind_value", speed=s.wind_speed, dir=s.wind_dir_deg, model=model)),
-        (t(p + "time"), t(p + "time_value", value=snap.t)),
+        (t(p + "time"), clock or t(p + "time_value", value=snap.t)),
         (t(p + "physics"), t(p + "physics_value", steps=snap.steps_per_s, status=status)),
         (t(p + "sends"), t(p + "sends_value", fps=sent_fps)),
         (t(p + "draws"), drawn),

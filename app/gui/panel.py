@@ -23,13 +23,14 @@ import viser
 
 from app import camera
 from app import scene as scene_mod
-from app.gui import access
+from app.gui import access, plots
 from app.gui import format as fmt
 from app.gui.browser import REEL_STEP, BrowserPanel
 from app.gui.classroom import Classroom
 from app.gui.fight import FightPanel
 from app.gui.lesson import LessonRun, apply_link
 from app.gui.notes import notify
+from app.gui.replay import ClassReplay
 from app.i18n import Words, pick
 from app.lessons import Lesson
 from app.record.history import KiteHistory
@@ -137,6 +138,10 @@ class ControlPanel:
         self.devices: Any = None
         #: Every kite's last minutes and each browser's marks (app.record; the Data out folder).
         self.history = KiteHistory()
+        self._sky_t = float("-inf")  # s: the sky's clock at the last frame (on_frame)
+        #: The sky's last minutes and the replay every browser sees (app.gui.replay; fed by
+        #: app.server.App, drawn by it instead of the world while a replay is on).
+        self.replay = ClassReplay(self)
         #: (client id, kite index) of every refused hand drag (the last 100), for tests and logs.
         from collections import deque
 
@@ -475,6 +480,11 @@ class ControlPanel:
             self.history.add(snap)
         except Exception:  # the recorder must never stop the stream
             pass
+        if snap.t < self._sky_t:  # the sky's clock restarted (a Reset): every browser is told
+            for panel in self.panels():
+                t = panel.t
+                notify(panel.client, t("panel.teacher.clock"), t("panel.teacher.clock_body"))
+        self._sky_t = float(snap.t)
         try:
             self.fight.on_frame(snap)
         except Exception:  # the scoreboard must never stop the stream
@@ -504,11 +514,14 @@ class ControlPanel:
         self.fight.refresh_all()
 
     def refresh_plots(self) -> None:
-        series = fmt.history_series(self.world.history)
-        if series is None:
-            return
+        """Every browser's plots: the kite its read-out shows, over the last plots.SECONDS s."""
+        snap = self.world.snapshot()
+        made: dict[int, Any] = {}  # kite index -> its series (once each, however many browse)
         for panel in self.panels():
             try:
-                panel.refresh_plots(series)
+                index = plots.shown_index(self.world, panel.cid, snap)
+                if index not in made:
+                    made[index] = plots.series(self.history, snap.kites[index].id)
+                panel.refresh_plots(made[index], index)
             except Exception:
                 pass

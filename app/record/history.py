@@ -34,6 +34,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from app.i18n import Words
+from app.record.sampling import sampling
 
 if TYPE_CHECKING:
     from app.world import KiteView, Snapshot
@@ -143,16 +144,7 @@ class KiteHistory:
     and each browser's marks. Thread-safe: the publishing thread adds, GUI callbacks read."""
 
     def __init__(self, window_s: float = WINDOW_S, rate_hz: float = RATE_HZ) -> None:
-        if not (math.isfinite(window_s) and window_s > 0):
-            raise ValueError(f"window_s must be > 0 s, got {window_s}")
-        if not (math.isfinite(rate_hz) and rate_hz > 0):
-            raise ValueError(f"rate_hz must be > 0 Hz, got {rate_hz}")
-        self.window_s = float(window_s)
-        self.rate_hz = float(rate_hz)
-        self.period = 1.0 / self.rate_hz
-        """s between samples."""
-        self.capacity = math.ceil(self.window_s * self.rate_hz) + 1
-        """Samples a kite's ring holds: one window at the full rate."""
+        self.window_s, self.rate_hz, self.period, self.capacity = sampling(window_s, rate_hz)
         self._lock = threading.Lock()
         self._rings: dict[int, _Ring] = {}
         self._clock = 0.0

@@ -306,3 +306,38 @@ def test_projection_matches_the_field_of_view() -> None:
     # A point at the top edge of a 75° view: 37.5° above the view direction.
     p = camera.project([10.0, 0.0, 10.0 * math.tan(math.radians(37.5))], (0, 0, 0), (1, 0, 0))
     assert p[0, 1] == pytest.approx(1.0) and p[0, 0] == pytest.approx(0.0)
+
+
+@pytest.mark.parametrize("kite", ["diamond", "yakko", "edo"])
+@pytest.mark.parametrize("face_up", [True, False])
+def test_side_view_sees_a_grounded_kite_from_the_side(kite: str, face_up: bool) -> None:
+    snap = crashed(snap_of(kite), face_up)
+    view = snap.kites[0]
+    pos, look = camera.pose("Side view", snap)
+    assert camera.coverage(view, pos, look) >= 0.15 and in_view(snap, pos, look)
+    assert pos[2] > camera.GROUND_CLEARANCE - 1e-6
+    # Low and across the wind, as for a kite in the air; not looking down on it (50° and more
+    # before: a view of the grass).
+    d = pos - camera.kite_centre(view)
+    elevation = math.degrees(math.atan2(d[2], math.hypot(d[0], d[1])))
+    assert elevation < 45.0, elevation
+    across = abs(np.dot(d[:2] / np.linalg.norm(d[:2]), camera.wind_dir(snap)[:2]))
+    assert across < math.sin(math.radians(20.0)), across  # within 20° of square to the wind
+    f = look - pos
+    assert math.degrees(math.atan2(-f[2], math.hypot(f[0], f[1]))) < 45.0  # the camera's pitch
+
+
+def test_side_view_of_a_kite_the_physics_put_down() -> None:
+    world = World(Settings(kite="diamond", wind_speed=1.0))  # too little wind: it comes down
+    for _ in range(200):  # at most 40 s
+        world.run_blocks(25)
+        if world.snapshot().kites[0].crashed:
+            break
+    snap = world.snapshot()
+    assert snap.kites[0].crashed
+    pos, _ = camera.pose("Side view", snap)
+    d = pos - camera.kite_centre(snap.kites[0])
+    assert math.degrees(math.atan2(d[2], math.hypot(d[0], d[1]))) < 35.0
+    # Overview still looks down on it from the flyer's side (test_a_crashed_kite_is_looked_down_on).
+    over, _ = camera.pose(camera.DEFAULT, snap)
+    assert over[2] > pos[2]

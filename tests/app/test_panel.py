@@ -44,12 +44,9 @@ def test_the_time_axis_is_seconds_and_the_value_axis_has_room() -> None:
     x, y = fmt.plot_axes("tension (N)")
     assert "second" in x["label"]
     assert y["size"] >= 60  # "30.718" needs ~55 px at uPlot's 12 px font; 50 cut it to "0.718"
-    rows = [(float(t), 5.0, 10.0) for t in np.arange(100.0, 130.0, 0.1)]
-    series = fmt.history_series(rows)
-    assert series is not None
-    t, tension, alt = series
-    assert t[-1] == 0.0 and t[0] == pytest.approx(-29.9)
-    assert tension[0] == 5.0 and alt[0] == 10.0
+    # The plots' window is fixed (the last 30 s), never uPlot's range around a few samples.
+    x_scale = fmt.plot_scales(seconds=30.0)["x"]
+    assert x_scale == {"time": False, "auto": False, "range": (-30.0, 0.0)}
 
 
 def test_names_are_cleaned_and_unique() -> None:
@@ -190,3 +187,18 @@ def test_every_preset_keeps_its_kite_in_frame_in_the_panel(app: App) -> None:
     for mode in app.panel.camera_presets:
         browser_sets(app, cid, "camera", mode)
         assert panel.rig.mode == mode
+
+
+def test_a_relaunch_says_it_mends_a_broken_spar(app: App) -> None:
+    (cid,) = connect_browsers(app)
+    panel = app.panel._views[cid]
+    notes: list[str] = []
+    panel.client.add_notification = lambda title, body, **kw: notes.append(body)
+    browser_sets(app, cid, "relaunch", None)
+    assert notes[-1] == "You walk back and throw the kite up again."  # a whole kite: as before
+    browser_sets(app, cid, "wind_speed", 14.0)  # past every preset's spar
+    assert wait_for(lambda: app.world.snapshot().kites[0].spar_broken, 20.0)
+    browser_sets(app, cid, "wind_speed", 5.0)
+    browser_sets(app, cid, "relaunch", None)
+    assert "a mended kite" in notes[-1]
+    assert wait_for(lambda: not app.world.snapshot().kites[0].spar_broken, 5.0)

@@ -301,3 +301,23 @@ def test_a_preset_with_its_own_painting_wears_it_unless_one_was_picked() -> None
     assert worn(view(shapes.load("rectangular"), 0)) == "dragon"  # the scene's design, as before
     owner._own_painting[0] = (np.zeros((2, 2, 3), np.uint8), "seigaiha")  # picked in a browser
     assert worn(view(rokkaku, 0)) == "seigaiha"
+
+
+def test_a_new_kite_type_puts_on_its_own_painting_unless_one_was_picked(app: Any) -> None:
+    from tests.app.conftest import browser_sets, connect_browsers, wait_for
+
+    (cid,) = connect_browsers(app)
+    t = app.panel._views[cid].t
+    kid = app.world.snapshot().kites[0].id
+    worn = lambda: app.scene.kites[kid].design  # noqa: E731
+    assert worn() == "dragon"  # the kaku-dako wears the scene's design
+    browser_sets(app, cid, "kite", t.name("kites", "yakko"))
+    assert wait_for(lambda: worn() == "yakko")  # the yakko its own footman, not the dragon
+    browser_sets(app, cid, "kite", t.name("kites", "rectangular"))
+    assert wait_for(lambda: worn() == "dragon")
+    browser_sets(app, cid, "painting", t.name("paintings", "koi"))  # picked for this kite …
+    assert worn() == "koi"
+    browser_sets(app, cid, "kite", t.name("kites", "yakko"))
+    assert wait_for(lambda: app.world.snapshot().kites[0].kite.name == "yakko")
+    app.scene.update(app.world.snapshot())
+    assert worn() == "koi"  # … stays on it whatever its type

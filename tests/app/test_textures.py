@@ -37,7 +37,7 @@ SHIPPED = [
 # glare crosses its eyes).
 MIRRORED = ["dragon", "hata", "koi", "musha_e", "rising_sun", "seigaiha", "yakko"]
 # The presets that wear a painting of their own, laid out for their outline.
-OWN_PAINTING = {"rokkaku": "musha_e", "edo": "kabuki", "hata": "hata"}
+OWN_PAINTING = {"rokkaku": "musha_e", "edo": "kabuki", "hata": "hata", "yakko": "yakko"}
 
 
 @dataclass(frozen=True)

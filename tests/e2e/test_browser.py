@@ -12,11 +12,9 @@ condition against a generous deadline instead of sleeping a fixed time.
 
 from __future__ import annotations
 
-import io
 import os
 import shutil
-import time
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -25,22 +23,15 @@ from PIL import Image
 
 from app.server import App
 from app.world import Settings
+from tests.e2e.chromium import ARGS, CHROMIUM, SLOW, VIEWPORT
+from tests.e2e.chromium import shot as _shot
+from tests.e2e.chromium import wait as _wait
 
 pytestmark = [pytest.mark.e2e, pytest.mark.timeout(900), pytest.mark.xdist_group("wall_clock")]
 
 ROOT = Path(__file__).resolve().parents[2]
 ARTIFACTS = ROOT / "tests" / "artifacts"
-CHROMIUM = "/usr/bin/chromium"
-ARGS = [
-    "--no-sandbox",
-    "--use-gl=angle",
-    "--use-angle=swiftshader",
-    "--enable-unsafe-swiftshader",
-    "--disable-background-networking",
-]
-VIEWPORT = {"width": 1280, "height": 800}
 PANEL_LEFT = 930  # px: the control panel's left edge at 1280 px (medium width)
-SLOW = 240.0  # s: how long a loaded machine may take to load the page or draw a frame
 #: Share of the 3-D view (left of the panel) the painted kite must cover in the default view. The
 #: old overview showed it as a 6–10 px blob: about 0.01 % of it.
 MIN_KITE_SHARE = 0.01
@@ -55,20 +46,6 @@ def app() -> Iterator[App]:
         yield a
     finally:
         a.stop()
-
-
-def _wait(cond: Callable[[], bool], timeout: float = SLOW, every: float = 0.2) -> bool:
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if cond():
-            return True
-        time.sleep(every)
-    return cond()
-
-
-def _shot(page: object) -> np.ndarray:
-    raw = page.screenshot(timeout=SLOW * 1000)  # type: ignore[attr-defined]
-    return np.asarray(Image.open(io.BytesIO(raw)).convert("RGB"))
 
 
 def kite_mask(img: np.ndarray) -> np.ndarray:

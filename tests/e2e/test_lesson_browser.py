@@ -10,8 +10,7 @@ from __future__ import annotations
 
 import csv
 import io
-import time
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -19,21 +18,12 @@ import pytest
 
 from app.server import App
 from app.world import Settings
+from tests.e2e.chromium import ARGS, CHROMIUM, SLOW, VIEWPORT, wait
 
 pytestmark = [pytest.mark.e2e, pytest.mark.timeout(900), pytest.mark.xdist_group("wall_clock")]
 
 ROOT = Path(__file__).resolve().parents[2]
 ARTIFACTS = ROOT / "tests" / "artifacts"
-CHROMIUM = "/usr/bin/chromium"
-ARGS = [
-    "--no-sandbox",
-    "--use-gl=angle",
-    "--use-angle=swiftshader",
-    "--enable-unsafe-swiftshader",
-    "--disable-background-networking",
-]
-VIEWPORT = {"width": 1280, "height": 800}
-SLOW = 240.0  # s: how long a loaded machine may take to load the page or draw a frame
 
 
 @pytest.fixture
@@ -43,15 +33,6 @@ def app() -> Iterator[App]:
         yield a
     finally:
         a.stop()
-
-
-def _wait(cond: Callable[[], bool], timeout: float = SLOW, every: float = 0.25) -> bool:
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if cond():
-            return True
-        time.sleep(every)
-    return cond()
 
 
 def _text(page: object) -> str:
@@ -75,9 +56,9 @@ def test_a_japanese_lesson_link_and_an_english_pupil(app: App) -> None:
             )
             teacher.wait_for_selector("canvas", timeout=SLOW * 1000)
             # The link set the sky (the first page controls it) and the panel speaks Japanese.
-            assert _wait(lambda: app.world.settings.wind_speed == 4.0)
-            assert _wait(lambda: app.world.snapshot().kites[0].settings.kite == "diamond")
-            assert _wait(lambda: "あなたの凧" in _text(teacher))
+            assert wait(lambda: app.world.settings.wind_speed == 4.0)
+            assert wait(lambda: app.world.snapshot().kites[0].settings.kite == "diamond")
+            assert wait(lambda: "あなたの凧" in _text(teacher))
             assert "すべての操作を表示" in _text(teacher)  # simple: the full panel a click away
             assert "Your kite" not in _text(teacher)
             teacher.screenshot(path=str(ARTIFACTS / "lesson_ja_simple.png"))
@@ -87,8 +68,8 @@ def test_a_japanese_lesson_link_and_an_english_pupil(app: App) -> None:
             pupil.set_default_timeout(SLOW * 1000)
             pupil.goto(f"http://127.0.0.1:{app.port}/?wind=12", timeout=SLOW * 1000)
             pupil.wait_for_selector("canvas", timeout=SLOW * 1000)
-            assert _wait(lambda: "Your kite" in _text(pupil))
-            assert _wait(lambda: "only the host may change it" in _text(pupil))
+            assert wait(lambda: "Your kite" in _text(pupil))
+            assert wait(lambda: "only the host may change it" in _text(pupil))
             assert app.world.settings.wind_speed == 4.0  # a pupil's link leaves the sky alone
             pupil.screenshot(path=str(ARTIFACTS / "lesson_en_pupil.png"))
 
@@ -107,19 +88,19 @@ def test_a_japanese_lesson_link_and_an_english_pupil(app: App) -> None:
             teacher.mouse.move(300, 300)  # over the 3-D view, no click
             before = app.world.snapshot().kites[0].hand.copy()
             teacher.keyboard.press("ArrowLeft")
-            assert _wait(
+            assert wait(
                 lambda: float(np.abs(app.world.snapshot().kites[0].hand - before).max()) > 0.3
             )
             teacher.keyboard.press("Space")
-            assert _wait(lambda: app.world.paused)
+            assert wait(lambda: app.world.paused)
             teacher.keyboard.press("Space")
-            assert _wait(lambda: not app.world.paused)
+            assert wait(lambda: not app.world.paused)
 
             # The screen-reader text says the kite, and changes as it flies.
             live = teacher.locator("#takoage-live")
-            assert _wait(lambda: "番の凧は高さ" in live.inner_text())
+            assert wait(lambda: "番の凧は高さ" in live.inner_text())
             first = live.inner_text()
             app.world.configure(wind_speed=0.0)  # the kite comes down: its words change
-            assert _wait(lambda: live.inner_text() != first)
+            assert wait(lambda: live.inner_text() != first)
         finally:
             browser.close()
