@@ -101,6 +101,10 @@ class BrowserPanel:
         self._kite_paths: dict[str, str] = {}
         #: "full" (every folder) or "simple" (the lesson and the kite: set_mode).
         self.mode = "full"
+        #: Light rendering (school laptops): asked for by a link (light=1) or by itself while
+        #: the browser draws under 20 frames/s (app.gui.panel.light_by_itself).
+        self.light_asked = False
+        self.light_auto = False
         self.folders: dict[str, Any] = {}
         #: Shown option -> the world's name, per dropdown whose options are translated names.
         self._names: dict[str, dict[str, str]] = {}
@@ -324,6 +328,21 @@ class BrowserPanel:
         except Exception:  # an old viser: the look stays, the folders still change
             pass
         self.run_js("document.documentElement.style.fontSize='" + ("21px" if simple else "") + "';")
+
+    @property
+    def light(self) -> bool:
+        """Whether this browser gets the light panel (fewer read-out and camera updates)."""
+        return self.light_asked or self.light_auto
+
+    def ask_light(self, on: bool) -> None:
+        """Light rendering on request (a link's light=1): fewer updates, and the page reloads
+        once with viser's own ?fixedDpr=0.5, drawing at half resolution."""
+        self.light_asked = bool(on)
+        if on:
+            self.run_js(
+                "(function(){var q=new URLSearchParams(location.search);"
+                "if(!q.has('fixedDpr')){q.set('fixedDpr','0.5');location.search=q.toString();}})();"
+            )
 
     def run_js(self, source: str) -> None:
         """Run ``source`` in this browser (nothing if it has gone)."""

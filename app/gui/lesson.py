@@ -81,6 +81,8 @@ def apply_link(panel: BrowserPanel, query: str) -> Link:
     t = panel.t
     if link.panel:
         panel.set_mode(link.panel)
+    if link.light is not None:
+        panel.ask_light(link.light)
     said: list[str] = [problem_text(t, p) for p in link.problems]
     if link.sky or link.kite:
         if control.classroom.may_control(panel.cid):

@@ -36,6 +36,11 @@ from app.lessons import Lesson
 from app.record.history import KiteHistory
 from app.world import World
 
+LIGHT_FPS = (20.0, 30.0)
+"""frames/s a browser draws below which its panel turns light by itself, and above which it turns
+back (the gap keeps it from flickering between the two)."""
+LIGHT_EVERY = 4
+"""A light browser's read-outs and camera follow every LIGHT_EVERY-th scene frame."""
 VIEWER_POLL = 2.0
 """s between readings of each browser's drawn frame rate."""
 FPS_KEY = "takoage.fps"
@@ -88,6 +93,18 @@ ACCESS_PART
 """
 
 
+def light_by_itself(drawn_fps: float | None, light: bool) -> bool:
+    """Whether a browser drawing ``drawn_fps`` frames/s (None: not measured yet) is light, given
+    it was ``light`` (LIGHT_FPS: on below the first, off above the second)."""
+    if drawn_fps is None:
+        return light
+    if drawn_fps < LIGHT_FPS[0]:
+        return True
+    if drawn_fps > LIGHT_FPS[1]:
+        return False
+    return light
+
+
 def page_script() -> str:
     """PAGE_SCRIPT with the shipped font inlined (none if the file is missing)."""
     try:
@@ -123,6 +140,7 @@ class ControlPanel:
         self.lang = lang
         #: The lesson file the class follows (takoage serve --lesson) and its step.
         self.lesson = LessonRun(lesson)
+        self._frames = 0  # scene frames seen (a light browser follows every LIGHT_EVERY-th)
         self.world = world
         self.classroom = classroom
         self.scene = scene
@@ -311,6 +329,7 @@ class ControlPanel:
                                 apply_link(panel, str(query))
                     v = store.get_item(FPS_KEY, timeout=1.0)
                     panel.drawn_fps = None if v is None else float(v)
+                    panel.light_auto = light_by_itself(panel.drawn_fps, panel.light_auto)
                     if panel.cid not in asked_name:
                         asked_name.add(panel.cid)
                         name = store.get_item(NAME_KEY, timeout=1.0)
@@ -489,8 +508,11 @@ class ControlPanel:
             self.fight.on_frame(snap)
         except Exception:  # the scoreboard must never stop the stream
             pass
+        self._frames += 1
         for panel in self.panels():
             try:
+                if panel.light and self._frames % LIGHT_EVERY:
+                    continue  # a light browser: its read-outs and camera every LIGHT_EVERY frames
                 lang = panel.t.lang
                 if lang not in tables:  # each language's tables once per frame
                     tables[lang] = {

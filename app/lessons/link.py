@@ -17,7 +17,10 @@ name                    sets                        values
 ``speed``               simulation speed            0.05..2
 ``lang``                the panel's language        en, ja
 ``panel``               which folders are shown     simple, full
+``light``               light rendering             1/0 (a slow school laptop)
 ======================  ==========================  =========================================
+
+viser's own parameters (``fixedDpr``, ``showStats``, ``darkMode`` …) are left to viser, silently.
 
 A bad value (unknown name, not a number, out of range, unknown kite) is left out and named in a
 :class:`Problem`; the rest still apply, so a typo never breaks the sky.
@@ -46,7 +49,21 @@ PANELS = ("simple", "full")
 LANGS = ("en", "ja")
 TRUE = ("1", "true", "yes", "on")
 FALSE = ("0", "false", "no", "off")
-KNOWN = (*SKY_NUMBERS, "kite", "tails", "line", "wind_model", "terrain", "lang", "panel")
+KNOWN = (*SKY_NUMBERS, "kite", "tails", "line", "wind_model", "terrain", "lang", "panel", "light")
+#: Parameters the viser client reads itself (viser/client/src: DevSettingsStore, App).
+VISER = frozenset(
+    {
+        "darkMode",
+        "dummyWindowDimensions",
+        "dummyWindowTitle",
+        "fixedDpr",
+        "forceOrbitOriginTool",
+        "hideViserLogo",
+        "logCamera",
+        "playbackPath",
+        "showStats",
+    }
+)
 
 
 @dataclass(frozen=True)
@@ -83,11 +100,15 @@ class Link:
     lang: str | None = None
     panel: str | None = None
     problems: tuple[Problem, ...] = ()
+    light: bool | None = None
 
     @property
     def empty(self) -> bool:
         """Nothing to apply and nothing to say (a plain address)."""
-        return not (self.sky or self.kite or self.lang or self.panel or self.problems)
+        return (
+            not (self.sky or self.kite or self.lang or self.panel or self.problems)
+            and self.light is None
+        )
 
 
 def _range_text(name: str) -> str:
@@ -130,6 +151,7 @@ def parse(query: str | Mapping[str, str]) -> Link:
     sky: dict[str, Any] = {}
     kite: dict[str, Any] = {}
     lang = panel = None
+    light: bool | None = None
     for name, text in pairs:
         name = name.strip()
         if name in SKY_NUMBERS:
@@ -145,12 +167,17 @@ def parse(query: str | Mapping[str, str]) -> Link:
             v = _choice(name, text, tuple(shapes.preset_names()), problems)
             if v is not None:
                 kite["kite"] = v
-        elif name == "tails":
+        elif name in ("tails", "light"):
             t = text.strip().lower()
             if t in TRUE or t in FALSE:
-                kite["tails"] = t in TRUE
+                if name == "tails":
+                    kite["tails"] = t in TRUE
+                else:
+                    light = t in TRUE
             else:
                 problems.append(Problem("choice", name, text, "1, 0"))
+        elif name in VISER:
+            continue
         elif name == "wind_model":
             v = _choice(name, text, WIND_MODELS, problems)
             if v is not None:
@@ -165,7 +192,7 @@ def parse(query: str | Mapping[str, str]) -> Link:
             panel = _choice(name, text, PANELS, problems) or panel
         elif name:
             problems.append(Problem("unknown", name, text, ", ".join(KNOWN)))
-    return Link(sky, kite, lang, panel, tuple(problems))
+    return Link(sky, kite, lang, panel, tuple(problems), light)
 
 
 def link_query(sky: Any, kite: Any, lang: str | None = None, panel: str | None = None) -> str:

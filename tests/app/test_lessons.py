@@ -151,3 +151,38 @@ def test_the_host_moves_the_lesson_and_every_browser_follows(tmp_path: Path) -> 
         assert link.problems == () and link.sky["wind_speed"] == 3.0
     finally:
         a.stop()
+
+
+def test_a_light_link_and_viser_s_own_parameters() -> None:
+    link = lessons.parse("light=1&fixedDpr=0.5&showStats&wind=3")
+    assert link.problems == () and link.light is True and link.sky == {"wind_speed": 3.0}
+    assert lessons.parse("light=off").light is False
+    assert lessons.parse("fixedDpr=0.5").empty  # viser's own: nothing for us to do or say
+    (p,) = lessons.parse("light=dim").problems
+    assert p.name == "light"
+
+
+def test_a_slow_browser_turns_light_by_itself_and_back_without_flicker() -> None:
+    from app.gui.panel import light_by_itself
+
+    assert light_by_itself(None, False) is False  # not measured yet
+    assert light_by_itself(12.0, False) is True
+    assert light_by_itself(25.0, True) is True  # between the two: stays as it was
+    assert light_by_itself(25.0, False) is False
+    assert light_by_itself(45.0, True) is False
+
+
+def test_a_light_browser_gets_its_read_outs_every_few_frames(app: App) -> None:
+    from app.gui import panel as panel_mod
+
+    slow, quick = connect_browsers(app, 2, seconds=30.0)
+    counts = {slow: 0, quick: 0}
+    for cid in counts:
+        p = app.panel._views[cid]
+        p.refresh_readouts = lambda snap, tables, c=cid: counts.__setitem__(c, counts[c] + 1)
+    app.panel._views[slow].light_auto = True
+    snap = app.world.snapshot()
+    for _ in range(4 * panel_mod.LIGHT_EVERY):
+        app.panel.on_frame(snap)
+    assert counts[quick] >= 4 * panel_mod.LIGHT_EVERY  # (the app's own frames count too)
+    assert counts[slow] <= counts[quick] / panel_mod.LIGHT_EVERY + 1
