@@ -590,9 +590,13 @@ def _sky(height: int = 256) -> np.ndarray:
 # ----------------------------------------------------------------------------- the adapter
 
 
-def _force_nodes(sc: Any, name: str, view: KiteView, gravity: float, visible: bool) -> Any:
+def _force_nodes(
+    sc: Any, name: str, view: KiteView, gravity: float, visible: bool, t: Any = None
+) -> Any:
     """Force arrows of one kite at ``name`` in scene ``sc`` (the shared scene or one browser's),
-    sized with the kite (the cameras frame it by its size), each named by a label at its tip."""
+    sized with the kite (the cameras frame it by its size), each named by a label at its tip in
+    ``t``'s words (app.i18n.Words; English by default)."""
+    t = t or Words("en")
     size = math.hypot(view.kite.span, view.kite.height)
     arrows = force_arrows(view, gravity)
     handle = sc.add_arrows(
@@ -607,7 +611,7 @@ def _force_nodes(sc: Any, name: str, view: KiteView, gravity: float, visible: bo
     labels = [
         sc.add_label(
             f"{name}/{legend[0]}",
-            legend[0],
+            t(f"panel.legend.{legend[0]}"),
             position=tuple(float(v) for v in arrows[i, 1]),
             anchor="bottom-center",
             font_screen_scale=0.8,
@@ -702,7 +706,9 @@ class KiteNodes:
         )
         self.hand.on_drag(lambda event: owner._dragged(self.id, event))
         self.halo.on_drag(lambda event: owner._dragged(self.id, self._by_motion(event)))
-        self.forces = _force_nodes(sc, self.names["forces"], view, gravity, owner.show_forces)
+        self.forces = _force_nodes(
+            sc, self.names["forces"], view, gravity, owner.show_forces, owner.t
+        )
         self.update(view)
 
     def _by_motion(self, event: Any) -> Any:
@@ -784,6 +790,7 @@ class KiteNodes:
                 view,
                 self.gravity,
                 self.scene.show_forces,
+                self.scene.t,
             )
         # The sail follows the physics' own bow (its read-outs, so a broken spar's sag shows).
         sx, sz = (
@@ -874,6 +881,9 @@ class KiteScene:
         #: The words of the labels in the 3-D view (app.i18n.Words): one scene for every browser,
         #: so they are in the server's language (App sets it: takoage serve --lang).
         self.t: Any = Words("en")
+        #: ``fn(client_id) -> Words``: a browser's words, for its own overlays' labels (set by
+        #: app.gui.panel; the shared scene's words by default).
+        self.words_of: Any = lambda cid: self.t
         self._index: dict[int, int] = {}  # slot id -> index in the last snapshot
         self._mine: dict[int, _Mine] = {}  # client id -> that browser's own overlays
         self._last: Snapshot | None = None
@@ -1051,7 +1061,7 @@ class KiteScene:
     def _update_mine(self, snap: Snapshot) -> None:
         """Stream every browser's own force arrows and strips (the lock is held)."""
         ids = {v.id for v in snap.kites}
-        for mine in self._mine.values():
+        for cid, mine in self._mine.items():
             for store in (mine.force_nodes, mine.strip_nodes):
                 for kid in [k for k in store if k not in ids]:
                     item = store.pop(kid)
@@ -1062,7 +1072,10 @@ class KiteScene:
                     if nodes is None:
                         name = "/mine" + node_names(view.id)["forces"][len("/overlay") :]
                         g = snap.params.gravity
-                        mine.force_nodes[view.id] = _force_nodes(mine.scene, name, view, g, True)
+                        words = self.words_of(cid)  # this browser's own language
+                        mine.force_nodes[view.id] = _force_nodes(
+                            mine.scene, name, view, g, True, words
+                        )
                     else:
                         _update_forces(nodes, view, snap.params.gravity)
                 if mine.strips:

@@ -83,12 +83,12 @@ KITE_ONLY = (
 class BrowserPanel:
     """The panel of browser ``client`` (a viser ClientHandle) for the shared world of ``owner``."""
 
-    def __init__(self, owner: ControlPanel, client: Any) -> None:
+    def __init__(self, owner: ControlPanel, client: Any, lang: str | None = None) -> None:
         self.owner = owner
         self.client = client
         self.cid: int = client.client_id
         #: This browser's words (app.i18n): the server's language until the browser's is known.
-        self.t = Words(getattr(owner, "lang", "en"))
+        self.t = Words(lang or getattr(owner, "lang", "en"))
         #: The kite said without looking (aria-live text, the tone): kept across rebuilds.
         self.narrator = Narrator(self)
         self.h: dict[str, Any] = {}

@@ -93,6 +93,19 @@ ACCESS_PART
 """
 
 
+def browser_language(server: Any, client: Any) -> str | None:
+    """The first language of browser ``client``'s Accept-Language header ("ja-JP,ja;q=0.9" ->
+    "ja-JP"), read from viser's websocket connection; None when there is none or viser keeps it
+    elsewhere."""
+    try:
+        conn = server._websock_server._live_connections[client.client_id]
+        header = conn.request.headers.get("Accept-Language", "")
+    except Exception:
+        return None
+    first = str(header).split(",")[0].split(";")[0].strip()
+    return first or None
+
+
 def light_by_itself(drawn_fps: float | None, light: bool) -> bool:
     """Whether a browser drawing ``drawn_fps`` frames/s (None: not measured yet) is light, given
     it was ``light`` (LIGHT_FPS: on below the first, off above the second)."""
@@ -186,6 +199,7 @@ class ControlPanel:
 
         scene.on_hand_drag = self._hand_drag
         scene.name_of = classroom.name
+        scene.words_of = self.words
         self.initial_camera()
         classroom.listeners.append(self.refresh_roles)
         server.on_client_connect(self._connect)
@@ -250,7 +264,11 @@ class ControlPanel:
     # ------------------------------------------------------------------ browsers
 
     def _connect(self, client: Any) -> None:
-        panel = BrowserPanel(self, client)
+        # The browser's own language from its Accept-Language header, so its panel is built in
+        # it at once (a link's ?lang, read from the page later, may still change it).
+        panel = BrowserPanel(
+            self, client, pick(None, browser_language(self.server, client), self.lang)
+        )
         self.classroom.join(client.client_id)  # the first browser controls and flies kite 0
         with self._lock:
             self._views[client.client_id] = panel

@@ -179,3 +179,20 @@ def test_the_shipped_font_draws_every_japanese_character_of_the_catalogues() -> 
     assert len(chars) > 200
     missing = [c for c in chars if font.getmask(c).getbbox() is None and not c.isspace()]
     assert missing == [], "".join(missing)
+
+
+def test_a_browser_s_accept_language_header_picks_its_panel_at_once() -> None:
+    from types import SimpleNamespace
+
+    from app.gui.panel import browser_language
+
+    def server(header: str | None) -> SimpleNamespace:
+        headers = {} if header is None else {"Accept-Language": header}
+        conn = SimpleNamespace(request=SimpleNamespace(headers=headers))
+        return SimpleNamespace(_websock_server=SimpleNamespace(_live_connections={7: conn}))
+
+    client = SimpleNamespace(client_id=7)
+    assert browser_language(server("ja-JP,ja;q=0.9,en;q=0.8"), client) == "ja-JP"
+    assert i18n.pick(None, browser_language(server("ja-JP,ja;q=0.9"), client), "en") == "ja"
+    assert browser_language(server(None), client) is None
+    assert browser_language(SimpleNamespace(), client) is None  # a viser without it: no error
