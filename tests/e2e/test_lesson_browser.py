@@ -59,7 +59,9 @@ def test_a_japanese_lesson_link_and_an_english_pupil(app: App) -> None:
             assert wait(lambda: app.world.settings.wind_speed == 4.0)
             assert wait(lambda: app.world.snapshot().kites[0].settings.kite == "diamond")
             assert wait(lambda: "あなたの凧" in _text(teacher))
-            assert "すべての操作を表示" in _text(teacher)  # simple: the full panel a click away
+            # simple (the link, read from the page a moment after it loads): the full panel is a
+            # click away
+            assert wait(lambda: "すべての操作を表示" in _text(teacher))
             assert "Your kite" not in _text(teacher)
             teacher.screenshot(path=str(ARTIFACTS / "lesson_ja_simple.png"))
 
