@@ -105,6 +105,8 @@ class BrowserPanel:
         #: the browser draws under 20 frames/s (app.gui.panel.light_by_itself).
         self.light_asked = False
         self.light_auto = False
+        #: What this browser was told of the link it opened (app.gui.lesson.apply_link).
+        self.link_notes: list[str] = []
         self.folders: dict[str, Any] = {}
         #: Shown option -> the world's name, per dropdown whose options are translated names.
         self._names: dict[str, dict[str, str]] = {}

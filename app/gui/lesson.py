@@ -92,6 +92,7 @@ def apply_link(panel: BrowserPanel, query: str) -> Link:
                 said.append(t("lesson.note.not_applied", reason=str(e)))
         else:
             said.append(t("lesson.note.not_host"))
+    panel.link_notes = said  # what this browser was told of its link (kept for a look later)
     if said:
         notify(panel.client, t("lesson.note.title"), "  \n".join(said), error=bool(link.problems))
     return link

@@ -71,7 +71,11 @@ def test_a_japanese_lesson_link_and_an_english_pupil(app: App) -> None:
             pupil.goto(f"http://127.0.0.1:{app.port}/?wind=12", timeout=SLOW * 1000)
             pupil.wait_for_selector("canvas", timeout=SLOW * 1000)
             assert wait(lambda: "Your kite" in _text(pupil))
-            assert wait(lambda: "only the host may change it" in _text(pupil))
+            # Told why in a note (which closes by itself after 6 s: read what was sent, so a
+            # page drawing slowly on a loaded machine cannot miss it).
+            (pupil_id,) = (c for c in app.panel._views if c != app.classroom.controller)
+            notes = lambda: app.panel._views[pupil_id].link_notes  # noqa: E731
+            assert wait(lambda: any("only the host may change it" in n for n in notes()))
             assert app.world.settings.wind_speed == 4.0  # a pupil's link leaves the sky alone
             pupil.screenshot(path=str(ARTIFACTS / "lesson_en_pupil.png"))
 
