@@ -30,6 +30,8 @@ from typing import Protocol
 import numpy as np
 from PIL import Image, ImageOps
 
+from physics.message import Message
+
 ASSETS = Path(__file__).resolve().parent.parent / "assets" / "textures"
 DESIGNS = ASSETS / "designs"
 MASKS = ASSETS / "masks"
@@ -58,7 +60,8 @@ class HasOutline(Protocol):
 
 
 class TextureError(ValueError):
-    """An uploaded painting was refused; the message says why, for showing to the player."""
+    """An uploaded painting was refused; the message says why, for showing to the player (a
+    physics.message.Message, said in the player's language: ``errors.painting.*``)."""
 
 
 # ----------------------------------------------------------------------------- mapping
@@ -232,11 +235,23 @@ def _header_size(data: bytes) -> tuple[int, int] | None:
 
 
 def _check_side(w: int, h: int, what: str) -> None:
+    """Refuse a painting with no pixels or more than MAX_UPLOAD_SIDE px a side."""
     if w < 1 or h < 1:
-        raise TextureError(f"{what} has no pixels ({w} × {h} px)")
+        raise TextureError(
+            Message(
+                "painting.no_pixels", "{what} has no pixels ({w} × {h} px)", what=what, w=w, h=h
+            )
+        )
     if w > MAX_UPLOAD_SIDE or h > MAX_UPLOAD_SIDE:
         raise TextureError(
-            f"{what} is too many pixels: {w} × {h} px; the limit is {MAX_UPLOAD_SIDE} px a side"
+            Message(
+                "painting.too_many_pixels",
+                "{what} is too many pixels: {w} × {h} px; the limit is {most} px a side",
+                what=what,
+                w=w,
+                h=h,
+                most=MAX_UPLOAD_SIDE,
+            )
         )
 
 
@@ -263,14 +278,14 @@ def _to_rgb(im: Image.Image) -> Image.Image:
 
 #: What common non-image files start with, named for a player (not as Python bytes).
 _KNOWN_STARTS = (
-    (b"GIF8", "a GIF image"),
-    (b"RIFF", "a WebP image or another RIFF file"),
-    (b"BM", "a BMP image"),
-    (b"%PDF", "a PDF document"),
-    (b"PK\x03\x04", "a ZIP archive or an office document"),
-    (b"<svg", "an SVG drawing"),
-    (b"<?xml", "an XML or SVG file"),
-    (b"\x00\x00\x00", "a HEIC/MP4 or other media file"),
+    (b"GIF8", Message("painting.kind.gif", "a GIF image")),
+    (b"RIFF", Message("painting.kind.riff", "a WebP image or another RIFF file")),
+    (b"BM", Message("painting.kind.bmp", "a BMP image")),
+    (b"%PDF", Message("painting.kind.pdf", "a PDF document")),
+    (b"PK\x03\x04", Message("painting.kind.zip", "a ZIP archive or an office document")),
+    (b"<svg", Message("painting.kind.svg", "an SVG drawing")),
+    (b"<?xml", Message("painting.kind.xml", "an XML or SVG file")),
+    (b"\x00\x00\x00", Message("painting.kind.media", "a HEIC/MP4 or other media file")),
 )
 
 
@@ -279,17 +294,18 @@ def _looks_like(data: bytes) -> str:
     "it is text, beginning "this is a…"" (printable, at most 20 characters)."""
     for magic, name in _KNOWN_STARTS:
         if data.startswith(magic):
-            return f"it looks like {name}"
+            return Message("painting.looks_like", "it looks like {kind}", kind=name)
+    unknown = Message("painting.unknown_kind", "it is not a file type takoage knows")
     head = data[:64]
     try:
         text = head.decode("utf-8")
     except UnicodeDecodeError:
-        return "it is not a file type takoage knows"
+        return unknown
     words = " ".join(text.split())
     if words and all(c.isprintable() for c in words):
         cut = words[:20] + ("…" if len(words) > 20 else "")
-        return f'it is text, beginning "{cut}"'
-    return "it is not a file type takoage knows"
+        return Message("painting.text", 'it is text, beginning "{start}"', start=cut)
+    return unknown
 
 
 def decode_upload(data: bytes, filename: str = "") -> np.ndarray:
@@ -302,17 +318,32 @@ def decode_upload(data: bytes, filename: str = "") -> np.ndarray:
     transparency composited over paper cream. Raises :class:`TextureError` — and only that — with
     a message naming the problem: empty, too big, not PNG/JPEG, too many pixels, corrupt.
     """
-    what = repr(filename) if filename else "the upload"
+    what = repr(filename) if filename else Message("painting.the_upload", "the upload")
     if not isinstance(data, bytes | bytearray | memoryview):
-        raise TextureError(f"{what} is not file data (got {type(data).__name__})")
+        raise TextureError(
+            Message(
+                "painting.not_data",
+                "{what} is not file data (got {type})",
+                what=what,
+                type=type(data).__name__,
+            )
+        )
     data = bytes(data)
     n = len(data)
     if n == 0:
-        raise TextureError(f"{what} is empty (0 bytes)")
+        raise TextureError(Message("painting.empty", "{what} is empty (0 bytes)", what=what))
     if n > MAX_UPLOAD_BYTES:
         raise TextureError(
-            f"{what} is too big: {n / 2**20:.1f} MB ({n} bytes); the limit is "
-            f"{MAX_UPLOAD_BYTES / 2**20:.0f} MB ({MAX_UPLOAD_BYTES} bytes)"
+            Message(
+                "painting.too_big",
+                "{what} is too big: {mb:.1f} MB ({n} bytes); the limit is {most_mb:.0f} MB "
+                "({most} bytes)",
+                what=what,
+                mb=n / 2**20,
+                n=n,
+                most_mb=MAX_UPLOAD_BYTES / 2**20,
+                most=MAX_UPLOAD_BYTES,
+            )
         )
     if data.startswith(_PNG_MAGIC):
         fmt = "PNG"
@@ -320,8 +351,13 @@ def decode_upload(data: bytes, filename: str = "") -> np.ndarray:
         fmt = "JPEG"
     else:
         raise TextureError(
-            f"{what} is the wrong type: not a PNG or JPEG image ({_looks_like(data)}). "
-            "Paintings must be PNG or JPEG files."
+            Message(
+                "painting.wrong_type",
+                "{what} is the wrong type: not a PNG or JPEG image ({looks}). Paintings must be "
+                "PNG or JPEG files.",
+                what=what,
+                looks=_looks_like(data),
+            )
         )
     dims = _header_size(data)
     if dims is not None:
@@ -336,9 +372,31 @@ def decode_upload(data: bytes, filename: str = "") -> np.ndarray:
     except TextureError:
         raise
     except Image.DecompressionBombError as e:
-        raise TextureError(f"{what} is too many pixels for a painting ({e})") from e
+        raise TextureError(
+            Message(
+                "painting.bomb",
+                "{what} is too many pixels for a painting ({error})",
+                what=what,
+                error=str(e),
+            )
+        ) from e
     except Exception as e:  # any decoder failure (truncated, bad CRC, bad Huffman table...)
-        raise TextureError(f"{what} is a corrupt or truncated {fmt} file ({e})") from e
+        raise TextureError(
+            Message(
+                "painting.corrupt",
+                "{what} is a corrupt or truncated {format} file ({error})",
+                what=what,
+                format=fmt,
+                error=str(e),
+            )
+        ) from e
     if out.ndim != 3 or out.shape[2] != 3:
-        raise TextureError(f"{what} decoded to an unexpected shape {out.shape}")
+        raise TextureError(
+            Message(
+                "painting.shape",
+                "{what} decoded to an unexpected shape {shape}",
+                what=what,
+                shape=out.shape,
+            )
+        )
     return out

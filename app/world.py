@@ -59,6 +59,7 @@ import numpy as np
 
 from physics import limits, shapes, sim, states, wind
 from physics.fight import materials
+from physics.message import Message
 from physics.sim import carry
 
 # Limits every setter clamps to (SI units). A value outside is clamped, never refused, so a GUI
@@ -308,7 +309,9 @@ def elevation_azimuth(rel: np.ndarray, wind_dir_deg: float) -> tuple[float, floa
 def _clamp(v: float, lo_hi: tuple[float, float], what: str) -> float:
     v = float(v)
     if not math.isfinite(v):
-        raise ValueError(f"{what} must be a finite number, got {v}")
+        raise ValueError(
+            Message("world.finite", "{what} must be a finite number, got {got}", what=what, got=v)
+        )
     return min(max(v, lo_hi[0]), lo_hi[1])
 
 
@@ -414,6 +417,24 @@ class ScriptedSource:
 
 def _source_name(source: Any) -> str:
     return str(getattr(source, "name", type(source).__name__))
+
+
+def _flyer(client_id: int | None) -> Message:
+    """Who flies a kite, in a refusal: "browser N" (a client id) or "nobody"."""
+    if client_id is None:
+        return Message("world.nobody", "nobody")
+    return Message("world.browser", "browser {n}", n=client_id)  # app.i18n.errors.BROWSER
+
+
+_WHAT = {
+    "wind_speed": Message("world.what.wind_speed", "wind speed (m/s)"),
+    "gust_intensity": Message("world.what.gust_intensity", "gust intensity"),
+    "beta_f": Message("world.what.beta_f", "βF"),
+    "line_length": Message("world.what.line_length", "line length (m)"),
+    "speed": Message("world.what.speed", "simulation speed"),
+    "wind_dir_deg": Message("world.what.wind_dir_deg", "wind direction (deg)"),
+}
+"""A clamped setting's words in a refusal ("wind speed (m/s)"), said in a browser's language."""
 
 
 # ----------------------------------------------------------------------------- kite slots
@@ -689,7 +710,14 @@ class World:
     def _slot(self, kite_index: int) -> _Slot:
         slots = self._slots
         if not (isinstance(kite_index, int | np.integer) and 0 <= kite_index < len(slots)):
-            raise ValueError(f"there is no kite {kite_index} (the sky has {len(slots)})")
+            raise ValueError(
+                Message(
+                    "world.no_kite",
+                    "there is no kite {index} (the sky has {n})",
+                    index=kite_index,
+                    n=len(slots),
+                )
+            )
         return slots[int(kite_index)]
 
     def _clean(self, changes: dict[str, Any]) -> dict[str, Any]:
@@ -697,31 +725,53 @@ class World:
         clean: dict[str, Any] = {}
         for k, v in changes.items():
             if k not in names:
-                raise ValueError(f"unknown setting {k!r}")
+                raise ValueError(Message("world.setting", "unknown setting {name!r}", name=k))
             if k == "wind_speed":
-                v = _clamp(v, WIND_SPEED_RANGE, "wind speed (m/s)")
+                v = _clamp(v, WIND_SPEED_RANGE, _WHAT[k])
             elif k == "gust_intensity":
-                v = _clamp(v, GUST_RANGE, "gust intensity")
+                v = _clamp(v, GUST_RANGE, _WHAT[k])
             elif k == "beta_f":
-                v = _clamp(v, BETA_F_RANGE, "βF")
+                v = _clamp(v, BETA_F_RANGE, _WHAT[k])
             elif k == "line_length":
-                v = _clamp(v, LINE_LENGTH_RANGE, "line length (m)")
+                v = _clamp(v, LINE_LENGTH_RANGE, _WHAT[k])
             elif k == "speed":
-                v = _clamp(v, SPEED_RANGE, "simulation speed")
+                v = _clamp(v, SPEED_RANGE, _WHAT[k])
             elif k == "wind_dir_deg":
-                v = _clamp(v, limits.get("wind_dir_deg").range, "wind direction (deg)")
+                v = _clamp(v, limits.get("wind_dir_deg").range, _WHAT[k])
             elif k == "wind_model" and v not in wind_models():
-                raise ValueError(f"wind model {v!r} is not available here: {wind_models()}")
+                raise ValueError(
+                    Message(
+                        "world.wind_model",
+                        "wind model {model!r} is not available here: {models}",
+                        model=v,
+                        models=wind_models(),
+                    )
+                )
             elif k == "kite":
                 shapes.load(v)  # validate now; the message names the problem
             elif k == "terrain" and v not in terrain_names():
-                raise ValueError(f"unknown terrain {v!r}; choose one of {terrain_names()}")
+                raise ValueError(
+                    Message(
+                        "world.terrain",
+                        "unknown terrain {terrain!r}; choose one of {terrains}",
+                        terrain=v,
+                        terrains=terrain_names(),
+                    )
+                )
             elif k == "grid" and v not in (16, 32, 64):
-                raise ValueError(f"fluid grid must be 16, 32 or 64 cells, got {v!r}")
+                raise ValueError(
+                    Message(
+                        "world.grid", "fluid grid must be 16, 32 or 64 cells, got {got!r}", got=v
+                    )
+                )
             elif k == "dt":
                 v = float(v)
                 if not (math.isfinite(v) and v > 0):
-                    raise ValueError(f"dt must be a positive number of seconds, got {v}")
+                    raise ValueError(
+                        Message(
+                            "world.dt", "dt must be a positive number of seconds, got {got}", got=v
+                        )
+                    )
                 v = max(v, DT_MIN)
             elif k == "tails":
                 v = bool(v)
@@ -770,7 +820,13 @@ class World:
         with self._lock:
             slot = self._slot(0 if kite_index is None else kite_index)
             if kite and by is not None and slot.owner != by:
-                raise PermissionError(f"kite {kite_index or 0} is not yours to change")
+                raise PermissionError(
+                    Message(
+                        "world.not_yours",
+                        "kite {index} is not yours to change",
+                        index=kite_index or 0,
+                    )
+                )
             sid = slot.id
         if "dt" in sky or "kite" in kite or "tails" in kite:
             self._prospective(sky, {sid: kite})
@@ -782,8 +838,14 @@ class World:
 
     def _may_steer(self, slot: _Slot, index: int, by: int | None) -> None:
         if by is not None and slot.owner != by:
-            who = "nobody" if slot.owner is None else f"browser {slot.owner}"
-            raise PermissionError(f"kite {index} is flown by {who}, not by you")
+            raise PermissionError(
+                Message(
+                    "world.flown_by",
+                    "kite {index} is flown by {who}, not by you",
+                    index=index,
+                    who=_flyer(slot.owner),
+                )
+            )
 
     def set_hand(
         self,
@@ -796,13 +858,20 @@ class World:
         steers it."""
         p = np.asarray(position, dtype=float).reshape(3)
         if not np.all(np.isfinite(p)):
-            raise ValueError(f"hand position must be finite, got {p}")
+            raise ValueError(
+                Message("world.hand", "hand position must be finite, got {got}", got=p)
+            )
         with self._lock:
             slot = self._slot(kite_index)
             self._may_steer(slot, kite_index, by)
             if slot.source is not None:
                 raise PermissionError(
-                    f"kite {kite_index} is steered by its {_source_name(slot.source)}"
+                    Message(
+                        "world.steered",
+                        "kite {index} is steered by its {source}",
+                        index=kite_index,
+                        source=_source_name(slot.source),
+                    )
                 )
             slot.marker.set(self._reach(p, slot.launch))
         self._wake.set()
@@ -923,13 +992,14 @@ class World:
         ks = KiteSettings(
             c["kite"], c["tails"], c["line_length"], c["beta_f"], str(design), c["line_material"]
         )
+        full = Message("world.full", "the sky holds at most {most} kites", most=MAX_KITES)
         if self.n_kites >= MAX_KITES:
-            raise ValueError(f"the sky holds at most {MAX_KITES} kites")
+            raise ValueError(full)
         self._prospective({}, {}, extra=ks)
 
         def op() -> int:
             if len(self._slots) >= MAX_KITES:
-                raise ValueError(f"the sky holds at most {MAX_KITES} kites")
+                raise ValueError(full)
             slot = self._new_slot(ks, self._free_launch())
             slot.owner = owner
             slots = [*self._slots, slot]
@@ -945,7 +1015,7 @@ class World:
         with self._lock:
             sid = self._slot(kite_index).id
             if len(self._slots) == 1:
-                raise ValueError("the last kite cannot be removed")
+                raise ValueError(Message("world.last_kite", "the last kite cannot be removed"))
 
         def op() -> None:
             old = self._slots
@@ -998,7 +1068,14 @@ class World:
         with self._lock:
             slot = self._slot(kite_index)
             if slot.owner not in (None, client_id):
-                raise PermissionError(f"kite {kite_index} is flown by browser {slot.owner}")
+                raise PermissionError(
+                    Message(
+                        "world.taken",
+                        "kite {index} is flown by {who}",
+                        index=kite_index,
+                        who=_flyer(slot.owner),
+                    )
+                )
             self.set_owner(kite_index, client_id)
 
     def release(self, client_id: int) -> None:
@@ -1057,7 +1134,9 @@ class World:
             if not wait:
                 return None
             if not op.done.wait(APPLY_TIMEOUT):
-                raise TimeoutError("the physics thread did not apply the change in time")
+                raise TimeoutError(
+                    Message("world.timeout", "the physics thread did not apply the change in time")
+                )
         if op.error is not None:
             raise op.error
         return op.result

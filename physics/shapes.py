@@ -57,6 +57,8 @@ from typing import Any
 
 import numpy as np
 
+from physics.message import Message, of
+
 PRESETS = Path(__file__).parent / "presets"
 
 # Pa, bending strength (modulus of rupture) of split bamboo: published values for air-dried culm
@@ -271,7 +273,9 @@ def combine(
 
 
 class KiteFileError(ValueError):
-    """A kite description has a bad or missing value; the message names the field."""
+    """A kite description has a bad or missing value; the message names the field (a
+    physics.message.Message: its English words, and the code and values a browser says it from
+    in its own language, ``errors.kite.*``)."""
 
 
 # Plausibility bounds for kite files. Each is wider than any real kite, so a typo (a unit slip, a
@@ -332,21 +336,19 @@ MAX_FILE_BYTES = 1_000_000
 MAX_OUTLINE_POINTS = 1000
 
 
+_TOML_TYPES = (  # bool before int: a TOML boolean is a Python int too
+    (bool, Message("kite.type.boolean", "boolean")),
+    (int, Message("kite.type.integer", "integer")),
+    (float, Message("kite.type.float", "float")),
+    (str, Message("kite.type.string", "string")),
+    (list, Message("kite.type.array", "array")),
+    (dict, Message("kite.type.table", "table")),
+)
+
+
 def _toml_type(v: Any) -> str:
-    """The TOML name of a value's type, for messages."""
-    if isinstance(v, bool):
-        return "boolean"
-    if isinstance(v, int):
-        return "integer"
-    if isinstance(v, float):
-        return "float"
-    if isinstance(v, str):
-        return "string"
-    if isinstance(v, list):
-        return "array"
-    if isinstance(v, dict):
-        return "table"
-    return type(v).__name__
+    """The TOML name of a value's type, for messages (a Message: said in a browser's words)."""
+    return next((name for kind, name in _TOML_TYPES if isinstance(v, kind)), type(v).__name__)
 
 
 def _show(v: Any) -> str:
@@ -367,9 +369,20 @@ def _finite(v: Any) -> float | None:
 
 
 def _in(v: float, bounds: tuple[float, float], name: str, unit: str) -> float:
+    """``v`` if within ``bounds`` (inclusive); KiteFileError naming ``name`` and ``unit`` if not."""
     lo, hi = bounds
     if not lo <= v <= hi:
-        raise KiteFileError(f"{name} must be within {lo:g}..{hi:g} {unit}, got {v:g}")
+        raise KiteFileError(
+            Message(
+                "kite.range",
+                "{name} must be within {lo:g}..{hi:g} {unit}, got {got:g}",
+                name=name,
+                lo=lo,
+                hi=hi,
+                unit=unit,
+                got=v,
+            )
+        )
     return v
 
 
@@ -385,12 +398,21 @@ def _num(
     name = f"{where}.{key}"
     if key not in d:
         if default is None:
-            raise KiteFileError(f"{name} is missing ({unit})")
+            raise KiteFileError(
+                Message("kite.missing", "{name} is missing ({unit})", name=name, unit=unit)
+            )
         return default
     f = _finite(d[key])
     if f is None:
         raise KiteFileError(
-            f"{name} must be a finite number ({unit}), got {_toml_type(d[key])} {_show(d[key])}"
+            Message(
+                "kite.number",
+                "{name} must be a finite number ({unit}), got {type} {shown}",
+                name=name,
+                unit=unit,
+                type=_toml_type(d[key]),
+                shown=_show(d[key]),
+            )
         )
     return _in(f, bounds, name, unit)
 
@@ -398,15 +420,39 @@ def _num(
 def _str(d: dict[str, Any], key: str, default: str, max_chars: int | None = None) -> str:
     v = d.get(key, default)
     if not isinstance(v, str):
-        raise KiteFileError(f"{key} must be a string, got {_toml_type(v)} {_show(v)}")
+        raise KiteFileError(
+            Message(
+                "kite.string",
+                "{field} must be a string, got {type} {shown}",
+                field=key,
+                type=_toml_type(v),
+                shown=_show(v),
+            )
+        )
     if max_chars is not None and not 1 <= len(v) <= max_chars:
-        raise KiteFileError(f"{key} must be 1..{max_chars} characters, got {len(v)}")
+        raise KiteFileError(
+            Message(
+                "kite.string_length",
+                "{field} must be 1..{max_chars} characters, got {n}",
+                field=key,
+                max_chars=max_chars,
+                n=len(v),
+            )
+        )
     return v
 
 
 def _table(v: Any, where: str) -> dict[str, Any]:
     if not isinstance(v, dict):
-        raise KiteFileError(f"{where} must be a table, got {_toml_type(v)} {_show(v)}")
+        raise KiteFileError(
+            Message(
+                "kite.table",
+                "{where} must be a table, got {type} {shown}",
+                where=where,
+                type=_toml_type(v),
+                shown=_show(v),
+            )
+        )
     return v
 
 
@@ -414,10 +460,24 @@ def _tables(v: Any, where: str, max_n: int) -> list[dict[str, Any]]:
     """An array of tables ([[where]]), each checked to be a table."""
     if not isinstance(v, list):
         raise KiteFileError(
-            f"{where} must be an array of tables ([[{where}]]), got {_toml_type(v)} {_show(v)}"
+            Message(
+                "kite.tables",
+                "{where} must be an array of tables ([[{where}]]), got {type} {shown}",
+                where=where,
+                type=_toml_type(v),
+                shown=_show(v),
+            )
         )
     if len(v) > max_n:
-        raise KiteFileError(f"{where}: at most {max_n} entries, got {len(v)}")
+        raise KiteFileError(
+            Message(
+                "kite.too_many",
+                "{where}: at most {max_n} entries, got {n}",
+                where=where,
+                max_n=max_n,
+                n=len(v),
+            )
+        )
     return [_table(t, f"{where}[{i}]") for i, t in enumerate(v)]
 
 
@@ -425,7 +485,14 @@ def _point(v: Any, where: str, n: int) -> tuple[float, ...]:
     vals = [_finite(a) for a in v] if isinstance(v, list) and len(v) == n else None
     if vals is None or any(a is None for a in vals):
         raise KiteFileError(
-            f"{where} must be an array of {n} finite numbers (m), got {_toml_type(v)} {_show(v)}"
+            Message(
+                "kite.point",
+                "{where} must be an array of {n} finite numbers (m), got {type} {shown}",
+                where=where,
+                n=n,
+                type=_toml_type(v),
+                shown=_show(v),
+            )
         )
     return tuple(float(a) for a in vals if a is not None)
 
@@ -434,25 +501,49 @@ def _rectangle(v: Any, where: str) -> tuple[float, float, float, float]:
     """[x0, y0, x1, y1] bounds, or a polygon [[x, y], ...] that is an axis-aligned rectangle."""
     if isinstance(v, list) and v and all(isinstance(p, list) for p in v):
         if len(v) != 4:
-            raise KiteFileError(f"{where} as a polygon must have 4 corners, got {len(v)}")
+            raise KiteFileError(
+                Message(
+                    "kite.corners",
+                    "{where} as a polygon must have 4 corners, got {n}",
+                    where=where,
+                    n=len(v),
+                )
+            )
         pts = np.array([_point(p, f"{where}[{i}]", 2) for i, p in enumerate(v)])
         xs, ys = np.unique(pts[:, 0]), np.unique(pts[:, 1])
         corners = {(float(x), float(y)) for x in xs for y in ys}
         if len(xs) != 2 or len(ys) != 2 or {tuple(p) for p in pts} != corners:
             raise KiteFileError(
-                f"{where} is not an axis-aligned rectangle (a kite sail is a union of "
-                f"rectangles parallel to its axes, paper §3.7): {_show(v)}"
+                Message(
+                    "kite.not_axis_aligned",
+                    "{where} is not an axis-aligned rectangle (a kite sail is a union of "
+                    "rectangles parallel to its axes, paper §3.7): {shown}",
+                    where=where,
+                    shown=_show(v),
+                )
             )
         x0, y0, x1, y1 = xs[0], ys[0], xs[1], ys[1]
     else:
         x0, y0, x1, y1 = _point(v, where, 4)
     if not (x1 > x0 and y1 > y0):
         raise KiteFileError(
-            f"{where} must have x1 > x0 and y1 > y0 (a positive size), got {_show(v)}"
+            Message(
+                "kite.rectangle_size",
+                "{where} must have x1 > x0 and y1 > y0 (a positive size), got {shown}",
+                where=where,
+                shown=_show(v),
+            )
         )
     if min(x1 - x0, y1 - y0) < MIN_RECT_SIDE_M:
         raise KiteFileError(
-            f"{where} is {x1 - x0:g} × {y1 - y0:g} m; each side must be >= {MIN_RECT_SIDE_M:g} m"
+            Message(
+                "kite.rectangle_side",
+                "{where} is {width:g} × {height:g} m; each side must be >= {least:g} m",
+                where=where,
+                width=x1 - x0,
+                height=y1 - y0,
+                least=MIN_RECT_SIDE_M,
+            )
         )
     return float(x0), float(y0), float(x1), float(y1)
 
@@ -461,8 +552,12 @@ def _check_keys(d: dict[str, Any], allowed: set[str], where: str) -> None:
     unknown = sorted(str(k) for k in set(d) - allowed)
     if unknown:
         raise KiteFileError(
-            f"unknown key {where + '.' if where else ''}{unknown[0]} "
-            f"(allowed: {', '.join(sorted(allowed))})"
+            Message(
+                "kite.unknown_key",
+                "unknown key {field} (allowed: {allowed})",
+                field=f"{where + '.' if where else ''}{unknown[0]}",
+                allowed=", ".join(sorted(allowed)),
+            )
         )
 
 
@@ -492,9 +587,15 @@ def _check_connected(rects: np.ndarray) -> None:
         gaps = np.hypot(np.maximum(-ox[i, members], 0.0), np.maximum(-oy[i, members], 0.0))
         k = members[int(np.argmin(gaps))]
         raise KiteFileError(
-            f"sail.rectangles[{i}] does not touch or overlap the piece holding "
-            f"sail.rectangles[0] (gap {float(gaps.min()):.3g} m to sail.rectangles[{k}]); "
-            "a sail is one piece: each rectangle must share an edge with or overlap another"
+            Message(
+                "kite.islands",
+                "sail.rectangles[{i}] does not touch or overlap the piece holding "
+                "sail.rectangles[0] (gap {gap:.3g} m to sail.rectangles[{k}]); "
+                "a sail is one piece: each rectangle must share an edge with or overlap another",
+                i=i,
+                gap=float(gaps.min()),
+                k=k,
+            )
         )
 
 
@@ -502,11 +603,19 @@ def _rest_bow(s: dict[str, Any], where: str, length: float) -> float:
     """A spar's rest bow (m) from ``bow_depth`` or ``bow_string`` (0 for neither)."""
     if "bow_depth" in s and "bow_string" in s:
         raise KiteFileError(
-            f"{where}: give bow_depth or bow_string, not both (the string's length sets the depth)"
+            Message(
+                "kite.bow_both",
+                "{where}: give bow_depth or bow_string, not both (the string's length sets the "
+                "depth)",
+                where=where,
+            )
         )
     if "bow_depth" in s:
         hi = BOW_DEPTH_FRACTION * length
-        return _num(s, "bow_depth", where, (0.0, hi), f"m (0..{BOW_DEPTH_FRACTION:g} × length)")
+        unit = Message(
+            "kite.unit.bow_depth", "m (0..{fraction:g} × length)", fraction=BOW_DEPTH_FRACTION
+        )
+        return _num(s, "bow_depth", where, (0.0, hi), unit)
     if "bow_string" in s:
         from physics.sail import elastica  # a leaf: numbers only
 
@@ -517,8 +626,13 @@ def _rest_bow(s: dict[str, Any], where: str, length: float) -> float:
             "bow_string",
             where,
             (lo, length),
-            f"m (a string shorter than {lo:.4g} m bows the spar past {BOW_DEPTH_FRACTION:g} × "
-            "its length; no longer than the spar)",
+            Message(
+                "kite.unit.bow_string",
+                "m (a string shorter than {lo:.4g} m bows the spar past {fraction:g} × its "
+                "length; no longer than the spar)",
+                lo=lo,
+                fraction=BOW_DEPTH_FRACTION,
+            ),
         )
         return min(elastica.depth_for_string(string, length), deepest)
     return 0.0
@@ -530,29 +644,42 @@ def from_dict(doc: dict[str, Any], name: str = "custom") -> KiteParams:
     Raises KiteFileError naming the offending field for a missing key, an unknown key, a value of
     the wrong TOML type or one outside the plausibility bounds (module constants).
     """
-    doc = _table(doc, "the kite document")
+    doc = _table(doc, Message("kite.document", "the kite document"))
     _check_keys(doc, {"name", "description", "notes", "sail", "spar", "bridle", "tail", "aero"}, "")
     kite_name = _str(doc, "name", name[:MAX_NAME_CHARS] or "custom", MAX_NAME_CHARS)
     _str(doc, "description", "")
     notes = _str(doc, "notes", "")
 
     if "sail" not in doc:
-        raise KiteFileError("[sail] table is missing")
+        raise KiteFileError(Message("kite.no_sail", "[sail] table is missing"))
     sail = _table(doc["sail"], "sail")
     _check_keys(sail, {"rectangles", "areal_density", "outline"}, "sail")
     rects_in = sail.get("rectangles")
     if not isinstance(rects_in, list) or not rects_in:
         raise KiteFileError(
-            "sail.rectangles must be a non-empty array of rectangles [x0, y0, x1, y1] (m), got "
-            f"{_toml_type(rects_in)} {_show(rects_in)}"
+            Message(
+                "kite.no_rectangles",
+                "sail.rectangles must be a non-empty array of rectangles [x0, y0, x1, y1] (m), "
+                "got {type} {shown}",
+                type=_toml_type(rects_in),
+                shown=_show(rects_in),
+            )
         )
     if len(rects_in) > MAX_RECTANGLES:
-        raise KiteFileError(f"sail.rectangles: at most {MAX_RECTANGLES}, got {len(rects_in)}")
+        raise KiteFileError(
+            Message(
+                "kite.too_many_rectangles",
+                "sail.rectangles: at most {max_n}, got {n}",
+                max_n=MAX_RECTANGLES,
+                n=len(rects_in),
+            )
+        )
     rects = np.array([_rectangle(r, f"sail.rectangles[{i}]") for i, r in enumerate(rects_in)])
     lo = rects[:, :2].min(axis=0)
     hi = rects[:, 2:].max(axis=0)
     for axis, ext in zip("xy", hi - lo, strict=True):
-        _in(float(ext), SAIL_EXTENT_M, f"sail.rectangles extent in {axis}", "m")
+        extent = Message("kite.extent", "sail.rectangles extent in {axis}", axis=axis)
+        _in(float(ext), SAIL_EXTENT_M, extent, "m")
     _check_connected(rects)
     size = float(max(hi - lo))  # m, the sail's largest dimension
     margin = max(REACH_MARGIN_MIN_M, REACH_MARGIN_FRACTION * size)
@@ -562,9 +689,19 @@ def from_dict(doc: dict[str, Any], name: str = "custom") -> KiteParams:
             lo[0] - margin <= p[0] <= hi[0] + margin and lo[1] - margin <= p[1] <= hi[1] + margin
         ):
             raise KiteFileError(
-                f"{where} = [{p[0]:g}, {p[1]:g}] m is off the sail: it must lie within the "
-                f"rectangles' box x {lo[0]:g}..{hi[0]:g}, y {lo[1]:g}..{hi[1]:g} m plus "
-                f"{margin:.3g} m"
+                Message(
+                    "kite.off_sail",
+                    "{where} = [{x:g}, {y:g}] m is off the sail: it must lie within the "
+                    "rectangles' box x {x0:g}..{x1:g}, y {y0:g}..{y1:g} m plus {margin:.3g} m",
+                    where=where,
+                    x=p[0],
+                    y=p[1],
+                    x0=lo[0],
+                    x1=hi[0],
+                    y0=lo[1],
+                    y1=hi[1],
+                    margin=margin,
+                )
             )
         return (p[0], p[1])
 
@@ -594,26 +731,48 @@ def from_dict(doc: dict[str, Any], name: str = "custom") -> KiteParams:
         p1 = within_sail(_point(s.get("p1"), f"{w}.p1", 2), f"{w}.p1")
         if math.dist(p0, p1) < MIN_RECT_SIDE_M:
             raise KiteFileError(
-                f"{w} is {math.dist(p0, p1):g} m long; a spar must be >= {MIN_RECT_SIDE_M:g} m"
+                Message(
+                    "kite.spar_short",
+                    "{where} is {length:g} m long; a spar must be >= {least:g} m",
+                    where=w,
+                    length=math.dist(p0, p1),
+                    least=MIN_RECT_SIDE_M,
+                )
             )
         bows = s.get("bows", False)
         if not isinstance(bows, bool):
             raise KiteFileError(
-                f"{w}.bows must be a boolean (true or false), got {_toml_type(bows)} {_show(bows)}"
+                Message(
+                    "kite.bows_boolean",
+                    "{where}.bows must be a boolean (true or false), got {type} {shown}",
+                    where=w,
+                    type=_toml_type(bows),
+                    shown=_show(bows),
+                )
             )
         length = math.dist(p0, p1)
         rest = _rest_bow(s, w, length)
         if rest > 0.0 or "bow_depth" in s or "bow_string" in s:
             if "bows" in s and not bows:
                 raise KiteFileError(
-                    f"{w} has a bow-string (bow_depth or bow_string) but bows = false; a strung "
-                    "spar bows: drop bows = false"
+                    Message(
+                        "kite.bow_false",
+                        "{where} has a bow-string (bow_depth or bow_string) but bows = false; a "
+                        "strung spar bows: drop bows = false",
+                        where=w,
+                    )
                 )
             bows = True
         if bows and abs(p1[1] - p0[1]) > CROSS_SPAR_TOLERANCE * length:
             raise KiteFileError(
-                f"{w} bows but is not a cross spar (its ends are at y = {p0[1]:g} and {p1[1]:g} "
-                "m): a bowing spar runs across the sail, p0 and p1 at the same y"
+                Message(
+                    "kite.bow_not_cross",
+                    "{where} bows but is not a cross spar (its ends are at y = {y0:g} and {y1:g} "
+                    "m): a bowing spar runs across the sail, p0 and p1 at the same y",
+                    where=w,
+                    y0=p0[1],
+                    y1=p1[1],
+                )
             )
         spars.append(
             Spar(
@@ -639,20 +798,30 @@ def from_dict(doc: dict[str, Any], name: str = "custom") -> KiteParams:
     rects_b = rects - np.array([shift[0], shift[1], shift[0], shift[1]])
 
     if "bridle" not in doc:
-        raise KiteFileError("[bridle] table is missing")
+        raise KiteFileError(Message("kite.no_bridle", "[bridle] table is missing"))
     bridle = _table(doc["bridle"], "bridle")
     _check_keys(bridle, {"point"}, "bridle")
     bp = _point(bridle.get("point"), "bridle.point", 3)
     if bp[2] >= 0:
         raise KiteFileError(
-            f"bridle.point z must be < 0 (in front of the sail, docs/conventions.md), got {bp[2]}"
+            Message(
+                "kite.bridle_behind",
+                "bridle.point z must be < 0 (in front of the sail, docs/conventions.md), got {z}",
+                z=bp[2],
+            )
         )
     gap = np.maximum(np.maximum(lo - np.array(bp[:2]), np.array(bp[:2]) - hi), 0.0)
     reach = math.hypot(float(gap[0]), float(gap[1]), bp[2])
     if reach > BRIDLE_REACH_FACTOR * size:
         raise KiteFileError(
-            f"bridle.point is {reach:.3g} m from the sail; the tow point must lie within "
-            f"{BRIDLE_REACH_FACTOR:g} × the sail's largest dimension ({size:.3g} m) of it"
+            Message(
+                "kite.bridle_far",
+                "bridle.point is {reach:.3g} m from the sail; the tow point must lie within "
+                "{factor:g} × the sail's largest dimension ({size:.3g} m) of it",
+                reach=reach,
+                factor=BRIDLE_REACH_FACTOR,
+                size=size,
+            )
         )
     bridle_b = np.array([bp[0] - shift[0], bp[1] - shift[1], bp[2]])
 
@@ -667,8 +836,15 @@ def from_dict(doc: dict[str, Any], name: str = "custom") -> KiteParams:
             or not TAIL_SEGMENTS[0] <= seg <= TAIL_SEGMENTS[1]
         ):
             raise KiteFileError(
-                f"{w}.segments must be an integer {TAIL_SEGMENTS[0]}..{TAIL_SEGMENTS[1]}, "
-                f"got {_toml_type(seg)} {_show(seg)}"
+                Message(
+                    "kite.segments",
+                    "{where}.segments must be an integer {lo}..{hi}, got {type} {shown}",
+                    where=w,
+                    lo=TAIL_SEGMENTS[0],
+                    hi=TAIL_SEGMENTS[1],
+                    type=_toml_type(seg),
+                    shown=_show(seg),
+                )
             )
         attach = within_sail(_point(t.get("attach"), f"{w}.attach", 2), f"{w}.attach")
         tails.append(
@@ -678,7 +854,7 @@ def from_dict(doc: dict[str, Any], name: str = "custom") -> KiteParams:
                 _num(t, "width", w, TAIL_WIDTH_M, "m"),
                 _num(t, "mass_per_length", w, TAIL_MASS_PER_LENGTH_KG_M, "kg/m"),
                 seg,
-                _num(t, "cd", w, TAIL_CD, "(drag coefficient)"),
+                _num(t, "cd", w, TAIL_CD, Message("kite.unit.cd", "(drag coefficient)")),
             )
         )
 
@@ -688,9 +864,15 @@ def from_dict(doc: dict[str, Any], name: str = "custom") -> KiteParams:
     c_max = float(inertia[2, 2]) / YAW_DAMPING_TIME_S
     if yaw_damping > c_max:
         raise KiteFileError(
-            f"aero.yaw_damping must be <= {c_max:.3g} N m s/rad for this kite (I_zz / "
-            f"{YAW_DAMPING_TIME_S * 1e3:g} ms, so the explicit damping cannot overshoot at the "
-            f"largest time step), got {yaw_damping:g}"
+            Message(
+                "kite.yaw_damping",
+                "aero.yaw_damping must be <= {most:.3g} N m s/rad for this kite (I_zz / {ms:g} "
+                "ms, so the explicit damping cannot overshoot at the largest time step), got "
+                "{got:g}",
+                most=c_max,
+                ms=YAW_DAMPING_TIME_S * 1e3,
+                got=yaw_damping,
+            )
         )
 
     outline_in = sail.get("outline")
@@ -699,8 +881,14 @@ def from_dict(doc: dict[str, Any], name: str = "custom") -> KiteParams:
     else:
         if not isinstance(outline_in, list) or not 3 <= len(outline_in) <= MAX_OUTLINE_POINTS:
             raise KiteFileError(
-                f"sail.outline must be an array of 3..{MAX_OUTLINE_POINTS} [x, y] points (m), "
-                f"got {_toml_type(outline_in)} {_show(outline_in)}"
+                Message(
+                    "kite.outline",
+                    "sail.outline must be an array of 3..{max_n} [x, y] points (m), got {type} "
+                    "{shown}",
+                    max_n=MAX_OUTLINE_POINTS,
+                    type=_toml_type(outline_in),
+                    shown=_show(outline_in),
+                )
             )
         outline = np.array(
             [
@@ -712,9 +900,15 @@ def from_dict(doc: dict[str, Any], name: str = "custom") -> KiteParams:
     total = mass + sum(t.mass_per_length * t.length for t in tails)
     if total > MAX_KITE_MASS_KG:
         raise KiteFileError(
-            f"kite mass (sail {sail_m:.3g} kg + spar + tail) is {total:.4g} kg; the bound is "
-            f"{MAX_KITE_MASS_KG:g} kg (the heaviest ōdako flown, 1500 kg): check "
-            "sail.areal_density, spar sections and densities, tail mass_per_length"
+            Message(
+                "kite.too_heavy",
+                "kite mass (sail {sail:.3g} kg + spar + tail) is {total:.4g} kg; the bound is "
+                "{most:g} kg (the heaviest ōdako flown, 1500 kg): check sail.areal_density, "
+                "spar sections and densities, tail mass_per_length",
+                sail=sail_m,
+                total=total,
+                most=MAX_KITE_MASS_KG,
+            )
         )
 
     span = float(hi[0] - lo[0])
@@ -774,13 +968,22 @@ def asymmetries(
     area = union_area(rects)
     if union_area(np.vstack([rects, mirror])) - area > SYMMETRY_TOLERANCE * area:
         out.append(
-            f"asymmetric kite: the sail is not mirror-symmetric about its centreline "
-            f"(x = {centre:.3g} m): it will fly banked or turn"
+            Message(
+                "kite.asymmetric.sail",
+                "asymmetric kite: the sail is not mirror-symmetric about its centreline "
+                "(x = {centre:.3g} m): it will fly banked or turn",
+                centre=centre,
+            )
         )
     if abs(bridle[0] - centre) > tol:
         out.append(
-            f"asymmetric kite: bridle.point x = {bridle[0]:.3g} m is off the centreline "
-            f"(x = {centre:.3g} m): it will fly to one side"
+            Message(
+                "kite.asymmetric.bridle",
+                "asymmetric kite: bridle.point x = {x:.3g} m is off the centreline "
+                "(x = {centre:.3g} m): it will fly to one side",
+                x=bridle[0],
+                centre=centre,
+            )
         )
 
     def unmatched(items: list[tuple[np.ndarray, float]]) -> bool:
@@ -801,12 +1004,20 @@ def asymmetries(
 
     spar_items = [(np.array([*a, *b], dtype=float), 0.0) for a, b in spars]
     if unmatched(spar_items):
-        out.append("asymmetric kite: the spars are not mirror images about the centreline")
+        out.append(
+            Message(
+                "kite.asymmetric.spars",
+                "asymmetric kite: the spars are not mirror images about the centreline",
+            )
+        )
     tail_items = [(np.array([*a, *a], dtype=float), float(n)) for a, n in tails]
     if unmatched(tail_items):
         out.append(
-            "asymmetric kite: the tails (where they hang, how long) are not mirror images about "
-            "the centreline"
+            Message(
+                "kite.asymmetric.tails",
+                "asymmetric kite: the tails (where they hang, how long) are not mirror images "
+                "about the centreline",
+            )
         )
     return tuple(out)
 
@@ -834,39 +1045,89 @@ def load(name_or_path: str | Path) -> KiteParams:
         p = PRESETS / f"{name_or_path}.toml"
         if not p.exists():
             raise KiteFileError(
-                f"unknown kite {str(name_or_path)!r}; presets: {', '.join(preset_names())} "
-                "(or give a .toml file)"
+                Message(
+                    "kite.unknown",
+                    "unknown kite {name!r}; presets: {presets} (or give a .toml file)",
+                    name=str(name_or_path),
+                    presets=", ".join(preset_names()),
+                )
             )
+    file = str(p)
     try:
         if p.is_dir():
-            raise KiteFileError(f"cannot read kite file {p}: it is a directory")
+            raise KiteFileError(
+                Message(
+                    "kite.file.directory",
+                    "cannot read kite file {file}: it is a directory",
+                    file=file,
+                )
+            )
         with p.open("rb") as f:
             data = f.read(MAX_FILE_BYTES + 1)  # never slurp a huge file to refuse it
     except OSError as e:
-        raise KiteFileError(f"cannot read kite file {p}: {e.strerror or e}") from e
+        raise KiteFileError(
+            Message(
+                "kite.file.unreadable",
+                "cannot read kite file {file}: {error}",
+                file=file,
+                error=str(e.strerror or e),
+            )
+        ) from e
     if len(data) > MAX_FILE_BYTES:
         raise KiteFileError(
-            f"kite file {p} is larger than {MAX_FILE_BYTES} bytes; a kite description is a few kB"
+            Message(
+                "kite.file.too_big",
+                "kite file {file} is larger than {most} bytes; a kite description is a few kB",
+                file=file,
+                most=MAX_FILE_BYTES,
+            )
         )
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as e:
         raise KiteFileError(
-            f"kite file {p} is not UTF-8 text (byte 0x{data[e.start]:02x} at offset {e.start}); "
-            "a kite file is TOML, which is UTF-8"
+            Message(
+                "kite.file.not_utf8",
+                "kite file {file} is not UTF-8 text (byte 0x{byte:02x} at offset {offset}); a kite "
+                "file is TOML, which is UTF-8",
+                file=file,
+                byte=data[e.start],
+                offset=e.start,
+            )
         ) from e
     if not text.strip():
-        raise KiteFileError(f"kite file {p} is empty; it needs at least [sail] and [bridle]")
+        raise KiteFileError(
+            Message(
+                "kite.file.empty",
+                "kite file {file} is empty; it needs at least [sail] and [bridle]",
+                file=file,
+            )
+        )
     try:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
-        raise KiteFileError(f"kite file {p} is not valid TOML: {e}") from e
+        raise KiteFileError(
+            Message(
+                "kite.file.not_toml",
+                "kite file {file} is not valid TOML: {error}",
+                file=file,
+                error=str(e),
+            )
+        ) from e
     except RecursionError as e:  # tomllib recurses on nested arrays and inline tables
-        raise KiteFileError(f"kite file {p} is not valid TOML: nested too deeply") from e
+        raise KiteFileError(
+            Message(
+                "kite.file.too_deep",
+                "kite file {file} is not valid TOML: nested too deeply",
+                file=file,
+            )
+        ) from e
     try:
         return from_dict(doc, p.stem)
     except KiteFileError as e:
-        raise KiteFileError(f"kite file {p}: {e}") from e
+        raise KiteFileError(
+            Message("kite.file.field", "kite file {file}: {reason}", file=file, reason=of(e))
+        ) from e
 
 
 def preset_names() -> list[str]:

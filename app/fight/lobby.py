@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 from app.fight.said import Said
 from app.world import MAX_KITES, HandMarker, World
+from physics import message
 
 NAME_MAX = 24
 """Characters in a fighter's name (a scoreboard row on a projector; the classroom's limit too)."""
@@ -146,7 +147,7 @@ class Lobby:
         try:
             index = w.add_kite(self.preset, line_length=self.line_length, owner=client_id)
         except ValueError as e:  # another browser filled the last place first
-            raise LobbyError(full if w.n_kites >= MAX_KITES else str(e)) from e
+            raise LobbyError(full if w.n_kites >= MAX_KITES else message.of(e)) from e
         return Player(client_id, name, w.snapshot().kites[index].id, launched=True)
 
     def watch(self, client_id: int) -> str:

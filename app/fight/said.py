@@ -13,6 +13,8 @@ from collections.abc import Callable
 from typing import Any
 
 from app.i18n import DEFAULT, Words
+from app.i18n.errors import error_text, said
+from physics.message import Message
 
 Render = Callable[..., str]
 """``words(key, **values) -> str``: an app.i18n.Words."""
@@ -26,6 +28,8 @@ _ENGLISH = Words(DEFAULT)
 def _fill(value: Any, words: Render) -> Any:
     if isinstance(value, Said):
         return value.render(words)
+    if isinstance(value, Message):  # a refusal of the physics or the world (app.i18n.errors)
+        return said(value, words)
     if isinstance(value, list | tuple):
         return words(LIST_SEP).join(str(_fill(v, words)) for v in value)
     return value
@@ -34,7 +38,8 @@ def _fill(value: Any, words: Render) -> Any:
 class Said(str):
     """Message ``key`` (e.g. ``"fight.lobby.freed"``) with its placeholders' ``values``; as a str,
     its English text. A value may itself be a Said (rendered in the same language), a list or
-    tuple (its items rendered and joined by :data:`LIST_SEP`) or anything str.format takes."""
+    tuple (its items rendered and joined by :data:`LIST_SEP`), a physics.message.Message (said
+    from the ``errors`` catalogue) or anything str.format takes."""
 
     key: str
     values: dict[str, Any]
@@ -65,10 +70,9 @@ def render(text: Any, words: Render) -> str:
 
 def render_error(e: BaseException, words: Render) -> str:
     """An exception's message in ``words``' language: its Said if it was raised with one (e.g.
-    ``LobbyError(Said(...))``), else ``str(e)`` as it is."""
-    if len(e.args) == 1 and isinstance(e.args[0], Said):
-        return e.args[0].render(words)
-    return str(e)
+    ``LobbyError(Said(...))``) or its physics.message.Message (a refusal of the world: "kite 0
+    is flown by browser 3"), else ``str(e)`` as it is."""
+    return error_text(e, words)
 
 
 __all__ = ["LIST_SEP", "Render", "Said", "render", "render_error"]

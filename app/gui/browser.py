@@ -496,7 +496,7 @@ class BrowserPanel:
                 return
             self._touched[key] = time.monotonic()
             if not self.owner.classroom.may_control(self.cid):
-                boss = self.owner.classroom.name(self.owner.classroom.controller)
+                boss = self.owner.classroom.name(self.owner.classroom.controller, self.t)
                 notify(
                     self.client,
                     self.t("panel.notes.spectating"),
@@ -509,7 +509,8 @@ class BrowserPanel:
                 fn()
                 self.owner.nudge()
             except Exception as e:  # bad input must never crash a callback
-                notify(self.client, self.t("panel.notes.not_applied"), str(e), error=True)
+                why = self.owner.error_text(e, self.t)
+                notify(self.client, self.t("panel.notes.not_applied"), why, error=True)
                 self._touched.pop(key, None)
                 self.sync(force=True)
 
@@ -533,7 +534,8 @@ class BrowserPanel:
                 fn(index)
                 self.owner.nudge()
             except Exception as e:  # a refused or bad input must never crash a callback
-                notify(self.client, self.t("panel.notes.not_applied"), str(e), error=True)
+                why = self.owner.error_text(e, self.t)
+                notify(self.client, self.t("panel.notes.not_applied"), why, error=True)
                 self._touched.pop(key, None)
                 self.sync(force=True)
 
@@ -603,7 +605,8 @@ class BrowserPanel:
         try:
             rgb = textures.decode_upload(f.content, f.name)
         except textures.TextureError as e:
-            notify(self.client, self.t("panel.notes.painting_refused"), str(e), error=True)
+            why = self.owner.error_text(e, self.t)
+            notify(self.client, self.t("panel.notes.painting_refused"), why, error=True)
             return
         name = self.owner.add_painting(f.name, rgb)
         self.owner.scene.set_painting(rgb, name, kite_index=index)
@@ -659,7 +662,8 @@ class BrowserPanel:
             try:
                 notify(self.client, self.t("panel.notes.kites"), str(fn()))
             except (PermissionError, ValueError, TimeoutError) as e:
-                notify(self.client, self.t("panel.notes.kites"), str(e), error=True)
+                why = panel.error_text(e, self.t)
+                notify(self.client, self.t("panel.notes.kites"), why, error=True)
             panel.refresh_roles()
 
         def give() -> str:
@@ -787,14 +791,14 @@ class BrowserPanel:
         room = self.owner.classroom
         host = room.may_control(self.cid)
         index = self.owner.world.own_kite(self.cid)
-        me = room.name(self.cid)
         t = self.t
+        me = room.name(self.cid, t)
         flies = t("panel.you.flies", index=index) if index is not None else ""
         if host:
             role = t("panel.you.host", me=me, flies=flies or t("panel.you.no_kite"))
-            others = tuple(room.name(c) for c in room.clients() if c != self.cid) or ("—",)
+            others = tuple(room.name(c, t) for c in room.clients() if c != self.cid) or ("—",)
         else:
-            boss = room.name(room.controller)
+            boss = room.name(room.controller, t)
             rest = t("panel.you.flies_end", flies=flies) if flies else t("panel.you.take_free")
             role = t("panel.you.spectating", me=me, boss=boss, rest=rest)
             others = ("—",)
@@ -859,7 +863,7 @@ class BrowserPanel:
         snap = self.owner.world.snapshot()
         if sel < len(snap.kites):
             k = snap.kites[sel]
-            who = self.owner.classroom.name(k.owner)
+            who = self.owner.classroom.name(k.owner, self.t)
             self._show(
                 "kite_readout",
                 "content",

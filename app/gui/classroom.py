@@ -2,7 +2,8 @@
 
 The first browser controls the sky (wind, simulation, every kite); a browser that enters the host
 code takes control; the controller can hand it to another browser, picked by the name its player
-typed (a browser that gave no name is "browser N", N its viser client id).
+typed (a browser that gave no name is "browser N", N its viser client id, said in each viewer's
+language: ブラウザ N for a Japanese one).
 
 The host code is guessed no faster than app.lockout allows: compared in constant time, three
 wrong tries lock a browser out for a growing wait, and more than twenty wrong in a minute lock
@@ -20,7 +21,8 @@ import unicodedata
 from collections.abc import Callable
 from typing import Any
 
-from app.i18n import Words
+from app.fight.said import Said
+from app.i18n import LANGUAGES, Words, text
 from app.lockout import Alarm, Guard, Verdict
 
 NAME_MAX = 24
@@ -124,17 +126,37 @@ class Classroom:
         self._changed()
         return name
 
-    def name(self, client_id: int | None) -> str:
-        """What others call browser ``client_id``: its name, or "browser N"."""
+    def name(self, client_id: int | None, t: Words | None = None) -> str:
+        """What others call browser ``client_id``: the name its player typed, else its default
+        name "browser N" (``panel.you.default_name``), or "nobody" for None.
+
+        With ``t`` (app.i18n.Words, the viewer's): in ``t``'s words ("ブラウザ 3"). Without: a
+        typed name as it is and a default name as an app.fight.said.Said, whose str is the
+        English words and which a caller speaking to several browsers renders for each (the
+        fight's scoreboard, app.fight.said.render)."""
         if client_id is None:
-            return "nobody"
-        with self._lock:
-            return self._names.get(client_id) or f"browser {client_id}"
+            said = Said("panel.you.nobody")
+        else:
+            with self._lock:
+                typed = self._names.get(client_id)
+            if typed:
+                return typed
+            said = Said("panel.you.default_name", n=client_id)
+        return said if t is None else said.render(t)
 
     def find(self, label: str) -> int | None:
-        """The client id of the browser shown as ``label`` (by :meth:`name`), or None."""
-        for cid in self.clients():
-            if self.name(cid) == label:
+        """The client id of the browser shown as ``label`` (by :meth:`name`), or None: a typed
+        name first, then a default name in any language ("browser 3", "ブラウザ 3")."""
+        ids = self.clients()
+        with self._lock:
+            typed = {cid: self._names.get(cid) for cid in ids}
+        for cid in ids:
+            if typed[cid] == label:
+                return cid
+        for cid in ids:
+            if not typed[cid] and any(
+                label == text(lang, "panel.you.default_name", n=cid) for lang in LANGUAGES
+            ):
                 return cid
         return None
 

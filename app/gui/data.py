@@ -157,7 +157,8 @@ class DataFolder:
             try:
                 fn()
             except Exception as e:  # a callback must never crash viser's pool
-                notify(self.client, self.t("data.note_title"), str(e), error=True)
+                words = self.panel.owner.error_text(e, self.t)
+                notify(self.client, self.t("data.note_title"), words, error=True)
 
         return cb
 
@@ -175,7 +176,8 @@ class DataFolder:
         return index if index is not None and index < n else 0
 
     def _name(self, cid: int | None) -> str:
-        return self.classroom.name(cid)
+        """What this browser calls browser ``cid`` (a default name in its language)."""
+        return self.classroom.name(cid, self.t)
 
     # ------------------------------------------------------------------ actions
 

@@ -51,7 +51,8 @@ from app.gui import format as fmt
 from app.gui.notes import notify
 from app.i18n import DEFAULT, Words
 from app.i18n import text as catalogue_text
-from physics import shapes
+from app.i18n.errors import error_text, text_of
+from physics import message, shapes
 
 if TYPE_CHECKING:
     from app.gui.browser import BrowserPanel
@@ -180,11 +181,12 @@ def start_doc(kite: str) -> dict[str, Any]:
 
 def check(doc: dict[str, Any]) -> tuple[shapes.KiteParams | None, str]:
     """The draft's KiteParams and "", or None and the shapes module's message (it names the
-    field)."""
+    field; a physics.message.Message, which :func:`app.i18n.errors.text_of` says in a browser's
+    words)."""
     try:
         return shapes.from_dict(doc, str(doc.get("name", "design"))), ""
     except (ValueError, TypeError, IndexError) as e:  # a field's error names the field
-        return None, str(e)
+        return None, message.of(e)
 
 
 def validate(
@@ -195,7 +197,7 @@ def validate(
     t = words if words is not None else Words(DEFAULT)
     kite, why = check(doc)
     if kite is None:
-        return None, t("designer.status.invalid", reason=why)
+        return None, t("designer.status.invalid", reason=text_of(why, t))
     ok = t(
         "designer.status.ok",
         area=kite.area,
@@ -204,7 +206,7 @@ def validate(
         roll=len(kite.roll_strips),
     )
     # An asymmetric kite is allowed (a warning, not a refusal): say what it will do.
-    warnings = (t("designer.status.warning", warning=w) for w in kite.warnings)
+    warnings = (t("designer.status.warning", warning=text_of(w, t)) for w in kite.warnings)
     return kite, "  \n".join([ok, *warnings])
 
 
@@ -529,7 +531,8 @@ class Designer:
             try:
                 fn()
             except Exception as e:  # a GUI value must never crash a callback
-                notify(self.client, self.t("designer.note.title"), str(e), error=True)
+                why = self.panel.owner.error_text(e, self.t)
+                notify(self.client, self.t("designer.note.title"), why, error=True)
 
         return cb
 
@@ -743,7 +746,7 @@ class Designer:
             doc = tomllib.loads(to_toml(self.doc))  # a deep copy, as a file would read
         kite, why = check(doc)
         if kite is None:
-            raise ValueError(self.t("designer.fly.invalid", reason=why))
+            raise ValueError(self.t("designer.fly.invalid", reason=text_of(why, self.t)))
         return doc, kite
 
     def test_flight(self) -> None:
@@ -819,7 +822,8 @@ class Designer:
             self.h["plot"].data = (t, elev)
             self.h["plot"].visible = True
         except Exception as e:  # a design that breaks the flight is a result to show
-            self.h["results"].content = self.t("designer.evaluate.failed", reason=e)
+            reason = error_text(e, self.t)
+            self.h["results"].content = self.t("designer.evaluate.failed", reason=reason)
         finally:
             self.h["evaluate"].disabled = False
 
@@ -830,7 +834,7 @@ class Designer:
             kite, why = check(self.doc)
         self.client.send_file_download(f"{self._slug(self.doc)}.toml", text.encode("utf-8"))
         if kite is None:
-            notify(self.client, self.t("designer.file.downloaded_invalid"), why)
+            notify(self.client, self.t("designer.file.downloaded_invalid"), text_of(why, self.t))
 
     def upload(self) -> None:
         """Load an uploaded kite file into the draft, through shapes.load's every check; a file
@@ -846,8 +850,8 @@ class Designer:
         try:
             shapes.load(path)
             doc = tomllib.loads(path.read_text(encoding="utf-8"))
-        except ValueError as e:
-            msg = str(e).replace(str(path), str(f.name))
+        except ValueError as e:  # the message names the uploaded file, not where it was kept
+            msg = error_text(e, self.t).replace(str(path), str(f.name))
             body = self.t("designer.file.not_loaded_body", reason=msg)
             notify(self.client, self.t("designer.file.not_loaded"), body, error=True)
             return

@@ -41,9 +41,10 @@ import numpy as np
 
 from app.fight import scoring
 from app.fight.lobby import NAME_MAX, Lobby, LobbyError
-from app.fight.said import Said, render, render_error
+from app.fight.said import Said, render
 from app.gui.notes import notify
 from app.i18n import DEFAULT, Words, catalogue
+from physics import message
 
 if TYPE_CHECKING:
     from app.gui.browser import BrowserPanel
@@ -262,7 +263,7 @@ class FightPanel:
         if index >= len(snap.kites):
             return ""
         v = snap.kites[index]
-        who = p.name if p is not None else self.control.classroom.name(cid)
+        who = p.name if p is not None else self.control.classroom.name(cid, t)
         if bool(getattr(v, "cut", False)):
             return t("fight.me.cut", name=who, index=index)
         parts = [t("fight.me.flies", name=who, index=index)]
@@ -459,7 +460,7 @@ class FightPanel:
         try:
             self.world.configure(kite_index=index, by=cid, line_material=material)
         except ValueError as e:
-            raise ValueError(Said("fight.kite.material_refused", error=str(e))) from e
+            raise ValueError(Said("fight.kite.material_refused", error=message.of(e))) from e
         return Said("fight.kite.material", material=_named("material", material))
 
     # ------------------------------------------------------------------ computer opponents
@@ -612,11 +613,11 @@ class FightFolder:
                     notify(self.panel.client, t("fight.note.fight"), render(said, t))
                 self.panel.owner.nudge()
             except PermissionError as e:
-                notify(
-                    self.panel.client, t("fight.note.not_your_kite"), render_error(e, t), error=True
-                )
+                why = self.panel.owner.error_text(e, t)  # a browser named as the class calls it
+                notify(self.panel.client, t("fight.note.not_your_kite"), why, error=True)
             except Exception as e:  # a refused or bad input must never crash a callback
-                notify(self.panel.client, t("fight.note.fight"), render_error(e, t), error=True)
+                why = self.panel.owner.error_text(e, t)
+                notify(self.panel.client, t("fight.note.fight"), why, error=True)
             try:
                 self.fight.refresh_all()
             except Exception:

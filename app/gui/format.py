@@ -99,6 +99,14 @@ def flight_line(view: Any, t: Words = ENGLISH) -> str:
     return t("panel.flight.line", words=words, cue=cue) if cue else words
 
 
+def source(view: Any, t: Words = ENGLISH) -> str:
+    """What steers kite ``view`` (its input source's name: "hand marker", "computer") in ``t``'s
+    words; a source the catalogues do not name (a device backend) as it is."""
+    name = str(getattr(view, "source", ""))
+    key = f"panel.scene.{name.replace(' ', '_')}"
+    return t(key) if t.has(key) else name
+
+
 def kite_table(view: Any, who: str, t: Words = ENGLISH) -> str:
     """Markdown read-out of one kite (an app.world.KiteView) for the player and the kite maker."""
     fb = float(np.linalg.norm(view.feedback))
@@ -122,7 +130,7 @@ def kite_table(view: Any, who: str, t: Words = ENGLISH) -> str:
     ]
     body = "\n".join(f"| {a} | {b} |" for a, b in rows)
     head = t(
-        p + "head", index=view.index, name=t.name("kites", k.name), who=who, source=view.source
+        p + "head", index=view.index, name=t.name("kites", k.name), who=who, source=source(view, t)
     )
     return f"{head}\n\n| | |\n|---|---|\n{body}"
 

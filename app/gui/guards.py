@@ -76,7 +76,7 @@ def tell_host(app: App, alarm: Alarm, device: bool) -> None:
         return
     client = app.server.get_clients().get(host)
     t = app.panel.words(host)
-    title, body = alarm_note(alarm, t, app.classroom.name, device=device)
+    title, body = alarm_note(alarm, t, lambda cid: app.classroom.name(cid, t), device=device)
     notify(client, title, body, error=True)
 
 

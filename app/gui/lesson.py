@@ -89,7 +89,7 @@ def apply_link(panel: BrowserPanel, query: str) -> Link:
             try:
                 apply_sky(control, link, panel.cid)
             except (ValueError, PermissionError) as e:
-                said.append(t("lesson.note.not_applied", reason=str(e)))
+                said.append(t("lesson.note.not_applied", reason=control.error_text(e, t)))
         else:
             said.append(t("lesson.note.not_host"))
     panel.link_notes = said  # what this browser was told of its link (kept for a look later)
@@ -128,7 +128,7 @@ class LessonFolder:
             try:
                 apply_sky(control, step.sky, panel.cid)
             except (ValueError, PermissionError) as e:
-                notify(panel.client, t("lesson.note.title"), str(e), error=True)
+                notify(panel.client, t("lesson.note.title"), control.error_text(e, t), error=True)
             control.refresh_lessons()
 
     def link(self) -> str:

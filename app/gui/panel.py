@@ -32,6 +32,7 @@ from app.gui.lesson import LessonRun, apply_link
 from app.gui.notes import notify
 from app.gui.replay import ClassReplay
 from app.i18n import Words, pick
+from app.i18n.errors import error_text
 from app.lessons import Lesson
 from app.record.history import KiteHistory
 from app.world import World
@@ -198,7 +199,8 @@ class ControlPanel:
         access.add_keys(self, t)
 
         scene.on_hand_drag = self._hand_drag
-        scene.name_of = classroom.name
+        # The hand labels are one scene for every browser: in the scene's (the server's) words.
+        scene.name_of = lambda cid: classroom.name(cid, scene.t)
         scene.words_of = self.words
         self.initial_camera()
         classroom.listeners.append(self.refresh_roles)
@@ -230,7 +232,9 @@ class ControlPanel:
                 fn(index, cid)
                 self.nudge()
             except Exception as e:  # a refused or bad input must never crash a callback
-                notify(event.client, t("panel.notes.not_applied"), str(e), error=True)
+                notify(
+                    event.client, t("panel.notes.not_applied"), self.error_text(e, t), error=True
+                )
 
         return cb
 
@@ -243,7 +247,9 @@ class ControlPanel:
             try:
                 fn()
             except Exception as e:
-                notify(event.client, t("panel.notes.not_applied"), str(e), error=True)
+                notify(
+                    event.client, t("panel.notes.not_applied"), self.error_text(e, t), error=True
+                )
 
         return cb
 
@@ -251,15 +257,16 @@ class ControlPanel:
         """A drag of kite ``index``'s hand marker: only its owner moves it (checked here and again
         by World.set_hand)."""
         cid = event.client_id
+        t = self.words(cid)
         try:
             self.world.set_hand(np.asarray(event.end_position, dtype=float), index, by=cid)
             self.nudge()
         except PermissionError as e:
             self.refused.append((cid, index))
             if event.phase == "start":
-                notify(event.client, self.words(cid)("panel.notes.not_your_kite"), str(e))
+                notify(event.client, t("panel.notes.not_your_kite"), self.error_text(e, t))
         except ValueError as e:
-            notify(event.client, self.words(cid)("panel.notes.hand"), str(e), error=True)
+            notify(event.client, t("panel.notes.hand"), self.error_text(e, t), error=True)
 
     # ------------------------------------------------------------------ browsers
 
@@ -292,6 +299,11 @@ class ControlPanel:
             pass
         self.world.release(client.client_id)
         self.classroom.leave(client.client_id)
+
+    def error_text(self, error: BaseException, t: Words) -> str:
+        """A refusal's words (an exception's message) in ``t``'s language; a browser it names
+        ("kite 1 is flown by browser 3") by the name the class knows it by, in those words."""
+        return error_text(error, t, lambda cid: self.classroom.name(cid, t))
 
     def words(self, cid: int | None) -> Words:
         """Browser ``cid``'s words (the server's language for the server or a browser gone)."""
@@ -446,9 +458,11 @@ class ControlPanel:
         if not self.classroom.may_control(cid):
             raise PermissionError(t("panel.kites.host_only"))
         if to is not None and to not in self.classroom.clients():
-            raise ValueError(t("panel.kites.not_connected", who=to))
+            raise ValueError(t("panel.kites.not_connected", who=self.classroom.name(to, t)))
         self.world.set_owner(index, to)
-        return t("panel.kites.given", index=index, who=self.classroom.name(to))
+        if to is None:
+            return t("panel.kites.given_free", index=index)
+        return t("panel.kites.given", index=index, who=self.classroom.name(to, t))
 
     def kite_options(self, t: Words | None = None) -> tuple[str, ...]:
         """The Kites dropdown's options in ``t``'s words ("kite 3 · rokkaku · Aiko"); the
@@ -456,7 +470,7 @@ class ControlPanel:
         t = t or Words(self.lang)
         out = []
         for k in self.world.snapshot().kites:
-            who = t("panel.kites.free") if k.owner is None else self.classroom.name(k.owner)
+            who = t("panel.kites.free") if k.owner is None else self.classroom.name(k.owner, t)
             name = t.name("kites", k.kite.name)
             out.append(t("panel.kites.option", index=k.index, name=name, who=who))
         return tuple(out)
@@ -485,9 +499,10 @@ class ControlPanel:
                 pass
 
     def refresh_kite_lists(self) -> None:
-        names = tuple(self.classroom.name(c) for c in self.classroom.clients())
+        clients = self.classroom.clients()
         for panel in self.panels():
-            try:
+            try:  # the browsers' names in each viewer's words ("ブラウザ 3")
+                names = tuple(self.classroom.name(c, panel.t) for c in clients)
                 browsers = (panel.t("panel.kites.nobody"), *names)
                 panel.refresh_kites(self.kite_options(panel.t), browsers)
             except Exception:
@@ -534,7 +549,7 @@ class ControlPanel:
                 lang = panel.t.lang
                 if lang not in tables:  # each language's tables once per frame
                     tables[lang] = {
-                        k.index: fmt.kite_table(k, self.classroom.name(k.owner), panel.t)
+                        k.index: fmt.kite_table(k, self.classroom.name(k.owner, panel.t), panel.t)
                         for k in snap.kites
                     }
                 panel.refresh_readouts(snap, tables[lang])

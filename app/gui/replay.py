@@ -322,7 +322,7 @@ class ClassReplay:
                 paintings=self._paintings_of(clip),
                 terrain=self._terrain_of(clip),
                 words=t,
-                name_of=self.control.classroom.name,
+                name_of=lambda cid: self.control.classroom.name(cid, t),
             )
         finally:
             self._saving.release()
@@ -460,7 +460,7 @@ class ReplayFolder:
                 notify(
                     self.client,
                     t("replay.notes.title"),
-                    t("replay.notes.failed", reason=str(e)),
+                    t("replay.notes.failed", reason=self.panel.owner.error_text(e, t)),
                     error=True,
                 )
 

@@ -12,6 +12,8 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
+from physics.message import Message
+
 DATA = Path(__file__).resolve().parents[1] / "data" / "line_materials.csv"
 
 
@@ -68,5 +70,10 @@ def get(name: str) -> Material:
         return MATERIALS[name]
     except KeyError:
         raise ValueError(
-            f"unknown line material {name!r}: choose one of {', '.join(MATERIALS)}"
+            Message(
+                "line.material",
+                "unknown line material {name!r}: choose one of {materials}",
+                name=name,
+                materials=", ".join(MATERIALS),
+            )
         ) from None

@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from physics import aero, tether
+from physics.message import Message
 from physics.sim.limits import WIND_SPEED_MAX
 
 if TYPE_CHECKING:
@@ -115,10 +116,19 @@ def default_dt(params: SimParams, wind_speed: float = WIND_SPEED_MAX) -> float:
 def check_dt(params: SimParams, dt: float, wind_speed: float = WIND_SPEED_MAX) -> None:
     """Refuse a dt (s) that is non-positive or beyond the stability bound, naming what sets it."""
     if not (math.isfinite(dt) and dt > 0):
-        raise ValueError(f"dt must be a positive number of seconds, got {dt}")
+        raise ValueError(
+            Message("sim.dt", "dt must be a positive number of seconds, got {got}", got=dt)
+        )
     b = dt_bound(params, wind_speed)
     if dt > b.dt:
         raise ValueError(
-            f"dt = {dt:g} s is beyond the stability bound of {b.dt:.3g} s for these kites and "
-            f"lines in winds up to {wind_speed:g} m/s (set by the {b.limit}); use a smaller dt"
+            Message(
+                "sim.dt_unstable",
+                "dt = {dt:g} s is beyond the stability bound of {bound:.3g} s for these kites and "
+                "lines in winds up to {wind:g} m/s (set by the {limit}); use a smaller dt",
+                dt=dt,
+                bound=b.dt,
+                wind=wind_speed,
+                limit=b.limit,
+            )
         )

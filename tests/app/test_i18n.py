@@ -103,7 +103,7 @@ def test_the_physics_cues_read_the_same_in_the_english_catalogue_and_have_japane
 # --------------------------------------------------------------------------- a panel in Japanese
 
 #: ASCII words a Japanese panel may show beside its Japanese ones: units, file types, the terms
-#: the catalogue itself gives, numbers' letters, and names people type (browser names).
+#: the catalogue itself gives, numbers' letters, and names people type.
 ASCII_OK = re.compile(r"^(?:[0-9.,:+\-−×%°/()]*|[A-Za-z]{1,2}\d*)$")
 
 
@@ -137,8 +137,8 @@ def test_a_japanese_panel_shows_no_english_word_the_catalogue_does_not_have(ja_a
     texts = got["stats"].texts
     assert any("あなたの凧" in x for x in texts)
     assert any("風の速さ" in x for x in texts)
-    # The default browser names, and the switch's own "English".
-    allowed = _ascii_vocabulary("ja") | {"Browser", "browser", *i18n.LANGUAGES.values()}
+    # The switch's own "English" (a browser without a name is ブラウザ N, not "browser N").
+    allowed = _ascii_vocabulary("ja") | set(i18n.LANGUAGES.values())
     stray = set()
     for text in texts:
         plain = re.sub(r"<[^>]+>|`[^`]*`|\*\*", " ", text)  # markup and typed commands
@@ -146,6 +146,62 @@ def test_a_japanese_panel_shows_no_english_word_the_catalogue_does_not_have(ja_a
             if word not in allowed and not ASCII_OK.match(word):
                 stray.add((word, text[:60]))
     assert not stray, sorted(stray)[:15]
+
+
+def test_a_browser_without_a_name_is_named_in_each_viewer_s_language() -> None:
+    from app.fight.said import render
+    from app.gui.classroom import Classroom
+
+    room = Classroom("123456")
+    room.join(3)
+    room.join(4)
+    ja, en = i18n.Words("ja"), i18n.Words("en")
+    assert room.name(3, ja) == "ブラウザ 3" and room.name(3, en) == "browser 3"
+    assert room.name(3) == "browser 3" and render(room.name(3), ja) == "ブラウザ 3"  # as data
+    assert room.name(None, ja) == "なし" and room.name(None, en) == "nobody"
+    assert room.find("ブラウザ 3") == 3 and room.find("browser 3") == 3
+    assert room.find("ブラウザ 5") is None  # no such browser
+    room.set_name(3, "あいこ")
+    assert room.name(3, ja) == room.name(3, en) == "あいこ"  # a typed name is the same for all
+    assert room.find("あいこ") == 3 and room.find("ブラウザ 3") is None
+    room.set_name(4, "browser 3")  # a name typed like another's default one: the typed one wins
+    room.set_name(3, "")
+    assert room.find("browser 3") == 4 and room.find("ブラウザ 3") == 3
+
+
+def test_a_japanese_and_an_english_viewer_name_the_same_browser_each_their_way(app: App) -> None:
+    host, pupil, other = connect_browsers(app, 3, seconds=60.0)
+    browser_sets(app, host, "language", "日本語")
+    assert wait_for(lambda: app.panel._views[host].t.lang == "ja")
+    ja, en = app.panel._views[host], app.panel._views[other]
+    notes: list[str] = []
+    ja.client.add_notification = lambda title, body, **kw: notes.append(f"{title}: {body}")
+    # The same unnamed browser in both lists: ブラウザ N for the one, browser N for the other.
+    assert wait_for(lambda: f"ブラウザ {pupil}" in ja.h["assign_to"].options, 5.0)
+    assert f"ブラウザ {pupil}" in ja.h["handover"].options
+    assert not any("browser" in o for o in ja.h["assign_to"].options)
+    assert f"browser {pupil}" in en.h["assign_to"].options
+    assert f"（ブラウザ {host}）" in ja.h["role"].content
+    assert f"browser {host} controls the sky" in en.h["role"].content
+    assert f"凧 0 · 角凧 · ブラウザ {host}" in ja.h["kites"].options
+    assert f"kite 0 · rectangular · browser {host}" in en.h["kites"].options
+    # The host picks the pupil by its Japanese name: kite 0 goes to that browser ...
+    browser_sets(app, host, "kites", f"凧 0 · 角凧 · ブラウザ {host}")
+    browser_sets(app, host, "assign_to", f"ブラウザ {pupil}")
+    browser_sets(app, host, "assign", None)
+    assert wait_for(lambda: app.world.owner(0) == pupil, 5.0)
+    assert f"ブラウザ {pupil} さんにわたしました" in notes[-1], notes
+    assert wait_for(lambda: f"揚げる人: ブラウザ {pupil}" in ja.h["kite_readout"].content, 5.0)
+    assert wait_for(lambda: f"flown by browser {pupil}" in en.h["kite_readout"].content, 5.0)
+    # ... and so does control.
+    browser_sets(app, host, "handover", f"ブラウザ {pupil}")
+    browser_sets(app, host, "give_control", None)
+    assert app.classroom.controller == pupil
+    # The fight's scoreboard names a flyer as data, said in each viewer's words.
+    from app.fight.said import render
+
+    flyer = app.panel.fight.name_of(app.world.snapshot().kites[0])
+    assert render(flyer, ja.t) == f"ブラウザ {pupil}" and render(flyer, en.t) == f"browser {pupil}"
 
 
 def test_switching_language_rebuilds_the_panel_and_keeps_the_draft(app: App) -> None:

@@ -165,7 +165,7 @@ def test_a_browser_cannot_steer_anothers_kite(app: App, pages: Any) -> None:
     # Ken drags Aiko's hand marker (every marker is draggable in every page).
     for phase in ("start", "update", "end"):
         b.send(probe.drag_message("/hand", phase, (4.0, 6.0, 2.0)))
-    assert b.told("Not your kite: kite 0 is flown by browser"), b.notes
+    assert b.told("Not your kite: kite 0 is flown by Aiko, not by you"), b.notes  # her name
     assert wait_for(lambda: len(app.panel.refused) >= seen + 3, 10.0)
     assert set(list(app.panel.refused)[seen:]) == {(b.cid, 0)}
     # Ken forges clicks on Aiko's Fight controls (her widgets' ids): viser looks a widget up
