@@ -7,6 +7,7 @@ import importlib
 
 MODULES = (
     "bench_physics",
+    "step_phases",
     "fluid_bench",
     "load_bench",
     "latency_bench",

@@ -304,6 +304,7 @@ def _loads_at(
     still = np.zeros(3)
     f = np.empty(3)
     p = np.empty(3)
+    ul = np.empty(3)
     acc = np.empty(6)
     rho, g, model = air[0], air[1], int(air[2])
     bowed = sp.stop[0] > sp.start[0]
@@ -318,7 +319,7 @@ def _loads_at(
             if bowed:
                 panels.strip_loads(
                     sp, 0, depth, chord, u, still, planes[s], strips[s], rho, model,
-                    aero.TABLE, aero.R_TABLE, f, p, acc,
+                    aero.TABLE, aero.R_TABLE, f, p, ul, acc,
                 )  # fmt: skip
                 continue
             r = strips[s]

@@ -31,7 +31,6 @@ from __future__ import annotations
 import math
 
 import numba as nb
-import numpy as np
 
 from physics import aero
 
@@ -68,20 +67,20 @@ def surface(sp, k, depth, chord, s, y):
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
-def strip_loads(sp, k, depth, chord, u, w, plane, rect, rho, model, table, r_table, f, p, acc):
+def strip_loads(sp, k, depth, chord, u, w, plane, rect, rho, model, table, r_table, f, p, ul, acc):
     """Add strip ``rect`` (4,) m (x0, y0, x1, y1, cloth) of kite ``k`` as bowed panels to
     ``acc`` (6,): body force (N) and moment about the CG (N m).
 
     u: (3,) m/s, the air's velocity relative to the CG, body frame (wind − kite velocity).
     w: (3,) rad/s, body angular velocity (the flow at a panel is u − ω × r). plane:
-    aero.PLANE_PITCH or PLANE_ROLL. f, p: (3,) scratch.
+    aero.PLANE_PITCH or PLANE_ROLL. f, p, ul: (3,) scratch (given: an allocation here, once a
+    strip, cost more than the strip's arithmetic).
     """
     x0, y0, x1, y1 = rect[0], rect[1], rect[2], rect[3]
     ym = 0.5 * (y0 + y1)
     xs = 0.5 * (x0 + x1)
     split = sp.xc[sp.start[k]]
     n_panels = 2 if x0 < split < x1 else 1
-    ul = np.empty(3)
     for i in range(n_panels):
         xa = x0 if i == 0 else split
         xb = x1 if (n_panels == 1 or i == 1) else split

@@ -19,8 +19,40 @@ class SimulationDiverged(FloatingPointError):
     """The state went non-finite; the message names the quantity, kite and time."""
 
 
+#: The fields a state given to a step must hold finite, in the order they are named.
+CHECKED = ("kite_pos", "kite_vel", "kite_quat", "kite_omega", "node_pos", "node_vel", "hand")
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def _finite_rows(a) -> bool:
+    for i in range(a.shape[0]):
+        for j in range(a.shape[1]):
+            if not math.isfinite(a[i, j]):
+                return False
+    return True
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _all_finite(st) -> bool:
+    """Whether every field of :data:`CHECKED` is finite (compiled: ~0.1 µs for a 30 m line,
+    where NumPy's reductions took ~15 µs of every step() call)."""
+    return (
+        _finite_rows(st.kite_pos)
+        and _finite_rows(st.kite_vel)
+        and _finite_rows(st.kite_quat)
+        and _finite_rows(st.kite_omega)
+        and _finite_rows(st.node_pos)
+        and _finite_rows(st.node_vel)
+        and _finite_rows(st.hand)
+    )
+
+
 def check_state(state: SimState) -> None:
-    names = ("kite_pos", "kite_vel", "kite_quat", "kite_omega", "node_pos", "node_vel", "hand")
+    """Raise SimulationDiverged naming the first non-finite field of :data:`CHECKED`, its row
+    and the time."""
+    if _all_finite(state.kernel()):
+        return
+    names = CHECKED
     with np.errstate(over="ignore", invalid="ignore"):
         # One reduction an array: a NaN or inf anywhere makes the sum non-finite.
         sums = [float(getattr(state, n).sum()) for n in names]

@@ -99,8 +99,8 @@ def initial_state(
             )
             st.seg_rest[s0 : s0 + cnt] = seg
         st.chain_count[c] = cnt
-        masses.chain_masses(md, c, st.seg_rest, st.chain_count, st.node_mass, st.node_area)
-    checks.invariants(md, st.kernel(), 0)
+        masses.chain_masses(pk.kernel, c, st.seg_rest, st.chain_count, st.node_mass, st.node_area)
+    checks.invariants(pk.kernel, st.kernel(), 0)
     return st
 
 

@@ -4,10 +4,12 @@ contacts, the rubbing's wear and read-outs, and a segment parting under its load
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from typing import Any
 
 import numba as nb
 import numpy as np
+from numba.core import types
+from numba.experimental import structref
 
 from physics.fight import contact as fight_contact
 from physics.fight import coupled as fight_coupled
@@ -15,7 +17,15 @@ from physics.fight import structs as fight_structs
 from physics.sim.limits import CONTACT_MARGIN, PART_SECONDS
 
 
-class FightScratch(NamedTuple):
+@structref.register
+class FightScratchType(types.StructRef):
+    """numba's type of :class:`FightScratch`."""
+
+    def preprocess_fields(self, fields: Any) -> tuple[tuple[str, Any], ...]:
+        return tuple((n, types.unliteral(t)) for n, t in fields)
+
+
+class FightScratch(structref.StructRefProxy):
     """Line-on-line contact's arrays for one advance() call (K kites, M node rows, C chains), in
     physics.fight.structs' groups where a kernel of physics.fight reads them.
 
@@ -31,17 +41,16 @@ class FightScratch(NamedTuple):
         chain (physics.sim.projection.add_piece).
     held: (2C, 4), each touching piece's bridle end: its inverse mass 1/kg and its position m
         before the projection (physics.sim.projection.piece_pre).
+
+    A numba structref (built in compiled code by :func:`scratch`), held by one reference: as a
+    tuple of its groups' ~60 arrays it cost ~1 µs a step in reference counts wherever the
+    projection was entered (docs/physics.md, "The step's cost").
     """
 
-    lines: fight_structs.Lines
-    boxes: fight_structs.Boxes
-    contacts: fight_structs.Contacts
-    solve: fight_structs.Solve
-    chains: fight_structs.Chains
-    rubbed: fight_structs.Rubbed
-    touched: np.ndarray
-    piece: np.ndarray
-    held: np.ndarray
+    FIELDS = ("lines", "boxes", "contacts", "solve", "chains", "rubbed", "touched", "piece", "held")
+
+
+structref.define_proxy(FightScratch, FightScratchType, list(FightScratch.FIELDS))
 
 
 @nb.njit(cache=True, error_model="numpy")

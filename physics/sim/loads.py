@@ -93,6 +93,7 @@ def kite_loads(md, st, ki, dt, strip_wind, force, moment):
     u = np.empty(3)
     f = np.empty(3)
     p = np.empty(3)
+    ul = np.empty(3)
     sp = md.spars
     if sp.stop[ki] > sp.start[ki]:
         # A bowed sail (physics.sail): its spars bend under the line's pull (taken before the
@@ -117,7 +118,7 @@ def kite_loads(md, st, ki, dt, strip_wind, force, moment):
             u[2] = wb2 - vb2
             panels.strip_loads(
                 sp, ki, depth, chord, u, w, md.s_plane[s], md.s_rect[s], md.rho, md.model,
-                md.table, md.r_table, f, p, acc,
+                md.table, md.r_table, f, p, ul, acc,
             )  # fmt: skip
         fb0, fb1, fb2 = acc[0], acc[1], acc[2]
         mb0, mb1, mb2 = acc[3], acc[4], acc[5]

@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numba as nb
@@ -60,9 +61,10 @@ def advance(
         tr, record = trace, True
     hand_end = np.ascontiguousarray(inputs.hand, dtype=float).reshape(k_n, 3)
     reel = np.ascontiguousarray(inputs.reel_rate, dtype=float).reshape(k_n)
-    if not (np.all(np.isfinite(hand_end)) and np.all(np.isfinite(reel))):
+    bad = _bad_inputs(hand_end, reel, REEL_RATE_LIMIT)
+    if bad == 1:
         raise ValueError("inputs.hand and inputs.reel_rate must be finite (m, m/s)")
-    if np.any(np.abs(reel) > REEL_RATE_LIMIT):
+    if bad == 2:
         raise ValueError(
             f"inputs.reel_rate must be within ±{REEL_RATE_LIMIT:g} m/s (a running flyer or a fast "
             f"winch), got {reel.tolist()}"
@@ -70,7 +72,7 @@ def advance(
     _advance(
         n,
         float(dt),
-        params.packed.model,
+        params.packed.kernel,
         wind_model.field(),
         hand_end,
         reel,
@@ -81,6 +83,21 @@ def advance(
         tr.tension,
     )
     return state
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _bad_inputs(hand, reel_rate, limit):
+    """0: fine; 1: a non-finite hand (K, 3) m or reel rate (K,) m/s; 2: a rate beyond ±limit."""
+    for ki in range(hand.shape[0]):
+        for a in range(3):
+            if not math.isfinite(hand[ki, a]):
+                return 1
+        if not math.isfinite(reel_rate[ki]):
+            return 1
+    for ki in range(reel_rate.shape[0]):
+        if abs(reel_rate[ki]) > limit:
+            return 2
+    return 0
 
 
 def evaluate(
@@ -120,7 +137,7 @@ def evaluate(
             which[k] = state.kite_status[k] == KITE_FLYING
     checks.check_state(state)
     if which.any():
-        _evaluate(params.packed.model, wind_model.field(), state.kernel(), which)
+        _evaluate(params.packed.kernel, wind_model.field(), state.kernel(), which)
     return state
 
 
@@ -145,6 +162,7 @@ def _advance(n_steps, dt, md, wf, hand_end, reel_rate, st, record, tr_t, tr_forc
     lam = np.zeros(max_cap)
     work = np.zeros((max_cap, tether.WORK_COLS))
     active = np.zeros(max_cap, dtype=np.bool_)
+    held = np.zeros(4)
     force = np.zeros(3)
     moment = np.zeros(3)
     hand_vel = np.zeros((k_n, 3))
@@ -192,7 +210,7 @@ def _advance(n_steps, dt, md, wf, hand_end, reel_rate, st, record, tr_t, tr_forc
         reel.reel_reference(md, st, x_start, reeled)
         # 7. Shorten: T_string is the shortening's constraint force, applied to the kite. Lines
         # that touch are shortened together, held apart, and rub (physics.fight).
-        projection.shorten(md, st, dt, inv_m, x_start, lam, work, active, flying, fx)
+        projection.shorten(md, st, dt, inv_m, x_start, lam, work, active, held, flying, fx)
         # A segment weaker than its pull parts.
         lines.part_lines(md, st, flying, t + dt, dt)
         masses.finish_chains(md, st, x_start, dt, hand_vel, flying)

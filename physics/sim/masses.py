@@ -12,7 +12,7 @@ from physics import kite, tether
 from physics.sim.codes import END_FREE, END_HAND
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def chain_masses(md, c, seg_rest, chain_count, node_mass, node_area):
     """Each node of chain ``c`` carries half of each segment beside it (mass kg, drag area m²)."""
     s0 = md.c_start[c]

@@ -8,6 +8,8 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
+from numba.core import types
+from numba.experimental import structref
 
 from physics import aero, contact, tether
 from physics.sail import spars as sail_spars
@@ -98,17 +100,51 @@ class Model(NamedTuple):
     line_contact: int
 
 
+@structref.register
+class ModelRefType(types.StructRef):
+    """numba's type of :class:`ModelRef`."""
+
+    def preprocess_fields(self, fields: Any) -> tuple[tuple[str, Any], ...]:
+        return tuple((n, types.unliteral(t)) for n, t in fields)
+
+
+class ModelRef(structref.StructRefProxy):
+    """The :class:`Model` as the compiled loop takes it: the same arrays and values, its fields by
+    the same names, held by one reference (a tuple of ~50 arrays cost 100 reference-count
+    operations each time a phase was entered; docs/physics.md, "The step's cost")."""
+
+    FIELDS = Model._fields
+
+
+structref.define_proxy(ModelRef, ModelRefType, list(Model._fields))
+
+
+def kernel_of(model: Model) -> ModelRef:
+    """The compiled loop's :class:`ModelRef` of ``model`` (its arrays shared, not copied)."""
+    return ModelRef(*model)
+
+
 @dataclass(frozen=True)
 class Packed:
     """The compiled loop's view of SimParams: the :class:`Model` and the node layout.
 
-    model: the static struct. n_nodes: rows of the node arrays. dt_max: s, the default bound
+    model: the static struct (read from Python). kernel: the same as the compiled loop takes it
+    (:class:`ModelRef`). n_nodes: rows of the node arrays. dt_max: s, the default bound
     (:func:`dt_bound` at WIND_SPEED_MAX).
     """
 
     model: Model
+    kernel: ModelRef
     n_nodes: int
     dt_max: float
+
+    def __reduce__(self) -> tuple[Any, tuple[Any, ...]]:
+        # Pickled and copied without its kernel (numba's structref is neither), rebuilt after.
+        return (_unpickle_packed, (self.model, self.n_nodes, self.dt_max))
+
+
+def _unpickle_packed(model: Model, n_nodes: int, dt_max: float) -> Packed:
+    return Packed(model=model, kernel=kernel_of(model), n_nodes=n_nodes, dt_max=dt_max)
 
 
 def _spin_drag(k: KiteParams, rho: float) -> tuple[float, float]:
@@ -290,6 +326,6 @@ def pack(p: SimParams) -> Packed:
         stretch_bound=STRETCH_BOUND,
         line_contact=int(p.line_contact),
     )
-    packed = Packed(model=model, n_nodes=m, dt_max=0.0)
+    packed = Packed(model=model, kernel=kernel_of(model), n_nodes=m, dt_max=0.0)
     object.__setattr__(packed, "dt_max", stability.bound(p, model, WIND_SPEED_MAX).dt)
     return packed

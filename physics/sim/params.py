@@ -245,7 +245,10 @@ class SimParams:
         # The one place a packed model is set by hand: cached_property keeps its value in the
         # instance's __dict__, and the copy is new, so no flight has read its own yet.
         new.__dict__["packed"] = dataclasses.replace(
-            self.packed, model=m2, dt_max=stability.bound(new, m2, WIND_SPEED_MAX).dt
+            self.packed,
+            model=m2,
+            kernel=model.kernel_of(m2),
+            dt_max=stability.bound(new, m2, WIND_SPEED_MAX).dt,
         )
         return new
 

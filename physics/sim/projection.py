@@ -7,7 +7,6 @@ from __future__ import annotations
 import math
 
 import numba as nb
-import numpy as np
 
 from physics import kite, tether
 from physics.fight import coupled as fight_coupled
@@ -17,7 +16,7 @@ from physics.sim.codes import END_BRIDLE, END_HAND, END_KITE
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
-def shorten(md, st, dt, inv_m, x_start, lam, work, active, flying, fx):
+def shorten(md, st, dt, inv_m, x_start, lam, work, active, held, flying, fx):
     """Phase 7: every chain of a flying kite, or each piece of a cut string (the hand's piece, up
     to the parted segment, and the kite's), is projected onto its segment lengths. A bridle end
     moves in the projection with the kite's effective mass along the top segment, and its
@@ -26,7 +25,11 @@ def shorten(md, st, dt, inv_m, x_start, lam, work, active, flying, fx):
 
     Lines of different kites that touch (physics.fight.contact.detect, on the masses' new
     positions) are projected together with their contacts (physics.fight.coupled), and rub
-    (physics.fight.contact.rub: wear, contact_force, contact_with)."""
+    (physics.fight.contact.rub: wear, contact_force, contact_with).
+
+    lam, work, active: the chain solve's scratch; held: (4,) a piece's bridle scratch
+    (:func:`piece_pre`). Given, not allocated: an allocation in the compiled loop's phases costs
+    more than a short line's projection (docs/physics.md, "The step's cost")."""
     n_ct = lines.find_contacts(md, st, x_start, inv_m, flying, fx) if md.line_contact else 0
     n_pc = 0
     for c in range(md.c_start.shape[0]):
@@ -50,7 +53,9 @@ def shorten(md, st, dt, inv_m, x_start, lam, work, active, flying, fx):
             for r in range(s0, s0 + cnt):
                 involved = involved or fx.touched[r]
         if not involved:
-            project_piece(md, st, c, s0, cnt, low, high, dt, inv_m, x_start, lam, work, active)
+            project_piece(
+                md, st, c, s0, cnt, low, high, dt, inv_m, x_start, lam, work, active, held
+            )
             continue
         # Touching: projected below, with the others it touches and the contacts.
         fx.piece[m, :] = fx.piece[i, :]
@@ -101,11 +106,12 @@ def add_piece(piece, n, s0, cnt, low, high, c):
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
-def project_piece(md, st, c, s0, cnt, low_end, high_end, dt, inv_m, x_start, lam, work, active):
+def project_piece(
+    md, st, c, s0, cnt, low_end, high_end, dt, inv_m, x_start, lam, work, active, held
+):
     """Project rows s0 .. s0 + cnt of chain ``c`` (all of it, or one piece of a cut string) on
     its own; ``low_end`` / ``high_end``: the piece holds the chain's first / last node and so
-    its end's coupling (hand or kite end below, bridle above)."""
-    held = np.zeros(4)
+    its end's coupling (hand or kite end below, bridle above). held: (4,) scratch."""
     piece_pre(md, st, c, s0, cnt, high_end, inv_m, held)
     if cnt >= 2:
         iters = tether.project_chain(

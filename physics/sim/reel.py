@@ -23,28 +23,38 @@ def move_hands(md, st, frac, dt, hand_start, hand_end, hand_vel, reel_rate, flyi
         c = md.k_string[ki]
         n0 = md.c_start[c]
         if reel_rate[ki] != 0.0 and flying[ki] and st.cut_seg[ki] < 0:
-            new_len = min(
-                max(st.line_length[ki] + reel_rate[ki] * dt, md.c_len_min[c]), md.c_len_max[c]
-            )
-            # The hand's segment takes the change, a segment length at most per call of
-            # _resegment, so a fast reel splits or merges as often as it needs.
-            left = new_len - st.line_length[ki]
-            reeled[ki] = left
-            while left != 0.0:
-                piece = max(min(left, 0.4 * md.c_seg[c]), -0.4 * md.c_seg[c])
-                if st.seg_rest[n0] + piece <= 0.05 * md.c_seg[c]:
-                    break  # fewest segments reached: the reel stops
-                st.seg_rest[n0] += piece
-                st.line_length[ki] += piece
-                left -= piece
-                resegment(md, st, c)
-            reeled[ki] -= left
+            reeled[ki] = reel_line(md, st, ki, reel_rate[ki] * dt)
         for a in range(3):
             st.node_pos[n0, a] = st.hand[ki, a]
             st.node_vel[n0, a] = hand_vel[ki, a]
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def reel_line(md, st, ki, change):
+    """Let out (``change`` > 0, m) or take in kite ``ki``'s line at the hand; returns the length
+    reeled (m: less than asked where the reel's limits or the fewest segments stop it).
+
+    Not inlined: a loop that calls out of a phase keeps the compiled loop from dropping the
+    reference counts of every array in ``md`` and ``st`` (~2 µs a step; docs/physics.md)."""
+    c = md.k_string[ki]
+    n0 = md.c_start[c]
+    new_len = min(max(st.line_length[ki] + change, md.c_len_min[c]), md.c_len_max[c])
+    # The hand's segment takes the change, a segment length at most per call of resegment, so
+    # a fast reel splits or merges as often as it needs.
+    left = new_len - st.line_length[ki]
+    asked = left
+    while left != 0.0:
+        piece = max(min(left, 0.4 * md.c_seg[c]), -0.4 * md.c_seg[c])
+        if st.seg_rest[n0] + piece <= 0.05 * md.c_seg[c]:
+            break  # fewest segments reached: the reel stops
+        st.seg_rest[n0] += piece
+        st.line_length[ki] += piece
+        left -= piece
+        resegment(md, st, c)
+    return asked - left
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def resegment(md, st, c):
     """Split or merge the hand segment of string ``c`` so every segment stays within half and one
     and a half segment lengths; node masses follow the rest lengths."""

@@ -3,18 +3,37 @@ gives a step (:class:`Inputs`) and the per-step read-outs of a block (:class:`Tr
 
 from __future__ import annotations
 
-import collections
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numba.core import types
+from numba.experimental import structref
 
 from physics.sim import table
 from physics.sim.codes import KITE_TUMBLED, TUMBLE_REASONS
 
-KernelState = collections.namedtuple("KernelState", table.NAMES)
-"""The SimState arrays the compiled loop reads and writes, one field per row of the state table
-(physics.sim.table), in its order (see :class:`SimState`)."""
+
+@structref.register
+class KernelStateType(types.StructRef):
+    """numba's type of :class:`KernelState`."""
+
+    def preprocess_fields(self, fields: Any) -> tuple[tuple[str, Any], ...]:
+        return tuple((n, types.unliteral(t)) for n, t in fields)
+
+
+class KernelState(structref.StructRefProxy):
+    """The SimState arrays the compiled loop reads and writes, one field per row of the state
+    table (physics.sim.table), in its order (see :class:`SimState`); the same arrays, not copies.
+
+    A numba structref, not a tuple: the compiled code holds it by one reference, where a tuple of
+    50 arrays took 100 reference-count operations each time a phase was entered, ~1.5 µs a phase
+    and over half the step (docs/physics.md, "The step's cost"). Built once per SimState."""
+
+    FIELDS = table.NAMES
+
+
+structref.define_proxy(KernelState, KernelStateType, list(table.NAMES))
 
 
 @dataclass
@@ -110,8 +129,17 @@ class SimState:
     seg_side_with: np.ndarray
     seg_side_at: np.ndarray
 
+    def __setattr__(self, name: str, value: Any) -> None:
+        # A field given a new array: the compiled view built from the old one is stale.
+        self.__dict__.pop("_kernel", None)
+        object.__setattr__(self, name, value)
+
+    def __getstate__(self) -> dict[str, Any]:
+        # Pickled (a sweep's workers) without its compiled view, which is rebuilt on demand.
+        return {k: v for k, v in self.__dict__.items() if k != "_kernel"}
+
     def copy(self) -> SimState:
-        return SimState(**{k: v.copy() for k, v in self.__dict__.items()})
+        return SimState(**{k: getattr(self, k).copy() for k in table.NAMES})
 
     @property
     def time(self) -> float:
@@ -119,8 +147,12 @@ class SimState:
         return float(self.t[0])
 
     def kernel(self) -> Any:
-        """The compiled loop's view (:data:`KernelState`) of these arrays."""
-        return KernelState(**self.__dict__)
+        """The compiled loop's view (:class:`KernelState`) of these arrays, built once (and again
+        after a field is given a new array)."""
+        k = self.__dict__.get("_kernel")
+        if k is None:
+            k = self.__dict__["_kernel"] = KernelState(*(getattr(self, n) for n in table.NAMES))
+        return k
 
     def tumbled(self, kite_index: int = 0) -> bool:
         return bool(self.kite_status[kite_index] == KITE_TUMBLED)

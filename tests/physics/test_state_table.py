@@ -37,7 +37,7 @@ def _fill(state: sim.SimState, seed: int) -> None:
 
 def test_simstate_and_the_compiled_view_have_the_tables_fields_in_its_order() -> None:
     assert tuple(f.name for f in dataclasses.fields(sim.SimState)) == table.NAMES
-    assert tuple(sim.KernelState._fields) == table.NAMES
+    assert tuple(sim.KernelState.FIELDS) == table.NAMES
     assert len(set(table.NAMES)) == len(table.NAMES)
 
 
@@ -98,7 +98,7 @@ def test_reeling_moves_every_per_segment_field_with_its_row(way: str) -> None:
     st.seg_wear[s0 : s0 + cnt] = 0.0
     before = {f.name: getattr(st, f.name).copy() for f in table.of_rows(table.SEGMENT)}
     st.seg_rest[s0] = 1.6 * seg if way == "split" else 0.4 * seg
-    reel.resegment(p.packed.model, st.kernel(), c)
+    reel.resegment(p.packed.kernel, st.kernel(), c)
     moved = 1 if way == "split" else -1
     assert st.chain_count[c] == cnt + moved
     # Rows well above the hand, each from where it was.
@@ -202,3 +202,35 @@ def test_the_layout_names_each_kites_rows() -> None:
     r = lay.segment_rows(1)
     st.seg_wear[r.start + 2] = 0.25 * st.seg_strength[r.start + 2]
     assert lay.wear(1) == pytest.approx(0.25) and lay.wear(0) == 0.0
+
+
+def test_the_compiled_view_follows_a_field_given_a_new_array() -> None:
+    """KernelState is built once per state and shares its arrays; a field given a new array
+    gets a new view, so the step moves the new array and not the old one."""
+    p, st = _sky(1)
+    w = wind.AnalyticWind(5.0)
+    sim.advance(p, st, sim.Inputs.hold(st), 1e-3, w, 5)
+    assert st.kernel() is st.kernel()
+    old = st.kite_pos
+    st.kite_pos = old.copy()
+    before = st.kite_pos.copy()
+    sim.advance(p, st, sim.Inputs.hold(st), 1e-3, w, 5)
+    assert not np.array_equal(st.kite_pos, before)  # the new array moved
+    assert np.array_equal(old, before)  # the old one was left alone
+
+
+def test_a_sky_and_a_state_survive_pickling_and_copying_with_their_flight() -> None:
+    """A sweep's workers receive pickled skies and states; the compiled views (numba
+    structrefs, which do not pickle) are rebuilt, and the copy flies exactly as the original."""
+    import copy
+    import pickle
+
+    p, st = _sky(2)
+    w = wind.AnalyticWind(5.0)
+    sim.advance(p, st, sim.Inputs.hold(st), 1e-3, w, 50)
+    st.kernel()
+    for q, s2 in (pickle.loads(pickle.dumps((p, st))), copy.deepcopy((p, st))):
+        sim.advance(q, s2, sim.Inputs.hold(s2), 1e-3, w, 200)
+        sim.advance(p, st0 := st.copy(), sim.Inputs.hold(st), 1e-3, w, 200)
+        assert np.array_equal(s2.kite_pos, st0.kite_pos)
+        assert np.array_equal(s2.node_pos, st0.node_pos)

@@ -55,11 +55,13 @@ def test_hill_is_mirror_symmetric_in_y():
     a=st.floats(-2, 2),
     b=st.floats(-2, 2),
     c=st.floats(0, 5),
-    x=st.floats(-10, 40, exclude_min=True, exclude_max=True),
-    y=st.floats(-30, 30, exclude_min=True, exclude_max=True),
+    x=st.floats(-10 + 1e-9, 40 - 1e-9),
+    y=st.floats(-30 + 1e-9, 30 - 1e-9),
 )
 def test_bilinear_reproduces_a_plane(a, b, c, x, y):
-    # Within the map (its edge is where the slope ends: the ground continues level past it).
+    # Within the map (its edge is where the slope ends: the ground continues level past it). A
+    # point a few ulps inside the edge maps onto it in the map's own coordinates (y = 30 − 4e-15
+    # gives (y + 30)/10 = 6.0 exactly), so the points stay a nanometre inside.
     xs, ys = np.linspace(-10, 40, 11), np.linspace(-30, 30, 7)
     gx, gy = np.meshgrid(xs, ys, indexing="ij")
     heights = c + 200.0 + a * gx + b * gy  # + 200 keeps it >= 0

@@ -18,7 +18,7 @@ def _strip_loads(k, sp, depth, chord, u, w, plane, rect) -> np.ndarray:
     panels.strip_loads(
         sp, 0, np.asarray(depth, float), np.asarray(chord, float), np.asarray(u, float),
         np.asarray(w, float), plane, np.asarray(rect, float), RHO, aero.MODEL_PAPER, aero.TABLE,
-        aero.R_TABLE, np.zeros(3), np.zeros(3), acc,
+        aero.R_TABLE, np.zeros(3), np.zeros(3), np.zeros(3), acc,
     )  # fmt: skip
     return acc
 
