@@ -105,6 +105,8 @@ class BrowserPanel:
         #: the browser draws under 20 frames/s (app.gui.panel.light_by_itself).
         self.light_asked = False
         self.light_auto = False
+        #: Whether this browser's default lights cast shadows now (None: as viser starts).
+        self.shadows: bool | None = None
         #: What this browser was told of the link it opened (app.gui.lesson.apply_link).
         self.link_notes: list[str] = []
         self.folders: dict[str, Any] = {}
@@ -336,10 +338,24 @@ class BrowserPanel:
         """Whether this browser gets the light panel (fewer read-out and camera updates)."""
         return self.light_asked or self.light_auto
 
+    def show_light(self) -> None:
+        """This browser's own lights follow :attr:`light`: no shadows while light (the shadow
+        maps are a school laptop's heaviest pass), viser's shadows again when not. Only this
+        browser's scene is told (``client.scene``); the others keep theirs."""
+        want = not self.light
+        if self.shadows == want:
+            return
+        try:
+            self.client.scene.configure_default_lights(enabled=True, cast_shadow=want)
+        except Exception:  # the browser has gone: nothing to draw
+            return
+        self.shadows = want
+
     def ask_light(self, on: bool) -> None:
-        """Light rendering on request (a link's light=1): fewer updates, and the page reloads
-        once with viser's own ?fixedDpr=0.5, drawing at half resolution."""
+        """Light rendering on request (a link's light=1): fewer updates, no shadows, and the page
+        reloads once with viser's own ?fixedDpr=0.5, drawing at half resolution."""
         self.light_asked = bool(on)
+        self.show_light()
         if on:
             self.run_js(
                 "(function(){var q=new URLSearchParams(location.search);"

@@ -360,6 +360,7 @@ class ControlPanel:
                     v = store.get_item(FPS_KEY, timeout=1.0)
                     panel.drawn_fps = None if v is None else float(v)
                     panel.light_auto = light_by_itself(panel.drawn_fps, panel.light_auto)
+                    panel.show_light()
                     if panel.cid not in asked_name:
                         asked_name.add(panel.cid)
                         name = store.get_item(NAME_KEY, timeout=1.0)

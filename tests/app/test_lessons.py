@@ -186,3 +186,29 @@ def test_a_light_browser_gets_its_read_outs_every_few_frames(app: App) -> None:
         app.panel.on_frame(snap)
     assert counts[quick] >= 4 * panel_mod.LIGHT_EVERY  # (the app's own frames count too)
     assert counts[slow] <= counts[quick] / panel_mod.LIGHT_EVERY + 1
+
+
+def test_a_light_browser_draws_without_shadows_and_the_others_keep_theirs(app: App) -> None:
+    """Light mode turns the shadows off in that browser's own scene only (viser's per-client
+    scene API), and on again when it draws quickly once more."""
+    slow, quick = connect_browsers(app, 2, seconds=30.0)
+    told: dict[int, list[bool]] = {slow: [], quick: []}
+    for cid in told:
+        p = app.panel._views[cid]
+        scene = p.client.scene
+        scene.configure_default_lights = lambda enabled=True, cast_shadow=True, c=cid: told[
+            c
+        ].append(cast_shadow)
+        p.shadows = None
+    views = app.panel._views
+    views[slow].light_auto = True
+    views[slow].show_light()
+    views[quick].show_light()
+    assert told == {slow: [False], quick: [True]}
+    views[slow].show_light()  # unchanged: not sent again
+    assert told[slow] == [False]
+    views[slow].light_auto = False
+    views[slow].show_light()
+    assert told[slow] == [False, True]
+    views[quick].ask_light(True)  # a link's light=1
+    assert told[quick] == [True, False]
