@@ -104,7 +104,11 @@ def source(view: Any, t: Words = ENGLISH) -> str:
     words; a source the catalogues do not name (a device backend) as it is."""
     name = str(getattr(view, "source", ""))
     key = f"panel.scene.{name.replace(' ', '_')}"
-    return t(key) if t.has(key) else name
+    if t.has(key):
+        return t(key)
+    if name.endswith(" device"):  # app.device.hub.DeviceSource: "<backend> device"
+        return t("panel.scene.other_device", backend=name.removesuffix(" device"))
+    return name
 
 
 def kite_table(view: Any, who: str, t: Words = ENGLISH) -> str:

@@ -148,6 +148,25 @@ def test_a_japanese_panel_shows_no_english_word_the_catalogue_does_not_have(ja_a
     assert not stray, sorted(stray)[:15]
 
 
+def test_what_steers_a_kite_is_named_in_the_viewer_s_language() -> None:
+    """The device backends (app.device.hub.DeviceSource names them "<backend> device"), the
+    hand marker and the computer; a backend the catalogues do not know keeps its own name."""
+    from types import SimpleNamespace
+
+    ja, en = i18n.Words("ja"), i18n.Words("en")
+    for name, ja_word, en_word in (
+        ("omni device", "力覚装置", "haptic device"),
+        ("gamepad device", "ゲームパッド", "gamepad"),
+        ("sim device", "シミュレーション", "simulated"),
+        ("hand marker", "手の印", "hand marker"),
+        ("computer", "コンピューター", "computer"),
+    ):
+        view = SimpleNamespace(source=name)
+        assert ja_word in fmt.source(view, ja) and en_word in fmt.source(view, en), name
+    odd = SimpleNamespace(source="falcon device")
+    assert fmt.source(odd, ja) == "装置（falcon）" and fmt.source(odd, en) == "device (falcon)"
+
+
 def test_a_browser_without_a_name_is_named_in_each_viewer_s_language() -> None:
     from app.fight.said import render
     from app.gui.classroom import Classroom
