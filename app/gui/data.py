@@ -30,12 +30,13 @@ from typing import TYPE_CHECKING, Any
 
 import viser
 
+from app.gui.folder import PanelFolder
 from app.gui.notes import notify
 from app.i18n import Words
 from app.record import history as rec
 
 if TYPE_CHECKING:
-    from app.gui.browser import BrowserPanel
+    pass
 
 KEY = "data_"
 """Prefix of this folder's widget keys in the browser panel's handle dict."""
@@ -90,7 +91,7 @@ def stamp() -> str:
     return time.strftime("%Y%m%d-%H%M%S")
 
 
-class DataFolder:
+class DataFolder(PanelFolder):
     """The Data out folder of ``panel`` (build it inside that folder), in the panel's language.
 
     :meth:`refresh` shows the marks table and what a download holds (this browser's kite, or
@@ -99,21 +100,13 @@ class DataFolder:
     what changed.
     """
 
-    def __init__(self, panel: BrowserPanel) -> None:
-        self.panel = panel
-        #: This browser's words, as the widgets were built (a new language builds a new folder).
-        self.t: Words = panel.t
-        self.client = panel.client
-        self.cid = panel.cid
-        self.world = panel.owner.world
-        self.classroom = panel.owner.classroom
-        self.recorder: rec.KiteHistory = panel.owner.history
-        self.h: dict[str, Any] = {}
-        self._shown: dict[tuple[str, str], Any] = {}
-        self._build()
-        panel.h.update({KEY + k: v for k, v in self.h.items()})
-        self._wire()
-        self.refresh()
+    KEY = KEY
+
+    def setup(self) -> None:
+        owner = self.panel.owner
+        self.world = owner.world
+        self.classroom = owner.classroom
+        self.recorder: rec.KiteHistory = owner.history
 
     # ------------------------------------------------------------------ layout
 
@@ -234,13 +227,6 @@ class DataFolder:
         self.refresh()
 
     # ------------------------------------------------------------------ refresh
-
-    def _show(self, key: str, attr: str, value: Any) -> None:
-        """Send ``value`` only when it differs from what this browser was last sent."""
-        if self._shown.get((key, attr)) == value:
-            return
-        setattr(self.h[key], attr, value)
-        self._shown[(key, attr)] = value
 
     def refresh(self) -> None:
         """The marks table from the recorder and the line saying what a download holds."""

@@ -43,12 +43,12 @@ import numpy as np
 import viser
 
 from app import camera
+from app.gui.folder import PanelFolder
 from app.gui.notes import notify
 from app.i18n import Words
 from app.record.replay import RATE_HZ, SPEEDS, WINDOW_S, Clip, Recorder, Timeline
 
 if TYPE_CHECKING:
-    from app.gui.browser import BrowserPanel
     from app.gui.panel import ControlPanel
     from app.world import Snapshot
 
@@ -368,25 +368,17 @@ def speed_label(speed: float, t: Words) -> str:
     return t("replay.speed_option", speed=speed)
 
 
-class ReplayFolder:
+class ReplayFolder(PanelFolder):
     """The *Record and replay* folder of ``panel`` (build it inside that folder), in the
     panel's language. :meth:`refresh` (from BrowserPanel.sync, and after every change) shows
     the replay's state and greys out what this browser may not use; it sends only what
     changed."""
 
-    def __init__(self, panel: BrowserPanel) -> None:
-        self.panel = panel
-        self.t: Words = panel.t
-        self.client = panel.client
-        self.cid = panel.cid
-        self.replay: ClassReplay = panel.owner.replay
-        self.h: dict[str, Any] = {}
-        self._shown: dict[tuple[str, str], Any] = {}
+    KEY = KEY
+
+    def setup(self) -> None:
+        self.replay: ClassReplay = self.panel.owner.replay
         self._touched = -math.inf  # when this browser last moved the timeline
-        self._build()
-        panel.h.update({KEY + k: v for k, v in self.h.items()})
-        self._wire()
-        self.refresh()
 
     # ------------------------------------------------------------------ layout
 
@@ -499,13 +491,6 @@ class ReplayFolder:
         self.client.send_file_download(name, data, save_immediately=True)
 
     # ------------------------------------------------------------------ refresh
-
-    def _show(self, key: str, attr: str, value: Any) -> None:
-        """Send ``value`` only when it differs from what this browser was last sent."""
-        if self._shown.get((key, attr)) == value:
-            return
-        setattr(self.h[key], attr, value)
-        self._shown[(key, attr)] = value
 
     def refresh(self) -> None:
         """The replay's state, the timeline and which buttons this browser may use."""
