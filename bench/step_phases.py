@@ -72,6 +72,7 @@ PHASES = {
     "md.k_inv_inertia, st.kite_pos, st.kite_vel, st.kite_quat, st.kite_omega, 0.0)",
     "integrate_chains": "masses.integrate_chains(md, st, node_f, x_start, inv_m, 0.0, flying)",
     "move_joints": "masses.move_joints(md, st, inv_m, flying)",
+    "reel_reference": "reel.reel_reference(md, st, x_start, reeled)",
     "shorten": "projection.shorten(md, st, dt, inv_m, x_start, lam, work, active, held, flying, "
     "fx)",
     "part_lines": "lines.part_lines(md, st, flying, t + dt, dt)",
