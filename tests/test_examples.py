@@ -17,6 +17,9 @@ FAST_ARGS = {
     "03_haptic_device.py": ["--seconds", "3"],
 }
 TIMEOUT_S = 180
+# One worker for the whole file (an xdist group): under --dist loadgroup each test is handed out
+# on its own, and every worker that got one ran all the examples (runs) again.
+pytestmark = pytest.mark.xdist_group("test_examples")
 
 
 def test_examples_exist_and_say_what_they_show():

@@ -27,8 +27,9 @@ from app.world import Settings, World, terrain_names
 from physics.wind import fluid
 from tests.app.conftest import wait_for
 
-# It loads the machine itself: in the browsers' group, so its burner never runs beside them.
-pytestmark = pytest.mark.xdist_group("wall_clock")
+# The tests under load load the machine themselves: in the wall-clock group (the device loopback's
+# group), so their burner never runs beside a test that times faults in milliseconds.
+UNDER_LOAD = pytest.mark.xdist_group("wall_clock")
 
 # N, the steady pull of the default kite (rectangular, 30 m line) at 5 m/s: measured over flat
 # ground in the fluid wind, mean of the flight's last 30 s: 6.9 N. Pull scales with U².
@@ -58,6 +59,7 @@ def _fluid_notices(events: list[tuple[str, str]]) -> list[str]:
     return [m for k, m in events if k == "info" and ("fluid CFL" in m or "ran away" in m)]
 
 
+@UNDER_LOAD
 @pytest.mark.parametrize("terrain", terrain_names())
 def test_served_fluid_stays_bounded_over_every_terrain_under_load(terrain, cpu_load):
     events: list[tuple[str, str]] = []
@@ -123,6 +125,7 @@ def test_served_fluid_stays_bounded_over_every_terrain_under_load(terrain, cpu_l
     assert len(_fluid_notices(events)) <= 1
 
 
+@UNDER_LOAD
 def test_threaded_world_under_load_hands_the_fluid_contiguous_time(cpu_load):
     """The thread paces simulated time to the wall clock and drops a debt of over 0.25 s rather
     than catch up; the fluid must still see one contiguous clock (the debt is wall time, not

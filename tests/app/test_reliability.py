@@ -20,7 +20,7 @@ from app import probe, world
 from app.server import App
 from app.world import Settings, World
 
-pytestmark = [pytest.mark.timeout(240), pytest.mark.xdist_group("realtime")]
+pytestmark = pytest.mark.timeout(240)
 
 SLIDERS = {
     "wind_speed": world.WIND_SPEED_RANGE,
@@ -100,9 +100,17 @@ async def _within(cond: Any, what: str, timeout: float = 30.0) -> None:
 async def _visit(url: str, a: App) -> None:
     """One browser's visit: connect, report a camera (from then on viser counts it as a client and
     the panel gives it its own folders and a classroom seat), leave once it is seated; back when
-    the server has let it go."""
+    the server has let it go.
+
+    It reads none of what the server sends, so its frames are buffered without a limit
+    (max_queue=None): with websockets' default of 16 the client stops reading the socket, and its
+    closing handshake then waits out the 10 s close timeout for the server's reply queued behind
+    them (on a loaded machine, where more frames are in flight when it leaves, one visit in three
+    took 10 s so, and the 150 visits ran past 480 s; now 0.1-0.2 s each, loaded or not)."""
     proto = websockets.Subprotocol(f"viser-v{viser.__version__}")
-    async with websockets.connect(url, subprotocols=[proto], max_size=64 * 2**20) as ws:
+    async with websockets.connect(
+        url, subprotocols=[proto], max_size=64 * 2**20, max_queue=None
+    ) as ws:
         await ws.send(msgspec.msgpack.encode(probe.camera_message()))
         await _within(lambda: len(a.classroom.clients()) == 1, "a browser seated")
     await _within(
@@ -111,10 +119,9 @@ async def _visit(url: str, a: App) -> None:
     )
 
 
-# Its own timeout: 100 visits took 241-246 s alone on a quiet 2-core machine (2.4 s a visit,
-# measured on this code and on the commit before the step's move alike), past the file's 240 s.
-# What it tests is memory, not time.
-@pytest.mark.timeout(480)
+# Its visits wait on the server's threads against the wall clock: in the wall-clock group. What it
+# tests is memory, not time (16 s alone on a quiet 2-core machine).
+@pytest.mark.xdist_group("wall_clock")
 def test_50_connect_disconnect_cycles_leave_no_memory_behind() -> None:
     a = App(Settings(), port=0).start()
     try:

@@ -28,6 +28,10 @@ from app.design import sweep_cli
 from physics.design import sweep as sw
 
 ROOT = Path(__file__).parents[2]
+# One worker for the whole file (an xdist group): under --dist loadgroup each test is handed out
+# on its own, and every worker that got one ran the module's sweeps again.
+pytestmark = pytest.mark.xdist_group("app/test_sweep")
+
 SWEEP = """
 name = "test sweep"
 base = "rectangular"

@@ -16,13 +16,26 @@ from pathlib import Path
 
 import pytest
 
-# Three cold compiles (~100 s of one core each) in subprocesses: on a loaded 2-core machine one
-# took past 240 s (a full `make test` beside other work). It tests the cache, not time.
+# A cold compile (~100 s of one core) in a subprocess: on a loaded 2-core machine one took past
+# 240 s (a full `make test` beside other work). It tests the cache, not time.
 pytestmark = pytest.mark.timeout(1500)
 
-WARM = "from app import warm; warm._timed('fluid, bench')"
-PROBE = """
+STATS = """
 import json
+from physics.design import trim
+from physics.fight import bench
+from physics.wind import fluid
+
+out = {}
+for name, f in (("fluid._advect_x", fluid._advect_x), ("trim._sweep", trim._sweep),
+                ("bench._run", bench._run)):
+    out[name] = [sum(f.stats.cache_hits.values()), sum(f.stats.cache_misses.values())]
+print(json.dumps(out))
+"""
+"""Prints the process's cache hits and misses (compiles) of one kernel of each kind warmed."""
+WARM = "from app import warm; warm._timed('fluid, bench')\n" + STATS
+PROBE = (
+    """
 from physics import shapes
 from physics.design import trim
 from physics.fight import bench
@@ -31,12 +44,9 @@ from physics.wind import fluid
 fluid.make_wind("flat", grid=8, spin_up_s=0.05)
 trim.static_trim(shapes.load("diamond"), 6.0)
 bench.run(bench.Bench(), 0.005)
-out = {}
-for name, f in (("fluid._advect_x", fluid._advect_x), ("trim._sweep", trim._sweep),
-                ("bench._run", bench._run)):
-    out[name] = [sum(f.stats.cache_hits.values()), sum(f.stats.cache_misses.values())]
-print(json.dumps(out))
 """
+    + STATS
+)
 
 
 def _python(code: str, cache: Path) -> str:
@@ -48,15 +58,17 @@ def _python(code: str, cache: Path) -> str:
     return done.stdout
 
 
-def _stats(cache: Path) -> dict[str, list[int]]:
-    return json.loads(_python(PROBE, cache).strip().splitlines()[-1])
+def _stats(code: str, cache: Path) -> dict[str, list[int]]:
+    return json.loads(_python(code, cache).strip().splitlines()[-1])
 
 
 def test_after_warm_a_new_process_loads_the_kernels_instead_of_compiling(tmp_path) -> None:
-    cold = _stats(tmp_path / "cold")  # without the warm-up: compiled on first use
+    # The warm-up in an empty cache compiles each kernel on first use, as any process would that
+    # finds no cache (a cold process: one compile serves as the check that misses are counted and
+    # as the warm-up the probe then reads).
+    cold = _stats(WARM, tmp_path / "cache")
     assert all(misses >= 1 for _, misses in cold.values()), cold
-    _python(WARM, tmp_path / "warm")
-    warm = _stats(tmp_path / "warm")
+    warm = _stats(PROBE, tmp_path / "cache")  # a new process, after the warm-up
     for name, (hits, misses) in warm.items():
         assert hits >= 1 and misses == 0, f"{name} was compiled again after the warm-up: {warm}"
 

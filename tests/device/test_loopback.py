@@ -21,7 +21,7 @@ from app.device.backends.sim import SimDevice
 from app.device.link import Impairment
 from tests.device.conftest import wait_for
 
-pytestmark = [pytest.mark.timeout(120), pytest.mark.xdist_group("realtime")]
+pytestmark = [pytest.mark.timeout(120), pytest.mark.xdist_group("wall_clock")]
 ZERO = (0.0, 0.0, 0.0)
 
 

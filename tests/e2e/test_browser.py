@@ -27,7 +27,7 @@ from tests.e2e.chromium import ARGS, CHROMIUM, SLOW, VIEWPORT
 from tests.e2e.chromium import shot as _shot
 from tests.e2e.chromium import wait as _wait
 
-pytestmark = [pytest.mark.e2e, pytest.mark.timeout(900), pytest.mark.xdist_group("wall_clock")]
+pytestmark = [pytest.mark.e2e, pytest.mark.timeout(900), pytest.mark.xdist_group("browser")]
 
 ROOT = Path(__file__).resolve().parents[2]
 ARTIFACTS = ROOT / "tests" / "artifacts"

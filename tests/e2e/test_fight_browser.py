@@ -23,7 +23,7 @@ from app.server import App
 from app.world import KiteView, Settings
 from tests.e2e.test_browser import ARGS, CHROMIUM, SLOW, VIEWPORT, _wait
 
-pytestmark = [pytest.mark.e2e, pytest.mark.timeout(900), pytest.mark.xdist_group("wall_clock")]
+pytestmark = [pytest.mark.e2e, pytest.mark.timeout(900), pytest.mark.xdist_group("browser")]
 
 SHOT = Path("/tmp/fight_two_pages.png")
 # s of sawing allowed: 180 before the line's implicit projection (docs/physics.md, "Line flicker"),

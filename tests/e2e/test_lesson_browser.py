@@ -20,7 +20,7 @@ from app.server import App
 from app.world import Settings
 from tests.e2e.chromium import ARGS, CHROMIUM, SLOW, VIEWPORT, wait
 
-pytestmark = [pytest.mark.e2e, pytest.mark.timeout(900), pytest.mark.xdist_group("wall_clock")]
+pytestmark = [pytest.mark.e2e, pytest.mark.timeout(900), pytest.mark.xdist_group("browser")]
 
 ROOT = Path(__file__).resolve().parents[2]
 ARTIFACTS = ROOT / "tests" / "artifacts"

@@ -20,7 +20,7 @@ from tests.e2e.chromium import shot as _shot
 from tests.e2e.chromium import wait as _wait
 from tests.e2e.test_browser import ARGS, ARTIFACTS, CHROMIUM, kite_mask
 
-pytestmark = [pytest.mark.e2e, pytest.mark.timeout(600), pytest.mark.xdist_group("wall_clock")]
+pytestmark = [pytest.mark.e2e, pytest.mark.timeout(600), pytest.mark.xdist_group("browser")]
 
 VIEWPORT = {"width": 1000, "height": 700}
 RECORD_S = 4.0  # s of flight recorded (a kite launching: it climbs and its tails stream)

@@ -12,6 +12,11 @@ import pytest
 from physics import flight, shapes, sim, tether, wind
 from tests import pool
 
+# One worker for the whole file (an xdist group): under --dist loadgroup each test is handed out
+# on its own, and every worker that got one flew the module fixtures' flights (16 of 30 s, 3 of
+# 51 s) again.
+pytestmark = pytest.mark.xdist_group("physics/test_flight")
+
 PRESETS = ["rectangular", "diamond", "yakko"]
 GUST_AT = 40.0
 """s: the side gust starts when the level flight the stability tests read ends."""
@@ -112,10 +117,19 @@ def test_a_tug_makes_the_kite_climb():
     assert tug.column("tension_N")[pulling].mean() > 1.2 * plain.column("tension_N")[pulling].mean()
 
 
-def test_the_line_stretches_as_its_axial_stiffness_says():
+@pytest.fixture(scope="module")
+def held_20_s() -> sim.SimState:
+    """The rectangular kite held 20 s in level 5 m/s wind from its launch (1 ms steps): the steady
+    flight four tests below start from, flown once; each test takes its own copy."""
     p = _params()
     st = sim.initial_state(p)
     sim.advance(p, st, sim.Inputs.hold(st), 1e-3, wind.AnalyticWind(5.0), 20000)
+    return st
+
+
+def test_the_line_stretches_as_its_axial_stiffness_says(held_20_s):
+    p = _params()
+    st = held_20_s.copy()
     string = next(c for c in sim.chains(p, st) if c.kind == tether.KIND_STRING)
     s0, n = string.start, string.count
     rest = st.seg_rest[s0 : s0 + n - 1]
@@ -142,21 +156,19 @@ def test_feedback_is_exactly_beta_f_times_the_string_force_at_the_hand():
     assert np.linalg.norm(st.hand_force[0]) == pytest.approx(st.tension[0], rel=0.2)
 
 
-def test_line_weight_makes_the_hand_feel_less_than_the_kite():
+def test_line_weight_makes_the_hand_feel_less_than_the_kite(held_20_s):
     p = _params()
-    st = sim.initial_state(p)
-    sim.advance(p, st, sim.Inputs.hold(st), 1e-3, wind.AnalyticWind(5.0), 20000)
+    st = held_20_s.copy()
     hand = np.linalg.norm(st.hand_force[0])
     weight = p.line.mass_per_length * p.line.length * 9.81
     # Vertical balance of the whole line (drag aside): the kite end carries more by ~the weight.
     assert 0 < st.tension[0] - hand < 2 * weight
 
 
-def test_a_yaw_rate_decays():
+def test_a_yaw_rate_decays(held_20_s):
     p = _params()
-    st = sim.initial_state(p)
+    st = held_20_s.copy()
     w = wind.AnalyticWind(5.0)
-    sim.advance(p, st, sim.Inputs.hold(st), 1e-3, w, 20000)
     st.kite_omega[0, 2] = 2.0
     sim.advance(p, st, sim.Inputs.hold(st), 1e-3, w, 5000)
     assert abs(st.kite_omega[0, 2]) < 0.2
@@ -228,13 +240,12 @@ def test_non_finite_state_is_reported_by_name():
     assert np.all(np.isfinite(st.kite_pos)) and np.all(np.isfinite(st.node_pos))
 
 
-def test_several_kites_fly_side_by_side():
+def test_several_kites_fly_side_by_side(held_20_s):
     k = shapes.load("rectangular")
     p = sim.SimParams(kites=(k, k))
     st = sim.initial_state(p)
     sim.advance(p, st, sim.Inputs.hold(st), 1e-3, wind.AnalyticWind(5.0), 20000)
-    one = sim.initial_state(_params())
-    sim.advance(_params(), one, sim.Inputs.hold(one), 1e-3, wind.AnalyticWind(5.0), 20000)
+    one = held_20_s  # the same kite alone, the same 20 s (read only)
     # Independent kites in a uniform wind behave identically, offset by the flyers' spacing.
     np.testing.assert_allclose(st.kite_pos[0, [0, 2]], one.kite_pos[0, [0, 2]], atol=1e-9)
     assert st.kite_pos[1, 1] - st.kite_pos[0, 1] == pytest.approx(p.hand_spacing, abs=1e-9)

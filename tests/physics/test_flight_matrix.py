@@ -13,7 +13,9 @@ import pytest
 from physics import flight, shapes, sim, wind
 from tests import pool
 
-pytestmark = pytest.mark.slow
+# One worker for the whole file (an xdist group): under --dist loadgroup each test is handed out
+# on its own, and every worker that got one flew all 60 flights again.
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("physics/test_flight_matrix")]
 
 
 def _fly(name: str, speed: float, length: float) -> flight.Flight:

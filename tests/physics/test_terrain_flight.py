@@ -15,6 +15,10 @@ from physics import flight, shapes, sim, wind
 from physics.wind import fluid
 from tests import pool
 
+# One worker for the whole file (an xdist group): under --dist loadgroup each test is handed out
+# on its own, and every worker that got one flew the three fluid flights again.
+pytestmark = pytest.mark.xdist_group("physics/test_terrain_flight")
+
 FIGURES = ("elevation_deg_std", "roll_deg_rms", "pitch_deg_rms")
 
 

@@ -19,6 +19,10 @@ from physics import flight, shapes, sim, states, wind
 from physics.design import evaluate as ev
 from physics.sail import spars as sail_spars
 
+# One worker for the whole file (an xdist group): under --dist loadgroup each test is handed out
+# on its own, and every worker that got one evaluated the kaku-dako (rect) again.
+pytestmark = pytest.mark.xdist_group("physics/design/test_evaluate")
+
 SHORT: dict[str, Any] = {"seconds": 15.0, "seeds": 2}
 
 

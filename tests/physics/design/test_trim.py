@@ -22,6 +22,10 @@ from scipy.optimize import curve_fit
 from physics import flight, shapes, sim, wind
 from physics.design import trim
 
+# One worker for the whole file (an xdist group): under --dist loadgroup each test is handed out
+# on its own, and every worker that got one flew and trimmed the presets (_preset) again.
+pytestmark = pytest.mark.xdist_group("physics/design/test_trim")
+
 PRESETS = ["rectangular", "diamond", "yakko"]
 WIND = 5.0  # m/s: every preset flies steadily at 5 m/s (tests/physics/test_flight.py)
 STEADY_S = 25.0  # s of flight to the steady state (elevation std < 0.003° over the last third)
