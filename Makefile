@@ -9,7 +9,7 @@ STAMP := $(VENV)/.installed
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e ".[dev]"
+	$(BIN)/python -m pip install --quiet -e ".[dev,bench]"
 	@touch $(STAMP)
 
 # warm first: it drops a cache older than the physics sources (app/warm.py) and says what it does
@@ -31,9 +31,11 @@ typecheck: $(STAMP)
 	$(BIN)/pyright
 
 # The numba kernels are compiled once into their cache first (both cores, app/warm.py), then the
-# suite runs on every core. Tests against the wall clock run one at a time within their group
-# (xdist_group): "wall_clock" (the browsers, and the fluid under its CPU burner, which so never
-# runs beside a browser) and "realtime" (the device loopback, the reliability runs).
+# suite runs on a worker per core and one more (tests/conftest.py). Tests against the wall clock
+# run one at a time within their group (xdist_group): "browser" (headless Chromium) and
+# "wall_clock" (the device loopback, the browser connect-disconnect cycles, and the fluid under its
+# CPU burner, which so never runs beside the loopback's millisecond timing). The two groups start
+# first, one on each of two workers; the rest of the suite runs beside them at a lower priority.
 pytest: $(STAMP)
 	$(BIN)/takoage warm
 	$(BIN)/python -m pytest -q -n auto --dist loadgroup

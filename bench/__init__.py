@@ -7,6 +7,7 @@ import importlib
 
 MODULES = (
     "bench_physics",
+    "mujoco_peer",
     "step_phases",
     "fluid_bench",
     "load_bench",
