@@ -4,10 +4,11 @@ dtype, initial value and role.
 What reads it: :func:`allocate` (``initial_state``'s arrays), the compiled view
 (:class:`~physics.sim.state.KernelState`, one field per row here, in this order), the carry-over
 of kites' rows when kites are added or removed (:mod:`physics.sim.carry`), trim's linearised state
-vector (``physics.design.trim.StateLayout``: the fields with a ``linear`` place) and the tests
-(``SimState``'s fields are checked against it; every per-segment field must move with its row when
-the line is reeled, ``physics.sim.reel.move_segment``). A field added here and forgotten elsewhere
-fails a test; SimState stays an explicit dataclass so readers and type checkers see its fields.
+vector (``physics.design.trim_linearise.StateLayout``: the fields with a ``linear`` place) and the
+tests (``SimState``'s fields are checked against it; every per-segment field must move with its
+row when the line is reeled, ``physics.sim.reel.move_segment``). A field added here and forgotten
+elsewhere fails a test; SimState stays an explicit dataclass so readers and type checkers see its
+fields.
 
 Rows (K kites, C chains, M node rows): GLOBAL one row; KITE (K,); CHAIN (C,); NODE (M,) a row per
 mass; SEGMENT (M,) row i is the segment from node row i to i + 1 (the last row of a chain holds

@@ -11,24 +11,21 @@ One fluid step (:func:`step`), the method as named phases::
     diffuse     (1 − ν dt ∇²) u** = u*      optional, Jacobi; ν = 0 by default
     project     ∇·(∇p) = ∇·u**,  u = u** − ∇p    pressure solve over fluid cells (SOR or exact)
 
-Boundary values (inflow profile, zero normal velocity on walls and terrain faces) are fixed in
-time: faces that are not "free" are never changed by any phase, so they are imposed once.
+Where each part lives (every name is also reachable from here, as ``fluid.<name>``):
 
-Grid layout (cells (nx, ny, nz), spacing (hx, hy, hz) m, origin at the domain's min corner):
-
-- ``u`` (nx+1, ny, nz) m/s at x-faces x0 + i·hx, cell-centred in y and z; likewise
-  ``v`` (nx, ny+1, nz) and ``w`` (nx, ny, nz+1).
-- ``p`` (nx+2, ny+2, nz+2): pressure·dt/ρ (m²/s) at cell centres with one ghost layer all round
-  (cell (i, j, k) is ``p[i+1, j+1, k+1]``); ghosts stay 0, which is the outflow's p = 0.
-
-Because the discrete divergence and gradient of a MAC grid are adjoint, the projection is exact up
-to the pressure solver's tolerance: ``solver="exact"`` (sparse LU, factorised once per grid)
-leaves |∇·u| at round-off; ``solver="sor"`` (red-black SOR warm-started from the last step, for
-play) stops at ``tol``·U/h or ``max_iter`` sweeps.
+- :mod:`physics.wind.fluid_grid`: the domain, :class:`FluidParams`, the static :class:`Grid`
+  (terrain voxelised, boundary masks, inflow profile) and the :class:`FluidState` arrays, with
+  their layout on the MAC grid;
+- :mod:`physics.wind.fluid_advect`: the advect and diffuse phases and their kernels;
+- :mod:`physics.wind.fluid_projection`: the pressure projection (SOR or sparse LU) and the
+  divergence;
+- this module: the step, the node velocities the kite samples, and :class:`FluidWind`, the fluid
+  as a :class:`physics.wind.Wind` (with :func:`make_wind`, :func:`play_params` and
+  :func:`steady_summary`).
 
 Stability: the advection is unconditionally stable (semi-Lagrangian; MacCormack limited by
 reverting to it) and the projection is exact up to the solver's tolerance; what made the flow run
-away was the boundaries' treatment in the advection (see :func:`_sample_to`). On top,
+away was the boundaries' treatment in the advection (``fluid_advect._sample_to``). On top,
 :class:`FluidWind` keeps every step within ``cfl_max`` by substeps and resets a flow that passes
 a guard; what it did is recorded in the state and told once through :meth:`FluidWind.notices`.
 
@@ -38,7 +35,7 @@ This module is pure: numbers in, numbers out. It never warns, prints, sleeps or 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 from typing import Any
 
 import numba as nb
@@ -47,624 +44,61 @@ import numpy as np
 from physics import terrain as terrain_mod
 from physics.wind import field as wind  # the package's core (protocol, WindField, samplers)
 
-MIN_CELLS = 8
-MAX_CELLS = 128
+# The phases and the set-up live in their own modules; their names are this module's too, as
+# they were before the split (fluid.FluidParams, fluid.project, ...). The two private kernels
+# are read from here by name: tests/app/test_warm.py reads fluid._advect_x's cache statistics
+# and tests/physics/wind/test_fluid.py fluid._exact_factor (the same objects, not copies).
+from physics.wind.fluid_advect import _advect_x as _advect_x
+from physics.wind.fluid_advect import advect, diffuse
+from physics.wind.fluid_grid import (
+    JIT,
+    MAX_CELLS,
+    MIN_CELLS,
+    Domain,
+    FluidParams,
+    FluidState,
+    Grid,
+    cells_of,
+    check_line_fits,
+    domain_for_line,
+    inflow_profile,
+    initial_state,
+    make_grid,
+)
+from physics.wind.fluid_projection import _exact_factor as _exact_factor
+from physics.wind.fluid_projection import divergence, project
 
-
-# ---------------------------------------------------------------------------------------------
-# Parameters and static grid
-
-
-@dataclass(frozen=True)
-class Domain:
-    """The box the fluid covers; extent is separate from resolution.
-
-    origin: (3,) m, world position of the min corner (x_min, y_min, z_min = 0: the floor).
-    size: (3,) m, box lengths (Lx, Ly, Lz).
-    cells: (nx, ny, nz), each in [8, 128].
-    """
-
-    origin: tuple[float, float, float]
-    size: tuple[float, float, float]
-    cells: tuple[int, int, int]
-
-    def __post_init__(self) -> None:
-        cells = tuple(int(c) for c in self.cells)
-        if len(cells) != 3 or any(c != c0 for c, c0 in zip(cells, self.cells, strict=True)):
-            raise ValueError(f"cells must be three integers, got {self.cells}")
-        for axis, c in zip("xyz", cells, strict=True):
-            if not MIN_CELLS <= c <= MAX_CELLS:
-                raise ValueError(
-                    f"grid must have {MIN_CELLS}..{MAX_CELLS} cells per axis, got {c} along {axis}"
-                )
-        if not all(math.isfinite(s) and s > 0 for s in self.size):
-            raise ValueError(f"domain size must be finite and > 0 m, got {self.size}")
-        if not all(math.isfinite(o) for o in self.origin):
-            raise ValueError(f"domain origin must be finite, got {self.origin}")
-        object.__setattr__(self, "cells", cells)
-
-    @property
-    def spacing(self) -> tuple[float, float, float]:
-        """(hx, hy, hz) m, cell sizes."""
-        return tuple(s / c for s, c in zip(self.size, self.cells, strict=True))  # type: ignore[return-value]
-
-    @property
-    def extent_xy(self) -> tuple[float, float, float, float]:
-        """(x_min, x_max, y_min, y_max) m, the footprint (what the terrain must cover)."""
-        (x0, y0, _), (lx, ly, _) = self.origin, self.size
-        return (x0, x0 + lx, y0, y0 + ly)
-
-    def cell_centres(self, axis: int) -> np.ndarray:
-        """Cell-centre coordinates along ``axis`` (0, 1, 2): (n,) m."""
-        h = self.spacing[axis]
-        return self.origin[axis] + (np.arange(self.cells[axis]) + 0.5) * h
-
-
-def _cells(grid: int | tuple[int, int, int]) -> tuple[int, int, int]:
-    if isinstance(grid, int | np.integer):
-        return (int(grid),) * 3  # type: ignore[return-value]
-    g = tuple(int(c) for c in grid)
-    if len(g) != 3:
-        raise ValueError(f"grid must be an int or three ints, got {grid}")
-    return g  # type: ignore[return-value]
-
-
-def domain_for_line(
-    line_length_m: float,
-    grid: int | tuple[int, int, int] = 16,
-    hand_height_m: float = 1.0,
-    upwind_frac: float = 0.25,
-    margin_frac: float = 0.1,
-) -> Domain:
-    """A domain that always holds the kite and its whole line.
-
-    The kite can reach any point of the downwind half-ball of radius ``line_length_m`` around the
-    hand at (0, 0, ``hand_height_m``): x ∈ [0, L], y ∈ [−L, L], z ≤ hand + L. The box adds a
-    margin of ``margin_frac``·L on every side of that and ``upwind_frac``·L upwind of the hand, so
-    the inflow has room to adjust before it reaches the flyer.
-
-    line_length_m: m, > 0. grid: cells per axis (int) or (nx, ny, nz), each 8..128.
-    Returns a :class:`Domain` with z_min = 0.
-    """
-    L = float(line_length_m)
-    if not (math.isfinite(L) and L > 0):
-        raise ValueError(f"line length must be finite and > 0 m, got {line_length_m}")
-    if not (upwind_frac > 0 and margin_frac > 0):
-        raise ValueError(f"margins must be > 0, got upwind {upwind_frac}, margin {margin_frac}")
-    m = margin_frac * L
-    origin = (-upwind_frac * L, -(L + m), 0.0)
-    size = ((upwind_frac + 1.0) * L + m, 2.0 * (L + m), hand_height_m + L + m)
-    return Domain(origin, size, _cells(grid))
-
-
-def check_line_fits(
-    domain: Domain, line_length_m: float, hand: tuple[float, float, float] = (0.0, 0.0, 1.0)
-) -> None:
-    """Raise ValueError unless the downwind half-ball of the line (radius m) around ``hand`` (m)
-    lies inside ``domain``: the kite must never leave the wind grid."""
-    L = float(line_length_m)
-    if not (math.isfinite(L) and L > 0):
-        raise ValueError(f"line length must be finite and > 0 m, got {line_length_m}")
-    (x0, y0, z0), (lx, ly, lz) = domain.origin, domain.size
-    hx, hy, hz = hand
-    need = {
-        "upwind face x_min": (x0, hx, "below"),
-        "downwind face x_max": (x0 + lx, hx + L, "above"),
-        "side y_min": (y0, hy - L, "below"),
-        "side y_max": (y0 + ly, hy + L, "above"),
-        "lid z_max": (z0 + lz, hz + L, "above"),
-    }
-    for name, (have, want, side) in need.items():
-        # The hand must be strictly inside upwind (the inflow face is no place to stand).
-        ok = have < want if side == "below" else have >= want
-        if not ok:
-            raise ValueError(
-                f"a {L:.4g} m line from the hand at {hand} does not fit the wind domain: "
-                f"{name} is at {have:.4g} m, needs to be {side} {want:.4g} m "
-                f"(use fluid.domain_for_line)"
-            )
-
-
-@dataclass(frozen=True)
-class FluidParams:
-    """Static parameters of the fluid wind.
-
-    speed: m/s, inflow speed at ``z_ref`` (log law) or everywhere (uniform). >= 0.
-    profile: ``"log"`` (U(z) = speed·ln(z/z0)/ln(z_ref/z0), z above the inflow column's ground)
-        or ``"uniform"``.
-    z_ref: m, reference height of ``speed``. z0: m, roughness length (short grass ≈ 0.03).
-    fluid_dt: s, the fluid's own time step (:class:`FluidWind` steps it when due).
-    viscosity: m²/s, kinematic viscosity of an implicit diffusion phase. Default 0: air's 1.5e-5
-        is negligible at metre cells and the semi-Lagrangian step's numerical diffusion dominates;
-        a larger value is an eddy-viscosity knob, not air.
-    advection: ``"semi_lagrangian"`` (Stam 1999) or ``"maccormack"`` (Selle et al. 2008, less
-        numerical diffusion, about 3× the advection cost; reverts to semi-Lagrangian where it
-        would overshoot the values it interpolates).
-    solver: ``"sor"`` (red-black SOR warm-started from the last step, for play) or ``"exact"``
-        (sparse LU factorised once per grid; divergence at round-off, for tests and summaries).
-    tol: dimensionless, SOR stops when max|∇·u| ≤ tol·speed/h_min (checked every ``check_every``
-        sweeps). max_iter: SOR sweeps per projection at most (bounds the cost of a play step).
-    omega: SOR over-relaxation in (0, 2); None picks 2/(1 + sin(π/n_max)) for the grid.
-    diffuse_iter: Jacobi sweeps of the diffusion phase.
-    cfl_max: :class:`FluidWind` splits a fluid step into substeps so that max|u_d|·dt/h_d stays
-        within this (semi-Lagrangian advection stays stable past 1, but back-traces then jump
-        over terrain cells).
-    guard_factor: a safety net, not physics: :class:`FluidWind` resets the flow to its spun-up
-        state (and turns to semi-Lagrangian advection) if any velocity component exceeds this
-        times the inflow's top speed (at least 1 m/s). No terrain here speeds the flow up by more
-        than 1.3×; a runaway passes 3× within seconds of leaving the physical range.
-    """
-
-    speed: float = 5.0
-    profile: str = "log"
-    z_ref: float = 10.0
-    z0: float = 0.03
-    fluid_dt: float = 0.01
-    viscosity: float = 0.0
-    advection: str = "semi_lagrangian"
-    solver: str = "sor"
-    tol: float = 1e-3
-    max_iter: int = 40
-    omega: float | None = None
-    check_every: int = 5
-    diffuse_iter: int = 10
-    cfl_max: float = 1.0
-    guard_factor: float = 3.0
-
-    def __post_init__(self) -> None:
-        if not (math.isfinite(self.speed) and self.speed >= 0):
-            raise ValueError(f"wind speed must be finite and >= 0 m/s, got {self.speed}")
-        if self.profile not in ("log", "uniform"):
-            raise ValueError(f"inflow profile must be 'log' or 'uniform', got {self.profile!r}")
-        if not (self.z0 > 0 and self.z_ref > self.z0):
-            raise ValueError(f"log law needs 0 < z0 < z_ref, got z0={self.z0}, z_ref={self.z_ref}")
-        if not (math.isfinite(self.fluid_dt) and self.fluid_dt > 0):
-            raise ValueError(f"fluid_dt must be finite and > 0 s, got {self.fluid_dt}")
-        if not self.viscosity >= 0:
-            raise ValueError(f"viscosity must be >= 0 m²/s, got {self.viscosity}")
-        if self.advection not in ("semi_lagrangian", "maccormack"):
-            raise ValueError(f"advection must be semi_lagrangian or maccormack: {self.advection!r}")
-        if self.solver not in ("sor", "exact"):
-            raise ValueError(f"solver must be 'sor' or 'exact', got {self.solver!r}")
-        if not (self.tol > 0 and self.max_iter >= 1 and self.check_every >= 1):
-            raise ValueError(
-                f"need tol > 0, max_iter >= 1, check_every >= 1: {self.tol}, {self.max_iter}, "
-                f"{self.check_every}"
-            )
-        if self.omega is not None and not 0 < self.omega < 2:
-            raise ValueError(f"SOR omega must be in (0, 2), got {self.omega}")
-        if not (self.cfl_max > 0 and self.guard_factor > 1):
-            raise ValueError(
-                f"need cfl_max > 0 and guard_factor > 1, got {self.cfl_max}, {self.guard_factor}"
-            )
-
-
-@dataclass(frozen=True)
-class Grid:
-    """Static geometry of one fluid set-up (built by :func:`make_grid`; do not mutate).
-
-    domain: the box. terrain: the heightfield it was voxelised from. params: the inflow's.
-    solid: (nx, ny, nz) bool, cells whose centre lies below the ground.
-    free_u, free_v, free_w: uint8 face masks (shapes of u, v, w): 1 where the velocity evolves
-        (faces between two fluid cells, and the outflow face of a fluid cell); others keep their
-        boundary value for ever.
-    ax, ay, az: float64 face coefficients 1/h_d² on pressure-coupled faces, 0 elsewhere (shapes
-        of u, v, w). idiag: (nx, ny, nz) 1/Σ coefficients for fluid cells, 0 for solid.
-    u_in: (ny, nz) m/s, inflow profile on the upwind face (0 against terrain).
-    ground: (nx, ny) m, top of the voxelised ground per column.
-    """
-
-    domain: Domain
-    terrain: terrain_mod.Heightfield
-    params: FluidParams
-    solid: np.ndarray
-    free_u: np.ndarray
-    free_v: np.ndarray
-    free_w: np.ndarray
-    ax: np.ndarray
-    ay: np.ndarray
-    az: np.ndarray
-    idiag: np.ndarray
-    u_in: np.ndarray
-    ground: np.ndarray
-    cache: dict[str, Any] = field(default_factory=dict, repr=False, compare=False)
-
-
-def inflow_profile(params: FluidParams, domain: Domain, ground_top: np.ndarray) -> np.ndarray:
-    """Inflow speed (ny, nz) m/s at the upwind face's cell centres.
-
-    ground_top: (ny,) m, voxelised ground height of the first column. Log law per
-    :func:`physics.wind.log_law`, with z the height above that ground; 0 inside the ground.
-    """
-    zc = domain.cell_centres(2)
-    return _profile(params, zc[None, :] - ground_top[:, None])
-
-
-def _profile(params: FluidParams, above: np.ndarray) -> np.ndarray:
-    """Inflow-profile speed (m/s) at heights ``above`` (any shape, m above the ground)."""
-    if params.profile == "uniform":
-        prof = np.full_like(above, params.speed)
-    else:
-        prof = wind.log_law(above, params.speed, params.z_ref, params.z0)
-    return np.where(above > 0, prof, 0.0)
-
-
-def make_grid(domain: Domain, heightfield: terrain_mod.Heightfield, params: FluidParams) -> Grid:
-    """Voxelise ``heightfield`` into ``domain`` and build the static masks and coefficients.
-
-    Raises ValueError if the terrain reaches within two cells of the lid (the flow would be cut
-    off) or if the terrain at the launch point is buried (checked by the Heightfield itself).
-    """
-    nx, ny, nz = domain.cells
-    hx, hy, hz = domain.spacing
-    xc, yc, zc = (domain.cell_centres(a) for a in range(3))
-    h = heightfield.height_at(xc[:, None], yc[None, :])
-    top = domain.origin[2] + domain.size[2]
-    if h.max() > top - 2 * hz:
-        raise ValueError(
-            f"terrain {heightfield.name!r} reaches {h.max():.4g} m, within two cells of the lid at "
-            f"{top:.4g} m: raise the domain or lower the terrain"
-        )
-    solid = zc[None, None, :] < h[:, :, None]
-    fluid = ~solid
-    ground = domain.origin[2] + solid.sum(axis=2) * hz
-
-    fu = np.zeros((nx + 1, ny, nz), np.uint8)
-    fu[1:nx] = fluid[:-1] & fluid[1:]
-    fu[nx] = fluid[-1]  # outflow face
-    fv = np.zeros((nx, ny + 1, nz), np.uint8)
-    fv[:, 1:ny] = fluid[:, :-1] & fluid[:, 1:]  # j = 0, ny: free-slip walls, v = 0
-    fw = np.zeros((nx, ny, nz + 1), np.uint8)
-    fw[:, :, 1:nz] = fluid[:, :, :-1] & fluid[:, :, 1:]  # k = 0 floor, k = nz lid
-    ax = fu * (1.0 / hx**2)
-    ay = fv * (1.0 / hy**2)
-    az = fw * (1.0 / hz**2)
-    diag = ax[:-1] + ax[1:] + ay[:, :-1] + ay[:, 1:] + az[:, :, :-1] + az[:, :, 1:]
-    if np.any(fluid & (diag == 0)):
-        raise ValueError("terrain leaves fluid cells with no open face (enclosed pockets)")
-    idiag = np.where(fluid, 1.0 / np.where(diag > 0, diag, 1.0), 0.0)
-    u_in = inflow_profile(params, domain, ground[0] - domain.origin[2])
-    u_in = np.where(fluid[0], u_in, 0.0)
-    return Grid(domain, heightfield, params, solid, fu, fv, fw, ax, ay, az, idiag, u_in, ground)
-
-
-# ---------------------------------------------------------------------------------------------
-# State
-
-
-@dataclass
-class FluidState:
-    """Dynamic state; :func:`step` updates these arrays in place.
-
-    u (nx+1, ny, nz), v (nx, ny+1, nz), w (nx, ny, nz+1): face velocities m/s.
-    p: (nx+2, ny+2, nz+2) m²/s, pressure·dt/ρ with ghosts (warm start of the next solve).
-    t: s, fluid time. steps: fluid steps taken.
-    residual: 1/s, max |∇·u| after the last projection. iterations: SOR sweeps it took (0: exact).
-    cfl: the last step's CFL number max|u_d|·dt/h_d. cfl_peak: the largest of any step.
-    p_dt: s, the dt ``p`` was solved for (p scales with dt; rescaled when dt changes).
-    split_steps: fluid steps :class:`FluidWind` split into substeps to keep the CFL number within
-        ``cfl_max``; substeps_max: the most substeps one of them took (1: none split).
-    runaways: times :class:`FluidWind` found the flow past its guard and reset it.
-    """
-
-    u: np.ndarray
-    v: np.ndarray
-    w: np.ndarray
-    p: np.ndarray
-    t: float = 0.0
-    steps: int = 0
-    residual: float = 0.0
-    iterations: int = 0
-    cfl: float = 0.0
-    cfl_peak: float = 0.0
-    p_dt: float = 0.0
-    split_steps: int = 0
-    substeps_max: int = 1
-    runaways: int = 0
-    scratch: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
-
-
-def initial_state(grid: Grid, t: float = 0.0) -> FluidState:
-    """The inflow profile copied downstream over every column (by height above its own ground),
-    not yet divergence-free: a projection or a spin-up makes it a flow."""
-    nx, ny, nz = grid.domain.cells
-    # Each column gets the inflow profile by height above its own ground: a good first guess
-    # that the projection then corrects.
-    cols = np.minimum(np.arange(nx + 1), nx - 1)
-    above = (
-        grid.domain.cell_centres(2)[None, None, :]
-        - (grid.ground[cols] - grid.domain.origin[2])[:, :, None]
-    )
-    u = _profile(grid.params, above) * grid.free_u
-    u[0] = grid.u_in
-    v = np.zeros((nx, ny + 1, nz))
-    w = np.zeros((nx, ny, nz + 1))
-    p = np.zeros((nx + 2, ny + 2, nz + 2))
-    return FluidState(u, v, w, p, t=t)
+__all__ = [
+    "MAX_CELLS",
+    "MIN_CELLS",
+    "Domain",
+    "FluidParams",
+    "FluidState",
+    "FluidWind",
+    "Grid",
+    "advect",
+    "check_line_fits",
+    "diffuse",
+    "divergence",
+    "domain_for_line",
+    "grid_meta",
+    "inflow_profile",
+    "initial_state",
+    "make_grid",
+    "make_wind",
+    "node_velocities",
+    "play_params",
+    "project",
+    "steady_summary",
+    "step",
+]
 
 
 # ---------------------------------------------------------------------------------------------
 # Kernels
 
-# fastmath: the kernels have no NaN/inf to preserve and reassociation only moves round-off.
-# nogil: the app's GUI and network threads keep running while the fluid steps.
-_JIT = {"cache": True, "fastmath": True, "error_model": "numpy", "nogil": True}
 
-
-@nb.njit(inline="always", **_JIT)
-def _trilerp(q, fx, fy, fz):
-    mx, my, mz = q.shape
-    fx = min(max(fx, 0.0), mx - 1.0)
-    fy = min(max(fy, 0.0), my - 1.0)
-    fz = min(max(fz, 0.0), mz - 1.0)
-    i = min(int(fx), mx - 2)
-    j = min(int(fy), my - 2)
-    k = min(int(fz), mz - 2)
-    tx = fx - i
-    ty = fy - j
-    tz = fz - k
-    c00 = q[i, j, k] + tx * (q[i + 1, j, k] - q[i, j, k])
-    c10 = q[i, j + 1, k] + tx * (q[i + 1, j + 1, k] - q[i, j + 1, k])
-    c01 = q[i, j, k + 1] + tx * (q[i + 1, j, k + 1] - q[i, j, k + 1])
-    c11 = q[i, j + 1, k + 1] + tx * (q[i + 1, j + 1, k + 1] - q[i, j + 1, k + 1])
-    c0 = c00 + ty * (c10 - c00)
-    c1 = c01 + ty * (c11 - c01)
-    return c0 + tz * (c1 - c0), i, j, k
-
-
-@nb.njit(inline="always", **_JIT)
-def _sample_to(q, fx, fy, fz, out, lo, hi, bounds, inflow, forward, i, j, k):
-    """out[i, j, k] = trilinear q at index coordinates (fx, fy, fz); limiter bounds if asked.
-
-    Along x the clamped interpolation would copy the edge value for a back-trace that leaves the
-    grid. Two edges need the air beyond them instead, or the edge cells keep whatever the
-    projection leaves in them, never washed out, and the flow runs away (about 100 s at 16³ over
-    the hill, with MacCormack's low dissipation):
-
-    - upstream, with ``inflow`` (q is v or w, cell-centred in x): the inflow face at fx = −0.5
-      carries no cross-flow, so the value blends toward 0 there (u's own inflow face is q[0]);
-    - downstream, past the last index (a trace lands there only where the flow runs back in
-      through the outflow face): the air re-entering comes from rest, blending toward 0 one
-      cell out. This is a backflow condition, a modelling choice: with a copied edge a backflow
-      feeds itself, since the outflow's p = 0 does not resist it.
-    """
-    val, ii, jj, kk = _trilerp(q, fx, fy, fz)
-    top = q.shape[0] - 1.0
-    keep = 1.0
-    if inflow and fx < 0.0:
-        keep = max(1.0 + 2.0 * fx, 0.0)
-    elif forward and fx > top:
-        keep = max(1.0 - (fx - top), 0.0)
-    out[i, j, k] = val * keep
-    if bounds:
-        m0 = q[ii, jj, kk]
-        m1 = m0
-        for di in range(2):
-            for dj in range(2):
-                for dk in range(2):
-                    s = q[ii + di, jj + dj, kk + dk]
-                    m0 = min(m0, s)
-                    m1 = max(m1, s)
-        if keep < 1.0:
-            m0 = min(m0, 0.0)
-            m1 = max(m1, 0.0)
-        lo[i, j, k] = m0
-        hi[i, j, k] = m1
-
-
-# Semi-Lagrangian advection of a face field q (staggered like u, v or w) by the velocity (u, v, w):
-# one kernel per staggering so the inner loop has no axis branch. sx, sy, sz = dt/h_d (s/m).
-# Non-free faces copy q. With ``bounds``, the min/max of the 8 samples go to lo/hi (MacCormack's
-# limiter). Each returns the CFL number max |vel_d|·|dt|/h_d over its free faces. Past the y and
-# z edges the clamped interpolation copies the edge (zero gradient: free slip on walls, lid and
-# floor); along x see _sample_to (inflow and backflow conditions).
-
-
-@nb.njit(**_JIT)
-def _advect_x(q, u, v, w, free, sx, sy, sz, out, lo, hi, bounds, forward):
-    mx, my, mz = q.shape
-    nx = v.shape[0]
-    cfl = 0.0
-    for i in range(mx):
-        i0 = max(i - 1, 0)
-        i1 = min(i, nx - 1)
-        for j in range(my):
-            for k in range(mz):
-                if free[i, j, k] == 0:
-                    out[i, j, k] = q[i, j, k]
-                    continue
-                dx = sx * u[i, j, k]
-                dy = sy * 0.25 * (v[i0, j, k] + v[i0, j + 1, k] + v[i1, j, k] + v[i1, j + 1, k])
-                dz = sz * 0.25 * (w[i0, j, k] + w[i0, j, k + 1] + w[i1, j, k] + w[i1, j, k + 1])
-                cfl = max(cfl, abs(dx), abs(dy), abs(dz))
-                _sample_to(q, i - dx, j - dy, k - dz, out, lo, hi, bounds, False, forward, i, j, k)
-    return cfl
-
-
-@nb.njit(**_JIT)
-def _advect_y(q, u, v, w, free, sx, sy, sz, out, lo, hi, bounds, forward):
-    mx, my, mz = q.shape
-    ny = u.shape[1]
-    cfl = 0.0
-    for i in range(mx):
-        for j in range(my):
-            j0 = max(j - 1, 0)
-            j1 = min(j, ny - 1)
-            for k in range(mz):
-                if free[i, j, k] == 0:
-                    out[i, j, k] = q[i, j, k]
-                    continue
-                dx = sx * 0.25 * (u[i, j0, k] + u[i + 1, j0, k] + u[i, j1, k] + u[i + 1, j1, k])
-                dy = sy * v[i, j, k]
-                dz = sz * 0.25 * (w[i, j0, k] + w[i, j0, k + 1] + w[i, j1, k] + w[i, j1, k + 1])
-                cfl = max(cfl, abs(dx), abs(dy), abs(dz))
-                _sample_to(q, i - dx, j - dy, k - dz, out, lo, hi, bounds, True, forward, i, j, k)
-    return cfl
-
-
-@nb.njit(**_JIT)
-def _advect_z(q, u, v, w, free, sx, sy, sz, out, lo, hi, bounds, forward):
-    mx, my, mz = q.shape
-    nz = u.shape[2]
-    cfl = 0.0
-    for i in range(mx):
-        for j in range(my):
-            for k in range(mz):
-                if free[i, j, k] == 0:
-                    out[i, j, k] = q[i, j, k]
-                    continue
-                k0 = max(k - 1, 0)
-                k1 = min(k, nz - 1)
-                dx = sx * 0.25 * (u[i, j, k0] + u[i + 1, j, k0] + u[i, j, k1] + u[i + 1, j, k1])
-                dy = sy * 0.25 * (v[i, j, k0] + v[i, j + 1, k0] + v[i, j, k1] + v[i, j + 1, k1])
-                dz = sz * w[i, j, k]
-                cfl = max(cfl, abs(dx), abs(dy), abs(dz))
-                _sample_to(q, i - dx, j - dy, k - dz, out, lo, hi, bounds, True, forward, i, j, k)
-    return cfl
-
-
-_ADVECT = (_advect_x, _advect_y, _advect_z)
-
-
-@nb.njit(**_JIT)
-def _maccormack_combine(q, fwd, bwd, lo, hi, free, out):
-    """MacCormack's corrected value where it lies within the forward trace's 8 samples, else the
-    semi-Lagrangian value ``fwd`` (Selle et al.'s revert rule). Clamping onto the range instead
-    flattens every overshoot into a plateau at the extreme, which adds a little energy each step;
-    at 100 fluid steps a second over the hill that alone ran the flow away within minutes."""
-    mx, my, mz = q.shape
-    for i in range(mx):
-        for j in range(my):
-            for k in range(mz):
-                if free[i, j, k] == 0:
-                    out[i, j, k] = q[i, j, k]
-                    continue
-                x = fwd[i, j, k] + 0.5 * (q[i, j, k] - bwd[i, j, k])
-                out[i, j, k] = fwd[i, j, k] if (x < lo[i, j, k] or x > hi[i, j, k]) else x
-
-
-@nb.njit(**_JIT)
-def _diffuse(q, q0, free, alpha_x, alpha_y, alpha_z, iters, tmp):
-    """Jacobi sweeps of (1 − ν dt ∇²) q = q0 on free faces; zero-gradient at the array edges.
-    alpha_d = ν dt / h_d²."""
-    mx, my, mz = q.shape
-    denom = 1.0 + 2.0 * (alpha_x + alpha_y + alpha_z)
-    for _ in range(iters):
-        for i in range(mx):
-            for j in range(my):
-                for k in range(mz):
-                    if free[i, j, k] == 0:
-                        tmp[i, j, k] = q[i, j, k]
-                        continue
-                    c = q[i, j, k]
-                    s = alpha_x * (
-                        (q[i - 1, j, k] if i > 0 else c) + (q[i + 1, j, k] if i < mx - 1 else c)
-                    )
-                    s += alpha_y * (
-                        (q[i, j - 1, k] if j > 0 else c) + (q[i, j + 1, k] if j < my - 1 else c)
-                    )
-                    s += alpha_z * (
-                        (q[i, j, k - 1] if k > 0 else c) + (q[i, j, k + 1] if k < mz - 1 else c)
-                    )
-                    tmp[i, j, k] = (q0[i, j, k] + s) / denom
-        q[:] = tmp
-
-
-@nb.njit(**_JIT)
-def _neg_divergence(u, v, w, idiag, hx, hy, hz, b):
-    """b = −∇·u (1/s) in fluid cells, 0 in solid ones; returns max |∇·u|."""
-    nx, ny, nz = b.shape
-    m = 0.0
-    for i in range(nx):
-        for j in range(ny):
-            for k in range(nz):
-                if idiag[i, j, k] == 0.0:
-                    b[i, j, k] = 0.0
-                    continue
-                d = (
-                    (u[i + 1, j, k] - u[i, j, k]) / hx
-                    + (v[i, j + 1, k] - v[i, j, k]) / hy
-                    + (w[i, j, k + 1] - w[i, j, k]) / hz
-                )
-                b[i, j, k] = -d
-                m = max(m, abs(d))
-    return m
-
-
-@nb.njit(**_JIT)
-def _sor(p, b, ax, ay, az, idiag, omega, sweeps):
-    """Red-black SOR sweeps on A p = b (A = −∇² over fluid cells, p padded with zero ghosts)."""
-    nx, ny, nz = b.shape
-    for _ in range(sweeps):
-        for color in range(2):
-            for i in range(nx):
-                for j in range(ny):
-                    k0 = (i + j + color) & 1
-                    for k in range(k0, nz, 2):
-                        d = idiag[i, j, k]
-                        if d == 0.0:
-                            continue
-                        I, J, K = i + 1, j + 1, k + 1
-                        s = (
-                            b[i, j, k]
-                            + ax[i + 1, j, k] * p[I + 1, J, K]
-                            + ax[i, j, k] * p[I - 1, J, K]
-                            + ay[i, j + 1, k] * p[I, J + 1, K]
-                            + ay[i, j, k] * p[I, J - 1, K]
-                            + az[i, j, k + 1] * p[I, J, K + 1]
-                            + az[i, j, k] * p[I, J, K - 1]
-                        )
-                        pc = p[I, J, K]
-                        p[I, J, K] = pc + omega * (s * d - pc)
-
-
-@nb.njit(**_JIT)
-def _residual(p, b, ax, ay, az, idiag):
-    """max |b − A p| over fluid cells: the divergence the gradient step would leave (1/s)."""
-    nx, ny, nz = b.shape
-    m = 0.0
-    for i in range(nx):
-        for j in range(ny):
-            for k in range(nz):
-                d = idiag[i, j, k]
-                if d == 0.0:
-                    continue
-                I, J, K = i + 1, j + 1, k + 1
-                s = (
-                    b[i, j, k]
-                    + ax[i + 1, j, k] * p[I + 1, J, K]
-                    + ax[i, j, k] * p[I - 1, J, K]
-                    + ay[i, j + 1, k] * p[I, J + 1, K]
-                    + ay[i, j, k] * p[I, J - 1, K]
-                    + az[i, j, k + 1] * p[I, J, K + 1]
-                    + az[i, j, k] * p[I, J, K - 1]
-                )
-                m = max(m, abs(s - p[I, J, K] / d))
-    return m
-
-
-@nb.njit(**_JIT)
-def _subtract_gradient(u, v, w, p, free_u, free_v, free_w, hx, hy, hz):
-    """u −= ∇p on free faces (the outflow face sees the zero ghost beyond it)."""
-    nx, ny, nz = p.shape[0] - 2, p.shape[1] - 2, p.shape[2] - 2
-    for i in range(nx + 1):
-        for j in range(ny):
-            for k in range(nz):
-                if free_u[i, j, k]:
-                    u[i, j, k] -= (p[i + 1, j + 1, k + 1] - p[i, j + 1, k + 1]) / hx
-    for i in range(nx):
-        for j in range(ny + 1):
-            for k in range(nz):
-                if free_v[i, j, k]:
-                    v[i, j, k] -= (p[i + 1, j + 1, k + 1] - p[i + 1, j, k + 1]) / hy
-    for i in range(nx):
-        for j in range(ny):
-            for k in range(nz + 1):
-                if free_w[i, j, k]:
-                    w[i, j, k] -= (p[i + 1, j + 1, k + 1] - p[i + 1, j + 1, k]) / hz
-
-
-@nb.njit(**_JIT)
+@nb.njit(**JIT)
 def _to_nodes(u, v, w, out):
     """Cell-centred velocities (nx, ny, nz, 3) from the faces (mean of the two faces)."""
     nx, ny, nz = out.shape[0], out.shape[1], out.shape[2]
@@ -697,162 +131,7 @@ def _speeds(u, v, w, hx, hy, hz):
 
 
 # ---------------------------------------------------------------------------------------------
-# Phases
-
-
-def _buf(state: FluidState, name: str, like: np.ndarray) -> np.ndarray:
-    b = state.scratch.get(name)
-    if b is None or b.shape != like.shape:
-        b = np.empty_like(like)
-        state.scratch[name] = b
-    return b
-
-
-def advect(params: FluidParams, grid: Grid, state: FluidState, dt: float) -> float:
-    """Advect u, v, w by themselves over ``dt`` s (in place). Returns the CFL number."""
-    hx, hy, hz = grid.domain.spacing
-    sx, sy, sz = dt / hx, dt / hy, dt / hz
-    frees = (grid.free_u, grid.free_v, grid.free_w)
-    fields = (state.u, state.v, state.w)
-    outs = [_buf(state, f"adv{a}", q) for a, q in enumerate(fields)]
-    cfl = 0.0
-    if params.advection == "semi_lagrangian":
-        dummy = state.scratch.setdefault("dummy", np.zeros((1, 1, 1)))
-        for a in range(3):
-            kern = _ADVECT[a]
-            c = kern(fields[a], *fields, frees[a], sx, sy, sz, outs[a], dummy, dummy, False, True)
-            cfl = max(cfl, c)
-    else:
-        for a in range(3):
-            kern = _ADVECT[a]
-            q = fields[a]
-            lo, hi = _buf(state, f"lo{a}", q), _buf(state, f"hi{a}", q)
-            bwd = _buf(state, f"bwd{a}", q)
-            fwd = _buf(state, f"fwd{a}", q)
-            c = kern(q, *fields, frees[a], sx, sy, sz, fwd, lo, hi, True, True)
-            kern(fwd, *fields, frees[a], -sx, -sy, -sz, bwd, lo, hi, False, False)
-            _maccormack_combine(q, fwd, bwd, lo, hi, frees[a], outs[a])
-            cfl = max(cfl, c)
-    # Swap buffers rather than copy: the old arrays become next step's scratch.
-    state.scratch["adv0"], state.u = state.u, outs[0]
-    state.scratch["adv1"], state.v = state.v, outs[1]
-    state.scratch["adv2"], state.w = state.w, outs[2]
-    return cfl
-
-
-def diffuse(params: FluidParams, grid: Grid, state: FluidState, dt: float) -> None:
-    """Implicit viscous diffusion (ν = ``params.viscosity``) of u, v, w over ``dt`` s, in place."""
-    if params.viscosity <= 0:
-        return
-    hx, hy, hz = grid.domain.spacing
-    nu_dt = params.viscosity * dt
-    for a, (q, free) in enumerate(
-        ((state.u, grid.free_u), (state.v, grid.free_v), (state.w, grid.free_w))
-    ):
-        q0 = q.copy()
-        _diffuse(
-            q,
-            q0,
-            free,
-            nu_dt / hx**2,
-            nu_dt / hy**2,
-            nu_dt / hz**2,
-            params.diffuse_iter,
-            _buf(state, f"dif{a}", q),
-        )
-
-
-def _exact_factor(grid: Grid):
-    """Sparse LU of A = −∇² over the fluid cells, cached on the grid (built once)."""
-    if "lu" in grid.cache:
-        return grid.cache["lu"]
-    import scipy.sparse as sp
-    import scipy.sparse.linalg as spla
-
-    nx, ny, nz = grid.domain.cells
-    fluid = grid.idiag > 0
-    index = -np.ones((nx, ny, nz), np.int64)
-    index[fluid] = np.arange(int(fluid.sum()))
-    rows, cols, vals = [], [], []
-    diag = np.zeros(int(fluid.sum()))
-
-    def couple(coef: np.ndarray, a_idx: np.ndarray, b_idx: np.ndarray) -> None:
-        # coef on the face between cell a and cell b (b = −1: ghost or wall)
-        m = coef > 0
-        a, b, c = a_idx[m], b_idx[m], coef[m]
-        np.add.at(diag, a[a >= 0], c[a >= 0])
-        np.add.at(diag, b[b >= 0], c[b >= 0])
-        both = (a >= 0) & (b >= 0)
-        rows.extend([a[both], b[both]])
-        cols.extend([b[both], a[both]])
-        vals.extend([-c[both], -c[both]])
-
-    pad = -np.ones((1, ny, nz), np.int64)
-    couple(grid.ax, np.concatenate([pad, index]), np.concatenate([index, pad]))
-    pad = -np.ones((nx, 1, nz), np.int64)
-    couple(grid.ay, np.concatenate([pad, index], 1), np.concatenate([index, pad], 1))
-    pad = -np.ones((nx, ny, 1), np.int64)
-    couple(grid.az, np.concatenate([pad, index], 2), np.concatenate([index, pad], 2))
-    n = diag.size
-    r = np.concatenate([*rows, np.arange(n)])
-    c = np.concatenate([*cols, np.arange(n)])
-    val = np.concatenate([*vals, diag])
-    A = sp.csc_matrix((val, (r, c)), shape=(n, n))
-    # Minimum-degree ordering on A + Aᵀ suits this symmetric matrix: ~3× faster than COLAMD.
-    lu = spla.splu(A, permc_spec="MMD_AT_PLUS_A", options={"SymmetricMode": True})
-    grid.cache["lu"] = (lu, fluid)
-    return grid.cache["lu"]
-
-
-def project(params: FluidParams, grid: Grid, state: FluidState, solver: str | None = None) -> None:
-    """Make (u, v, w) divergence-free over the fluid cells, in place.
-
-    solver: ``"sor"`` or ``"exact"``; None uses ``params.solver``. Sets ``state.residual``
-    (max |∇·u| after, 1/s) and ``state.iterations`` (SOR sweeps; 0 for exact).
-    """
-    solver = params.solver if solver is None else solver
-    hx, hy, hz = grid.domain.spacing
-    nx, ny, nz = grid.domain.cells
-    b = _buf(state, "rhs", grid.idiag)
-    _neg_divergence(state.u, state.v, state.w, grid.idiag, hx, hy, hz, b)
-    if solver == "exact":
-        lu, fluid = _exact_factor(grid)
-        state.p[1:-1, 1:-1, 1:-1][fluid] = lu.solve(b[fluid])
-        state.iterations = 0
-    elif solver == "sor":
-        omega = params.omega
-        if omega is None:
-            omega = 2.0 / (1.0 + math.sin(math.pi / max(nx, ny, nz)))
-        target = params.tol * max(params.speed, 1e-6) / min(hx, hy, hz)
-        # A residual check costs about one sweep: start checking a batch short of what the
-        # last (warm) solve needed, so a steady flow pays for one or two checks, not many.
-        n = max(params.check_every, state.iterations - params.check_every)
-        done, res = 0, math.inf
-        if state.cfl < 0.1 and state.iterations <= params.check_every:
-            # A small step (CFL < 0.1: the fluid stepped at the kite's rate) after a quick solve:
-            # the warm start may already be within tolerance, and one residual costs a fifth of
-            # a batch. (At larger CFL the check rarely pays and skipping costs later sweeps.)
-            res = _residual(state.p, b, grid.ax, grid.ay, grid.az, grid.idiag)
-            if res <= target:
-                n = 0
-        while n > 0 and done < params.max_iter:
-            n = min(n, params.max_iter - done)
-            _sor(state.p, b, grid.ax, grid.ay, grid.az, grid.idiag, omega, n)
-            done += n
-            res = _residual(state.p, b, grid.ax, grid.ay, grid.az, grid.idiag)
-            if res <= target:
-                break
-            n = params.check_every
-        state.iterations = done
-    else:
-        raise ValueError(f"solver must be 'sor' or 'exact', got {solver!r}")
-    _subtract_gradient(
-        state.u, state.v, state.w, state.p, grid.free_u, grid.free_v, grid.free_w, hx, hy, hz
-    )
-    if solver == "sor":
-        state.residual = res  # b − A p is exactly the divergence the gradient step leaves
-    else:
-        state.residual = _neg_divergence(state.u, state.v, state.w, grid.idiag, hx, hy, hz, b)
+# The step
 
 
 def step(params: FluidParams, grid: Grid, state: FluidState, dt: float) -> FluidState:
@@ -873,14 +152,6 @@ def step(params: FluidParams, grid: Grid, state: FluidState, dt: float) -> Fluid
     state.t += dt
     state.steps += 1
     return state
-
-
-def divergence(grid: Grid, state: FluidState) -> np.ndarray:
-    """∇·u (nx, ny, nz) 1/s in fluid cells (0 in solid cells)."""
-    b = np.empty_like(grid.idiag)
-    hx, hy, hz = grid.domain.spacing
-    _neg_divergence(state.u, state.v, state.w, grid.idiag, hx, hy, hz, b)
-    return -b
 
 
 def node_velocities(grid: Grid, state: FluidState, out: np.ndarray | None = None) -> np.ndarray:
@@ -927,6 +198,8 @@ class FluidWind:
         are laid out in their own frame, +x downwind, turned by this angle about the world z axis
         through the origin; :attr:`heading_deg` tells the simulation and the renderer.
     """
+
+    evolves = True  # advance() steps the fluid: a flight takes its field for each row
 
     # Substeps per fluid step at most; the guard keeps the need far below (at 3× the inflow's
     # speed a 64³ step of 50 ms at 15 m/s needs 6). Past it the step runs over cfl_max.
@@ -1116,7 +389,7 @@ def play_params(grid: int | tuple[int, int, int] = 16) -> FluidParams:
       need 1.6 cores; 50 ms keeps the CFL number at 7 m/s near 0.7 on 0.53 m cells; in stronger
       wind :class:`FluidWind` splits the step into substeps).
     """
-    n = max(_cells(grid))
+    n = max(cells_of(grid))
     return FluidParams(
         advection="maccormack" if n <= 16 else "semi_lagrangian",
         fluid_dt=0.01 if n <= 32 else 0.05,
