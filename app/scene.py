@@ -1103,28 +1103,15 @@ class KiteScene:
             if mine.wind_arrows is not None:
                 _remove([mine.wind_arrows])
 
-    def update_wind(self, wind_model: Any, t: float, direction_deg: float) -> None:
-        """Refresh the wind arrows: a 9 × 6 slice along the wind through the launch point, out
-        to beyond the first kite and up to above it (at least 48 m by 32 m)."""
+    def update_wind(self, snap: Snapshot) -> None:
+        """Refresh the wind arrows from ``snap``: the wind the physics flies in, sampled by the
+        physics thread where the arrows stand (``snap.wind_points``, a slice along the wind
+        through kite 0's flyer; app.world.snapshot.wind_probe_points)."""
         with self._lock:
             wanted = [m for m in self._mine.values() if m.wind]
-            last = self._last
-        if not (self.show_wind or wanted):
+        if not (self.show_wind or wanted) or not len(snap.wind_points):
             return
-        reach, top = 48.0, 32.0
-        if last is not None and last.kites:
-            k = last.kites[0]
-            reach = max(reach, 1.15 * float(np.hypot(*(k.pos[:2] - k.launch[:2]))))
-            top = max(top, 1.15 * float(k.pos[2]))
-        d = np.array([math.cos(math.radians(direction_deg)), math.sin(math.radians(direction_deg))])
-        s, z = np.meshgrid(np.linspace(0, reach, 9), np.linspace(2, top, 6), indexing="ij")
-        pts = np.stack([s.ravel() * d[0], s.ravel() * d[1], z.ravel()], axis=1)
-        if last is not None and last.kites:
-            pts[:, :2] += last.kites[0].launch[:2]
-        try:
-            v = np.asarray(wind_model.sample(pts, t), dtype=float)
-        except Exception:
-            return
+        pts, v = snap.wind_points, snap.wind_at_points
         arrows = np.stack([pts, pts + 0.6 * v], axis=1).astype(np.float32)
 
         def draw(sc: Any, name: str, old: Any) -> Any:

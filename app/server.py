@@ -19,7 +19,7 @@ import threading
 import time
 from typing import Any
 
-from app.world import Settings, World
+from app.world import Settings, Snapshot, World
 from physics import limits
 
 EAGER_POLL = 0.004
@@ -180,7 +180,8 @@ class App:
         self.share_refused: list[int] = guards.install(self)
         self._thread: threading.Thread | None = None
         self.frames = 0
-        self._last_terrain: tuple[str, int, float] | None = None
+        #: The ground drawn last: (heightfield or None, heading deg), from a snapshot.
+        self._last_terrain: tuple[Any, float] | None = None
 
     @property
     def url(self) -> str:
@@ -224,18 +225,16 @@ class App:
         self.world.stop()
         self.server.stop()
 
-    def _terrain(self) -> None:
-        s = self.world.settings
-        key = (s.terrain, s.grid, max(s.line_length, 30.0), s.wind_dir_deg)
-        if key == self._last_terrain:
+    def _terrain(self, snap: Snapshot) -> None:
+        """Draw the ground the physics flies over in ``snap`` when it is not the one drawn: the
+        snapshot's, never one made from the settings (while a fluid for a new wind direction or
+        terrain is built, the physics keeps the old ground, and so does the drawing)."""
+        key = (snap.ground, snap.ground_heading_deg)
+        last = self._last_terrain
+        if last is not None and last[0] is key[0] and last[1] == key[1]:
             return
         self._last_terrain = key
-        try:
-            hf = self.world.heightfield_for(s)
-        except Exception as e:
-            self._on_event("error", f"terrain {s.terrain!r} cannot be drawn: {e}")
-            hf = None
-        self.scene.set_terrain(s.terrain, hf, s.wind_dir_deg)
+        self.scene.set_terrain(snap.ground_name, snap.ground, snap.ground_heading_deg)
 
     def _publish(self) -> None:
         """Stream a frame every 1/fps s, and as soon as a player's input shows in a snapshot
@@ -276,14 +275,14 @@ class App:
                     count += 1
                 if now - last_read > 0.25:
                     last_read = now
-                    self._terrain()
+                    self._terrain(snap)
                     self.panel.sync()
                 if now - last_plot > 0.5:
                     last_plot = now
                     self.panel.refresh_plots()
                 if now - last_wind > 0.5:
                     last_wind = now
-                    self.scene.update_wind(self.world.wind, snap.t, snap.settings.wind_dir_deg)
+                    self.scene.update_wind(snap)
                 if now - count_t >= 1.0:
                     self.panel.sent_fps = count / (now - count_t)
                     count_t, count = now, 0

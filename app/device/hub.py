@@ -144,7 +144,7 @@ class DeviceSource:
         self.kite = -1
         self.wind_dir = 0.0
         self.home = np.zeros(3)
-        self._reeling = False  # the device was reeling at the last block
+        self.paused = False  # the sky was paused at the last block
         self.buttons = 0
         self.states_in: deque[float] = deque(maxlen=2000)
         self.cmds_out: deque[float] = deque(maxlen=2000)
@@ -187,20 +187,21 @@ class DeviceSource:
                     rate = -REEL_SPEED
                 elif s.buttons & protocol.REEL_OUT:
                     rate = REEL_SPEED
-        if rate != 0.0:
-            self._reeling = True
-            return rate
-        if self._reeling:  # the reel stopped: the line keeps the length it has now
-            self._reeling = False
-            try:
-                self.hub.world.configure(kite_index=self.kite, line_length=line_length)
-            except (ValueError, IndexError, PermissionError):
-                pass
-            return 0.0
-        return None
+        # None once the reel stops: the world then keeps the line at the length it has.
+        return rate if rate != 0.0 else None
 
     def on_feedback(self, t: np.ndarray, hand_force: np.ndarray, tension: np.ndarray) -> None:
         pass
+
+    def on_snapshot(self, snap: Any, kite: int) -> None:
+        """Before each block (physics thread): the sky (an app.world.Snapshot) and which kite
+        this is now; its hand's home and the wind direction map the device to the world."""
+        view = snap.kites[kite]
+        with self.lock:
+            self.kite, self.kite_id = kite, int(view.id)
+            self.wind_dir = float(snap.settings.wind_dir_deg)
+            self.home = np.array(view.launch, dtype=float)
+            self.paused = bool(snap.paused)
 
     def on_line_end(self, end: Any, kite: int, kite_id: int, wind_dir_deg: float) -> None:
         """After each block (physics thread): the line's first segment (physics.sim.LineEnd),
@@ -208,10 +209,10 @@ class DeviceSource:
         with self.lock:
             self.kite, self.kite_id, self.wind_dir = kite, kite_id, wind_dir_deg
             self.prefs = self.hub.prefs_for(kite_id)
-            self.home = self.hub.world.hand_home(kite)
             self.model = self._model(end)
             self.model_at = self.hub.clock()
-        self.hub.send_cmd(self)
+            paused = self.paused
+        self.hub.send_cmd(self, paused)
 
     def _model(self, end: Any) -> tuple[Any, ...]:
         """(anchor, ref, ref_vel, stiffness, rest, beta_f, damping, feedback) in the device frame:
@@ -595,10 +596,12 @@ class DeviceHub:
             with dev.lock:
                 dev.prefs.centre = np.asarray(m.pos, dtype=float).copy()
 
-    def send_cmd(self, dev: DeviceSource) -> None:
-        """Send ``dev`` the newest line model (any thread)."""
+    def send_cmd(self, dev: DeviceSource, paused: bool | None = None) -> None:
+        """Send ``dev`` the newest line model (any thread). paused: whether the sky is paused
+        (None: ask the world; the physics thread, which may not, says it)."""
         now = self.clock()
-        paused = bool(self.world.paused)
+        if paused is None:
+            paused = bool(self.world.paused)
         with dev.lock:
             model, s = dev.model, dev.state
             if model is None or s is None:

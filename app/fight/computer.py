@@ -1,10 +1,11 @@
 """The computer opponent in the app: an :class:`app.world.InputSource` that flies one kite of the
 shared sky with :class:`physics.fight.opponent.Controller`.
 
-Once a block, on the physics thread, it reads :meth:`app.world.World.snapshot` (taken after the
-last block), builds the controller's :class:`~physics.fight.opponent.Observation` for its kite and
-its target, and hands the world the controller's hand target and reel rate. It knows its kite
-and its target by their stable slot ids, so kites added or removed elsewhere do not confuse it.
+Once a block, on the physics thread, the world hands it the newest snapshot (``on_snapshot``:
+the sky the block starts from; it never calls the world from there). From it, it builds the
+controller's :class:`~physics.fight.opponent.Observation` for its kite and its target, and hands
+the world the controller's hand target and reel rate. It knows its kite and its target by their
+stable slot ids, so kites added or removed elsewhere do not confuse it.
 
 Target: the kite given to :func:`add_computer`, or with none (or once that one is cut or gone)
 the nearest other kite whose line is whole, chosen again whenever its target is cut or removed.
@@ -52,7 +53,8 @@ def _held_line(view: Any) -> np.ndarray:
 
 
 class ComputerSource:
-    """Steers kite ``kite_id`` (a stable slot id) of ``world`` as a computer opponent.
+    """Steers kite ``kite_id`` (a stable slot id) of the sky it is registered in as a computer
+    opponent; it sees the sky through the snapshots the world hands it (``on_snapshot``).
 
     strength: a name in :data:`STRENGTHS`. target_id: slot id of the kite to fight (None: the
     nearest). seed: for the controller's aim. Thread-safe: the world calls it on its physics
@@ -63,7 +65,6 @@ class ComputerSource:
 
     def __init__(
         self,
-        world: world_mod.World,
         kite_id: int,
         strength: str = "medium",
         target_id: int | None = None,
@@ -71,7 +72,6 @@ class ComputerSource:
     ) -> None:
         if strength not in STRENGTHS:
             raise ValueError(f"unknown strength {strength!r}; choose one of {list(STRENGTHS)}")
-        self.world = world
         self.kite_id = int(kite_id)
         self.strength = strength
         self.wanted = target_id
@@ -80,6 +80,7 @@ class ComputerSource:
         self._target_id: int | None = None
         self._reel: float | None = None
         self._t_reel = math.nan
+        self._snap: world_mod.Snapshot | None = None  # the newest the world handed it
 
     # ------------------------------------------------------------------ read-outs
 
@@ -111,11 +112,14 @@ class ComputerSource:
 
     # ------------------------------------------------------------------ InputSource
 
+    def on_snapshot(self, snap: world_mod.Snapshot, kite: int) -> None:
+        self._snap = snap
+
     def hand_target(self, t: float) -> np.ndarray | None:
-        snap = self.world.snapshot()
-        me = next((k for k in snap.kites if k.id == self.kite_id), None)
-        if me is None:
-            return None  # its kite has gone
+        snap = self._snap
+        me = None if snap is None else next((k for k in snap.kites if k.id == self.kite_id), None)
+        if snap is None or me is None:
+            return None  # its kite has gone (or the world has not shown it the sky yet)
         target = self._choose(snap, me)
         obs = opponent.Observation(
             hand=me.hand,
@@ -165,10 +169,8 @@ class HookAssist(ComputerSource):
     GIVE_UP_S = 60.0
     """s (simulated) of walking round without the lines touching before the assist gives up."""
 
-    def __init__(
-        self, world: world_mod.World, kite_id: int, target_id: int | None = None, seed: int = 0
-    ) -> None:
-        super().__init__(world, kite_id, "hard", target_id, seed)
+    def __init__(self, kite_id: int, target_id: int | None = None, seed: int = 0) -> None:
+        super().__init__(kite_id, "hard", target_id, seed)
         self.done = False
         self.gave_up = ""
         self.touched_at = math.nan
@@ -191,9 +193,9 @@ class HookAssist(ComputerSource):
         if t - self._started > self.GIVE_UP_S:
             self.stop("time")
             return self._hold
-        snap = self.world.snapshot()
-        me = next((k for k in snap.kites if k.id == self.kite_id), None)
-        if me is None or _cut(me):
+        snap = self._snap
+        me = None if snap is None else next((k for k in snap.kites if k.id == self.kite_id), None)
+        if snap is None or me is None or _cut(me):
             self.done = True
             return hand
         with self._lock:
@@ -280,7 +282,7 @@ def hook(world: world_mod.World, kite_index: int, target: int | None = None, see
         if not (0 <= int(target) < len(snap.kites)) or int(target) == int(kite_index):
             raise ValueError(f"there is no other kite {target} to hook")
         target_id = snap.kites[int(target)].id
-    assist = HookAssist(world, snap.kites[int(kite_index)].id, target_id, seed)
+    assist = HookAssist(snap.kites[int(kite_index)].id, target_id, seed)
     world.register_source(assist, int(kite_index))
     return assist
 
@@ -317,7 +319,7 @@ def add_computer(
         target_id = snap.kites[int(target)].id
     index = world.add_kite(owner=None)
     kite_id = world.snapshot().kites[index].id
-    source = ComputerSource(world, kite_id, strength, target_id, seed)
+    source = ComputerSource(kite_id, strength, target_id, seed)
     world.register_source(source, index)
     _SOURCES.setdefault(world, []).append(source)
     return index

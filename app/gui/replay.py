@@ -341,12 +341,10 @@ class ClassReplay:
                 continue
         return out
 
-    def _terrain_of(self, clip: Clip) -> tuple[str, Any, float] | None:
-        s = clip.frames[0].settings
-        try:
-            return s.terrain, self.world.heightfield_for(s), s.wind_dir_deg
-        except Exception:  # a ground that cannot be made: flat
-            return None
+    def _terrain_of(self, clip: Clip) -> tuple[str, Any, float]:
+        """The ground the physics flew over at the clip's start, as its snapshot carries it."""
+        snap = clip.frames[0].snapshot()
+        return snap.ground_name, snap.ground, snap.ground_heading_deg
 
     # ------------------------------------------------------------------ every browser
 

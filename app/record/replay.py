@@ -241,6 +241,7 @@ class Frame:
             paused=True,
             settings=self.settings,
             resets=self.resets,
+            wind_dir_deg=self.settings.wind_dir_deg,  # as set then: a recording keeps no wind
         )
 
 

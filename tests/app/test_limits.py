@@ -147,8 +147,8 @@ def test_every_grid_flag_offers_the_tables_sizes(capsys) -> None:
 
 
 def test_the_world_clamps_to_the_table() -> None:
-    # app/world.py still states its ranges itself (it is being changed by the move of issue 18);
-    # until it reads physics.limits, they must be the table's.
+    # app/world/settings.py still states its ranges itself (it is being changed by the move of
+    # issue 18); until it reads physics.limits, they must be the table's.
     assert world.WIND_SPEED_RANGE == limits.get("wind_speed").range
     assert world.GUST_RANGE == limits.get("gust_intensity").range
     assert world.BETA_F_RANGE == limits.get("beta_f").range

@@ -267,7 +267,7 @@ def test_overlays_per_browser_reach_only_that_browser() -> None:
         a, b = sorted(server.get_clients())
         sc.set_overlays(forces=True, strips=True, wind=True, client_id=a)
         sc.update(snap)
-        sc.update_wind(SimpleNamespace(sample=lambda p, t: np.ones_like(p)), 0.0, 0.0)
+        sc.update_wind(snap)
         mine = server.get_clients()[a].scene._handle_from_node_name
         assert {"/mine/forces", "/mine/wind", "/kite/my_strips_pitch"} <= set(mine)
         assert "/mine/forces" not in server.get_clients()[b].scene._handle_from_node_name
