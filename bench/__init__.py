@@ -14,6 +14,7 @@ MODULES = (
     "latency_bench",
     "haptics_bench",
     "fight_bench",
+    "evaluate_bench",
 )
 """The benchmarks ``run_all`` runs, in order."""
 

@@ -141,7 +141,8 @@ def fly(
     stops at that row and the summary says so (``status`` "tumbled").
     """
     dt = step_for(params, plan)
-    sim.check_dt(params, dt)
+    # The bound for the fastest this wind blows (within the one stated for WIND_SPEED_MAX).
+    sim.check_dt(params, dt, min(wind.top_speed(wind_model.field()), sim.WIND_SPEED_MAX))
     st = state if state is not None else sim.initial_state(params, plan.wind_dir_deg)
     if plan.disturb_deg:
         sim.tilt(st, 0, plan.disturb_deg)
@@ -158,6 +159,10 @@ def fly(
     quats = np.zeros((n_rows, 4))
     t_start = st.time
     rows = 0
+    if plan.pull_speed == 0.0 and not wind_model.evolves and n_rows > 0:
+        # The hand held and a wind whose field holds: the same rows from one compiled call.
+        rows = _held_rows(params, st, inputs, dt, wind_model, n_rows, n_block, plan, raw, quats)
+        n_rows = 0
     for r in range(n_rows):
         t_end = st.time + plan.record_every
         inputs.hand[:] = hand0 + upwind * plan.hand_offset(t_end - t_start)
@@ -181,7 +186,7 @@ def fly(
         quats[r] = st.kite_quat[0]
         rows = r + 1
     raw, quats = raw[:rows], quats[:rows]
-    angles = np.array([kite.euler_angles(q, plan.wind_dir_deg) for q in quats]).reshape(-1, 3)
+    angles = kite.euler_angles_many(quats, plan.wind_dir_deg)
     log = np.column_stack(
         [
             raw[:, 0:4],
@@ -195,6 +200,51 @@ def fly(
     summary.update(outcome(st, 0, log))
     summary["dt_s"] = dt
     return Flight(log, summary, st)
+
+
+def _held_rows(
+    params: sim.SimParams,
+    st: sim.SimState,
+    inputs: sim.Inputs,
+    dt: float,
+    wind_model: wind.Wind,
+    n_rows: int,
+    n_block: int,
+    plan: FlightPlan,
+    raw: np.ndarray,
+    quats: np.ndarray,
+) -> int:
+    """:func:`fly`'s rows of a flight whose hand stays where it is, from
+    :func:`physics.sim.advance_rows` (the same numbers as a call of advance per row, bit for
+    bit); returns how many rows it logged."""
+    log = sim.advance_rows(params, st, inputs, dt, wind_model, n_rows, n_block)
+    n = len(log)
+    col = {name: i for i, name in enumerate(sim.ROW_COLUMNS)}
+
+    def cols(first: str, k: int = 1) -> np.ndarray:
+        return log[:, col[first] : col[first] + k]
+
+    pos = cols("x", 3)
+    rel = pos - cols("hand_x", 3)
+    fb = inputs.beta_f[0] * cols("hand_force_x", 3)
+    raw[:n, 0] = cols("t")[:, 0]
+    raw[:n, 1:4] = pos
+    raw[:n, 4] = np.degrees(cols("alpha")[:, 0])
+    raw[:n, 5], raw[:n, 6] = _elevation_azimuth_many(rel, plan.wind_dir_deg)
+    raw[:n, 7] = cols("tension_peak")[:, 0]
+    raw[:n, 8] = np.sqrt((fb * fb).sum(axis=1))
+    raw[:n, 9] = cols("airspeed")[:, 0]
+    raw[:n, 10] = cols("line_length")[:, 0]
+    raw[:n, 11] = cols("area_ratio")[:, 0]
+    quats[:n] = cols("qw", 4)
+    return n
+
+
+def _elevation_azimuth_many(rel: np.ndarray, wind_dir_deg: float) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_elevation_azimuth` of each row of ``rel`` (N, 3) m: elevations and azimuths (deg),
+    row by row (NumPy's hypot and degrees differ from math's in the last bit; ~1 µs a row)."""
+    out = np.array([_elevation_azimuth(r, wind_dir_deg) for r in rel.tolist()]).reshape(-1, 2)
+    return out[:, 0], out[:, 1]
 
 
 #: m/s: a kite whose height falls faster than this over the last third of its log (the

@@ -185,6 +185,33 @@ def euler_angles(q: np.ndarray, wind_dir_deg: float = 0.0) -> tuple[float, float
     return float(-pitch), float(roll), float(yaw)
 
 
+def euler_angles_many(q: np.ndarray, wind_dir_deg: float = 0.0) -> np.ndarray:
+    """:func:`euler_angles` of each quaternion of ``q`` (N, 4): (N, 3) pitch, roll, yaw (deg),
+    the same numbers in one vectorised pass (a flight's log of thousands of rows)."""
+    from scipy.spatial.transform import Rotation
+
+    q = np.asarray(q, float).reshape(-1, 4)
+    if not len(q):
+        return np.zeros((0, 3))
+    a = math.radians(wind_dir_deg)
+    rw = np.array([[math.cos(a), -math.sin(a), 0], [math.sin(a), math.cos(a), 0], [0, 0, 1.0]])
+    w, x, y, z = q.T
+    m = np.empty((len(q), 3, 3))
+    m[:, 0, 0] = 1 - 2 * (y * y + z * z)
+    m[:, 0, 1] = 2 * (x * y - w * z)
+    m[:, 0, 2] = 2 * (x * z + w * y)
+    m[:, 1, 0] = 2 * (x * y + w * z)
+    m[:, 1, 1] = 1 - 2 * (x * x + z * z)
+    m[:, 1, 2] = 2 * (y * z - w * x)
+    m[:, 2, 0] = 2 * (x * z - w * y)
+    m[:, 2, 1] = 2 * (y * z + w * x)
+    m[:, 2, 2] = 1 - 2 * (x * x + y * y)
+    rel = (rw @ UPRIGHT).T @ m
+    out = Rotation.from_matrix(rel).as_euler("XYZ", degrees=True)
+    out[:, 0] = -out[:, 0]
+    return out
+
+
 @nb.njit(cache=True, error_model="numpy")
 def integrate(ki, force, moment, mass, inertia, inv_inertia, pos, vel, quat, omega, dt):
     """Translate and rotate kite ``ki`` by one step (semi-implicit Euler), in place.

@@ -11,8 +11,12 @@ from bench import step_phases
 from physics.sim import loop
 
 #: What ``_advance``'s source calls that is not a phase: its decorator, builtins, its scratch
-#: (set up once a call, as the bench's harness does).
-NOT_PHASES = {"nb.njit", "range", "max", "abs", "np.zeros", "np.ones", "hand.copy", "lines.scratch"}
+#: (set up once a call, as the bench's harness does), and a flight's row (sim.advance_rows: once
+#: every steps_per_row steps, the log and its finiteness check).
+NOT_PHASES = {
+    *("nb.njit", "range", "max", "abs", "np.zeros", "np.ones", "hand.copy", "lines.scratch"),
+    *("_log_row", "checks._all_finite"),
+}
 
 
 def test_every_phase_the_loop_calls_is_timed_by_the_bench() -> None:

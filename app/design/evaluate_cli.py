@@ -86,6 +86,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--no-envelope", action="store_true", help="skip the wind range's bisections (costly)"
     )
+    p.add_argument(
+        "--fast",
+        action="store_true",
+        help="fly the fast model: a 10-segment line, coarse tails and the largest stable step "
+        "(figures within docs/design.md's stated tolerances of the full model)",
+    )
 
 
 def _error(msg: str, args: argparse.Namespace | None = None, code: int = 1) -> int:
@@ -118,6 +124,7 @@ def run(args: argparse.Namespace) -> int:
             line_diameter=getattr(args, "line_diameter", None),
             aero_model=args.aero_model,
             envelope=not args.no_envelope,
+            fast=args.fast,
         )
     except ValueError as e:  # a combination the flags' own checks cannot see
         return _error(str(e), args, 2)
@@ -153,7 +160,8 @@ def table(result: Any) -> str:
     lines = [
         f"{_PROG}: {result.kite}, {c.wind_speed:g} m/s {c.model} wind, gusts σ/U = "
         f"{c.gust_intensity:g}, {c.terrain} ground, {c.line_length:g} m line, {c.seeds} "
-        f"flight{'s' if c.seeds > 1 else ''} of {c.seconds:g} s ({seeds}): {result.status}",
+        f"flight{'s' if c.seeds > 1 else ''} of {c.seconds:g} s ({seeds})"
+        f"{', fast model' if c.fast else ''}: {result.status}",
         f"  {'figure':24s} {'mean':>9s} {'std':>9s} {'min':>9s} {'max':>9s}  unit",
     ]
     for m in ev.METRICS:

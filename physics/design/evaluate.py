@@ -76,6 +76,18 @@ MAX_HOLD_S = 30.0
 SETTLE_BLOCKS = 3
 SETTLE_BAND_DEG = 0.3
 
+#: The fast mode (Conditions.fast): each line in FAST_LINE_SEGMENTS segments (at least the full
+#: model's 0.3 m, at most FAST_SEGMENT_MAX_M), each tail in segments of FAST_TAIL_SEGMENT_M (at
+#: least 2), and every flight at the largest step that divides the log's 10 ms within the
+#: stability bound for the fastest its wind blows (physics.sim.dt_bound; FAST_DT_MAX_S at most).
+#: How far its figures stand from the full model's, measured on every preset: docs/design.md
+#: ("Fast mode").
+FAST_LINE_SEGMENTS = 10
+#: m: sim.LineParams' longest segment (a 200 m line flies in 20).
+FAST_SEGMENT_MAX_M = 10.0
+FAST_TAIL_SEGMENT_M = 0.5
+FAST_DT_MAX_S = 10e-3
+
 #: Wind models an evaluation flies in ("auto": uniform over flat ground, the fluid over terrain).
 WIND_MODELS = ("auto", "uniform", "log", "fluid")
 
@@ -142,6 +154,9 @@ class Conditions:
     grid: int = 16
     #: Find the lowest and highest steady wind by bisection (the costly part; False skips it).
     envelope: bool = True
+    #: Fly the fast model (FAST_LINE_SEGMENTS, FAST_TAIL_SEGMENT_M, the largest stable step)
+    #: instead of the full one: for sweeps and quick looks; the app flies the full model.
+    fast: bool = False
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
@@ -160,18 +175,47 @@ class Conditions:
             raise ValueError(
                 f"wind_model must be one of {', '.join(WIND_MODELS)}, got {self.wind_model!r}"
             )
-        if not isinstance(self.envelope, bool):
-            raise ValueError(f"envelope must be true or false, got {self.envelope!r}")
+        for name in ("envelope", "fast"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"{name} must be true or false, got {getattr(self, name)!r}")
         self.line  # noqa: B018 (its own checks name the value)
         aero.model_code(self.aero_model)
 
     @property
     def line(self) -> sim.LineParams:
         """The line the flights fly: ``line_material`` at ``line_diameter``, ``line_length`` m
-        long (the default material at its own diameter is sim.LineParams' default line)."""
-        return sim.LineParams.of_material(
+        long (the default material at its own diameter is sim.LineParams' default line), in
+        FAST_LINE_SEGMENTS segments if ``fast``."""
+        line = sim.LineParams.of_material(
             self.line_material, diameter=self.line_diameter, length=self.line_length
         )
+        if not self.fast:
+            return line
+        seg = min(max(line.segment_length, line.length / FAST_LINE_SEGMENTS), FAST_SEGMENT_MAX_M)
+        return dataclasses.replace(line, segment_length=seg)
+
+    def kite(self, kite: KiteParams) -> KiteParams:
+        """``kite`` as the flights fly it: itself, or if ``fast`` with its tails in segments of
+        FAST_TAIL_SEGMENT_M (at least 2; never more than it has)."""
+        if not self.fast or not kite.tails:
+            return kite
+        tails = tuple(
+            dataclasses.replace(
+                t, segments=min(t.segments, max(2, math.ceil(t.length / FAST_TAIL_SEGMENT_M)))
+            )
+            for t in kite.tails
+        )
+        return dataclasses.replace(kite, tails=tails)
+
+    def step(self, params: sim.SimParams, w: wind.Wind) -> float | None:
+        """The step (s) a flight in ``w`` takes: None (physics.flight's default) for the full
+        model; if ``fast``, the largest whole fraction of the log's step within the stability
+        bound for the fastest ``w`` blows, FAST_DT_MAX_S at most."""
+        if not self.fast:
+            return None
+        top = min(wind.top_speed(w.field()), WIND_MAX_M_S)
+        bound = min(sim.dt_bound(params, top).dt, FAST_DT_MAX_S)
+        return _ROW_S / math.ceil(_ROW_S / bound - 1e-9)
 
     @property
     def model(self) -> str:
@@ -412,9 +456,14 @@ class FlightResult:
 
 
 def _fly(
-    params: sim.SimParams, w: wind.Wind, seconds: float, state: sim.SimState | None = None
+    params: sim.SimParams,
+    w: wind.Wind,
+    seconds: float,
+    state: sim.SimState | None = None,
+    cond: Conditions | None = None,
 ) -> flight.Flight:
-    return flight.fly(params, w, flight.FlightPlan(seconds=seconds), state)
+    dt = None if cond is None else cond.step(params, w)
+    return flight.fly(params, w, flight.FlightPlan(seconds=seconds, dt=dt), state)
 
 
 def fly_seed(params: sim.SimParams, air: Air, cond: Conditions, seed: int) -> FlightResult:
@@ -425,10 +474,10 @@ def fly_seed(params: sim.SimParams, air: Air, cond: Conditions, seed: int) -> Fl
     t_gust = round(cond.seconds / 3.0, 2)
     rest = round(cond.seconds - t_gust, 2)
     w = air.gusty(cond.wind_speed, seed)
-    head = _fly(params, w, t_gust)
-    ref = _fly(params, w, rest, head.state.copy())
+    head = _fly(params, w, t_gust, None, cond)
+    ref = _fly(params, w, rest, head.state.copy(), cond)
     pushed_air = air.gusty(cond.wind_speed, seed, side_gust_at=t_gust)
-    pushed = _fly(params, pushed_air, rest, head.state.copy())
+    pushed = _fly(params, pushed_air, rest, head.state.copy(), cond)
     log = np.vstack([head.log, ref.log])
     m = window_metrics(log, params, t_gust, cond.seconds)
     m["gust_recovery_s"] = recovery_time(ref.log, pushed.log, t_gust + SIDE_GUST_S)
@@ -521,7 +570,7 @@ def trial(
     over = overpower_pull(params)
     if start is None:
         air_now = air.mean(wind_speed)
-        f = _fly(params, air_now, LAUNCH_FLIGHT_S)
+        f = _fly(params, air_now, LAUNCH_FLIGHT_S, None, air.cond)
         st, before, flown = f.state, 0, LAUNCH_FLIGHT_S
         judged = [f.log[_col(f.log, "t") > states.LAUNCH_SECONDS]]
     else:
@@ -532,7 +581,7 @@ def trial(
         judged = []
         for i in range(1, n + 1):
             air_now.retune(w_from + (wind_speed - w_from) * i / n, air_now.direction_deg)
-            judged.append(_fly(params, air_now, RAMP_BLOCK_S, st).log)
+            judged.append(_fly(params, air_now, RAMP_BLOCK_S, st, air.cond).log)
             flown += RAMP_BLOCK_S
             if judge(judged[-1], st, params, before, over, final=False):
                 break
@@ -542,7 +591,7 @@ def trial(
     last = judged[-1]
     holds: list[np.ndarray] = []
     while not reason and held < MAX_HOLD_S - 1e-9:
-        last = _fly(params, air_now, HOLD_BLOCK_S, st).log
+        last = _fly(params, air_now, HOLD_BLOCK_S, st, air.cond).log
         holds.append(last)
         held += HOLD_BLOCK_S
         reason = judge(last, st, params, before, over, final=False)
@@ -801,7 +850,7 @@ def evaluate(kite: KiteParams, conditions: Conditions | None = None, **kw: Any) 
     cond = Conditions(**kw) if conditions is None else dataclasses.replace(conditions, **kw)
     air = Air(cond)
     params = sim.SimParams(
-        kites=(kite,),
+        kites=(cond.kite(kite),),
         line=cond.line,
         aero_model=cond.aero_model,
         terrain=air.ground,

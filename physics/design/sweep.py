@@ -37,7 +37,13 @@ ENVIRONMENT = {
     "wind_model": "wind_model",
 }
 #: [evaluate] keys besides the environment's defaults: the flights' settings.
-SETTINGS = {"seconds": "seconds", "seeds": "seeds", "envelope": "envelope", "grid": "grid"}
+SETTINGS = {
+    "seconds": "seconds",
+    "seeds": "seeds",
+    "envelope": "envelope",
+    "grid": "grid",
+    "fast": "fast",
+}
 #: The design TOML's top-level tables a path may start with (physics/shapes.py's schema).
 DESIGN_TABLES = ("sail", "spar", "bridle", "tail", "aero")
 METHODS = ("grid", "lhs")

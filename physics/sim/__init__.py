@@ -68,7 +68,7 @@ from physics.sim.limits import (
     STRETCH_BOUND,
     WIND_SPEED_MAX,
 )
-from physics.sim.loop import EVALUATE_PASSES, advance, evaluate, step
+from physics.sim.loop import EVALUATE_PASSES, ROW_COLUMNS, advance, advance_rows, evaluate, step
 from physics.sim.model import Model, Packed
 from physics.sim.params import LineParams, SimParams
 from physics.sim.stability import DtBound, check_dt, default_dt, dt_bound
@@ -89,6 +89,7 @@ __all__ = [
     "MIN_SEGMENTS",
     "PART_SECONDS",
     "REEL_RATE_LIMIT",
+    "ROW_COLUMNS",
     "SPEED_LIMIT_BASE",
     "SPEED_LIMIT_PER_WIND",
     "SPIN_LIMIT",
@@ -108,6 +109,7 @@ __all__ = [
     "SimulationDiverged",
     "Trace",
     "advance",
+    "advance_rows",
     "chains",
     "check_dt",
     "checks",

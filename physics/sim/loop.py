@@ -11,8 +11,13 @@ import numpy as np
 
 from physics import kite, tether, wind
 from physics.sim import checks, ground, lines, loads, masses, projection, reel, stability
-from physics.sim.codes import END_KITE, KITE_FLYING
-from physics.sim.limits import REEL_RATE_LIMIT, SPEED_LIMIT_BASE, SPEED_LIMIT_PER_WIND
+from physics.sim.codes import END_KITE, KITE_FLYING, KITE_TUMBLED
+from physics.sim.limits import (
+    REEL_RATE_LIMIT,
+    SPEED_LIMIT_BASE,
+    SPEED_LIMIT_PER_WIND,
+    WIND_SPEED_MAX,
+)
 from physics.sim.params import SimParams
 from physics.sim.state import Inputs, SimState, Trace
 
@@ -44,12 +49,10 @@ def advance(
     and time. A kite that tumbles is frozen and flagged (``state.kite_status``), the others fly on.
     Raises SimulationDiverged, naming the quantity, if the state given is non-finite.
     """
-    if not (0.0 < dt <= params.packed.dt_max):  # the bound at WIND_SPEED_MAX, cached
-        stability.check_dt(params, dt)
-    checks.check_state(state)
     n = int(n_steps)
     if n < 1:
         raise ValueError(f"n_steps must be >= 1, got {n_steps}")
+    wf, hand_end, reel = _checked(params, state, inputs, dt, wind_model)
     k_n = len(params.kites)
     if trace is None:
         tr, record = _NO_TRACE, False
@@ -59,6 +62,105 @@ def advance(
                 f"trace holds {trace.hand_force.shape[:2]} (steps, kites), need ({n}, {k_n})"
             )
         tr, record = trace, True
+    _advance(
+        n,
+        float(dt),
+        params.packed.kernel,
+        wf,
+        hand_end,
+        reel,
+        state.kernel(),
+        record,
+        tr.t,
+        tr.hand_force,
+        tr.tension,
+        0,
+        0,
+        _NO_LOG,
+    )
+    return state
+
+
+#: The columns of :func:`advance_rows`' log, one row every ``steps_per_row`` steps, for one kite:
+#: t s; pos (3) m; hand (3) m; alpha rad; tension_peak N (the row's peak); hand_force (3) N;
+#: airspeed m/s; line_length m; area_ratio; quat (4) (w, x, y, z; body to world).
+ROW_COLUMNS = (
+    "t",
+    *("x", "y", "z"),
+    *("hand_x", "hand_y", "hand_z"),
+    "alpha",
+    "tension_peak",
+    *("hand_force_x", "hand_force_y", "hand_force_z"),
+    "airspeed",
+    "line_length",
+    "area_ratio",
+    *("qw", "qx", "qy", "qz"),
+)
+_NO_LOG = np.zeros((1, len(ROW_COLUMNS)))
+
+
+def advance_rows(
+    params: SimParams,
+    state: SimState,
+    inputs: Inputs,
+    dt: float,
+    wind_model: wind.Wind,
+    rows: int,
+    steps_per_row: int,
+    kite_index: int = 0,
+) -> np.ndarray:
+    """Advance by up to ``rows`` × ``steps_per_row`` steps of ``dt`` s in one compiled call,
+    logging kite ``kite_index`` every ``steps_per_row`` steps: the same flight as ``rows`` calls
+    of :func:`advance` of ``steps_per_row`` steps each with the hand held at ``inputs.hand``
+    (bit for bit, the read-outs' per-call peaks reset per row), without a call's cost per row.
+
+    The hand moves linearly from where it is to ``inputs.hand`` over the whole call (held, when
+    they are the same). The wind field is taken once: only for a wind that does not evolve in
+    the caller's time (its ``evolves`` False: its ``advance`` does nothing).
+    Returns the log, (R, len(:data:`ROW_COLUMNS`)): R = ``rows`` unless kite ``kite_index``
+    tumbled (the rows before the one it tumbled in) or the state became non-finite (the rows to
+    the one it did so in; the next :func:`advance` or :func:`check_state` then says what).
+    """
+    n_rows, every = int(rows), int(steps_per_row)
+    if n_rows < 1 or every < 1:
+        raise ValueError(f"rows and steps_per_row must be >= 1, got {rows}, {steps_per_row}")
+    if not 0 <= kite_index < len(params.kites):
+        raise ValueError(f"there is no kite {kite_index} (the sky has {len(params.kites)})")
+    wf, hand_end, reel = _checked(params, state, inputs, dt, wind_model)
+    log = np.zeros((n_rows, len(ROW_COLUMNS)))
+    t, f, tn = _NO_TRACE.t, _NO_TRACE.hand_force, _NO_TRACE.tension
+    done = _advance(
+        n_rows * every,
+        float(dt),
+        params.packed.kernel,
+        wf,
+        hand_end,
+        reel,
+        state.kernel(),
+        False,
+        t,
+        f,
+        tn,
+        every,
+        int(kite_index),
+        log,
+    )
+    return log[:done]
+
+
+def _checked(
+    params: SimParams, state: SimState, inputs: Inputs, dt: float, wind_model: wind.Wind
+) -> tuple[wind.WindField, np.ndarray, np.ndarray]:
+    """A block's checks before the compiled call: the wind's field, the hands (K, 3) m and the
+    reel rates (K,) m/s as the kernel takes them. Refuses a dt (s) beyond the stability bound
+    for the fastest wind the field can blow (:func:`physics.wind.top_speed`: a dt past the bound
+    at WIND_SPEED_MAX is stable in a lighter wind, a design evaluation's fast mode), a
+    non-finite state (SimulationDiverged, naming it) and non-finite or too fast inputs."""
+    wf = wind_model.field()
+    if not (0.0 < dt <= params.packed.dt_max):  # the bound at WIND_SPEED_MAX, cached
+        stability.check_dt(params, dt, min(wind.top_speed(wf), WIND_SPEED_MAX))
+    checks.check_state(state)
+    k_n = len(params.kites)
     hand_end = np.ascontiguousarray(inputs.hand, dtype=float).reshape(k_n, 3)
     reel = np.ascontiguousarray(inputs.reel_rate, dtype=float).reshape(k_n)
     bad = _bad_inputs(hand_end, reel, REEL_RATE_LIMIT)
@@ -69,20 +171,7 @@ def advance(
             f"inputs.reel_rate must be within ±{REEL_RATE_LIMIT:g} m/s (a running flyer or a fast "
             f"winch), got {reel.tolist()}"
         )
-    _advance(
-        n,
-        float(dt),
-        params.packed.kernel,
-        wind_model.field(),
-        hand_end,
-        reel,
-        state.kernel(),
-        record,
-        tr.t,
-        tr.hand_force,
-        tr.tension,
-    )
-    return state
+    return wf, hand_end, reel
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -144,7 +233,24 @@ def evaluate(
 @nb.njit(
     cache=True, error_model="numpy", nogil=True
 )  # the GUI and network threads run while it steps
-def _advance(n_steps, dt, md, wf, hand_end, reel_rate, st, record, tr_t, tr_force, tr_tension):
+def _advance(
+    n_steps,
+    dt,
+    md,
+    wf,
+    hand_end,
+    reel_rate,
+    st,
+    record,
+    tr_t,
+    tr_force,
+    tr_tension,
+    log_every,
+    log_kite,
+    log,
+):
+    """The block of :func:`advance` (``log_every`` 0) or :func:`advance_rows`; returns the rows
+    logged."""
     k_n = st.kite_pos.shape[0]
     m_n = st.node_pos.shape[0]
     c_n = md.c_start.shape[0]
@@ -226,8 +332,38 @@ def _advance(n_steps, dt, md, wf, hand_end, reel_rate, st, record, tr_t, tr_forc
                 tr_tension[it, ki] = st.tension[ki]
                 for a in range(3):
                     tr_force[it, ki, a] = st.hand_force[ki, a]
+        # The flight's row: what a call of sim.advance per row would leave, its peaks reset.
+        if log_every > 0 and (it + 1) % log_every == 0:
+            row = (it + 1) // log_every - 1
+            if st.kite_status[log_kite] == KITE_TUMBLED:
+                return row
+            _log_row(st, log_kite, log[row])
+            if not checks._all_finite(st):
+                return row + 1
+            if it + 1 < n_steps:  # the last row's read-outs stay, as a call's do
+                for ki in range(k_n):
+                    st.tension_peak[ki] = 0.0
+                st.projection_iters[0] = 0
 
     # fmt: on
+    return n_steps // log_every if log_every > 0 else 0
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def _log_row(st, ki, out):
+    """Kite ``ki``'s row of :data:`ROW_COLUMNS` into ``out``."""
+    out[0] = st.t[0]
+    for a in range(3):
+        out[1 + a] = st.kite_pos[ki, a]
+        out[4 + a] = st.hand[ki, a]
+        out[9 + a] = st.hand_force[ki, a]
+    out[7] = st.alpha[ki]
+    out[8] = st.tension_peak[ki]
+    out[12] = st.airspeed[ki]
+    out[13] = st.line_length[ki]
+    out[14] = st.area_ratio[ki]
+    for a in range(4):
+        out[15 + a] = st.kite_quat[ki, a]
 
 
 #: Passes of (loads → line pull) in :func:`evaluate`: the bow, and so the loads, depend on the

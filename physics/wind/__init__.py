@@ -3,15 +3,18 @@
 - :mod:`physics.wind.field`: the protocol, the :class:`WindField` arrays compiled code samples,
   and the samplers (uniform, log-law and gridded profiles, gust series, pulse).
 - :mod:`physics.wind.analytic`: :class:`AnalyticWind`, uniform or log-law over flat ground.
-- :mod:`physics.wind.fluid`: stable fluids over terrain, :class:`~physics.wind.fluid.FluidWind`.
+- :mod:`physics.wind.fluid`: stable fluids over terrain, :class:`~physics.wind.fluid.FluidWind`;
+  its set-up and state in :mod:`~physics.wind.fluid_grid`, its phases in
+  :mod:`~physics.wind.fluid_advect` and :mod:`~physics.wind.fluid_projection`.
 - :mod:`physics.wind.gusts`: seeded frozen turbulence on top of any wind,
   :class:`~physics.wind.gusts.GustyWind`.
 - :mod:`physics.wind.frozen`: a snapshot of any wind held still and scaled to any speed,
   :class:`~physics.wind.frozen.FrozenWind` (many short flights over one terrain).
 
-The submodules import only :mod:`physics.wind.field` (never this package's names), so any of
-them may be imported first. ``from physics import wind`` gives the core's names, the models and
-:func:`make`; see docs/conventions.md for the frame (+Z up, direction 0 blows toward +X).
+The submodules import only :mod:`physics.wind.field` and each other (never this package's
+names), so any of them may be imported first. ``from physics import wind`` gives the core's
+names, the models and :func:`make`; see docs/conventions.md for the frame (+Z up, direction 0
+blows toward +X).
 """
 
 from __future__ import annotations
@@ -58,6 +61,7 @@ from physics.wind.field import (
     sample_field_point,
     sample_into,
     sample_point,
+    top_speed,
 )
 
 if TYPE_CHECKING:
@@ -107,6 +111,7 @@ __all__ = [
     "sample_point",
     "terrain_heading_of",
     "terrain_of",
+    "top_speed",
 ]
 
 

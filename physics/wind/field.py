@@ -89,6 +89,13 @@ class Wind(Protocol):
         """Wind velocity at ``points`` (N, 3) m, world frame, time ``t`` s → (N, 3) m/s."""
         ...
 
+    @property
+    def evolves(self) -> bool:
+        """Whether :meth:`advance` changes the field (a running fluid) or does nothing (an
+        analytic, frozen or gusty-over-those wind, whose field holds for any span of time: a
+        flight may take it once for many rows, physics.sim.advance_rows)."""
+        ...
+
     def advance(self, t: float, dt: float) -> None:
         """Move the wind from time ``t`` to ``t + dt`` (s). Analytic winds do nothing."""
         ...
@@ -353,6 +360,29 @@ def log_law(z: np.ndarray, speed_ref: float, z_ref: float, z0: float) -> np.ndar
     return np.where(z > z0, u, 0.0)
 
 
+#: m: the highest a kite on the longest line reaches (a 200 m line straight up, with its hand);
+#: a log-law wind's speed there bounds what any of its points blows.
+TOP_HEIGHT_M = 250.0
+
+
+def top_speed(field: WindField) -> float:
+    """An upper bound (m/s) on the wind speed anywhere in ``field`` at any time: the profile's
+    top (its base speed; a log law's at TOP_HEIGHT_M; a grid's fastest node in either snapshot)
+    plus the gusts' largest fluctuation and the pulse's speed. For a time-step bound that
+    depends on the wind (physics.sim.check_dt)."""
+    base = float(abs(field.base[B_SPEED]))
+    if field.profile == PROFILE_LOG:
+        z_ref, z0 = float(field.base[B_ZREF]), float(field.base[B_Z0])
+        base *= max(1.0, math.log(TOP_HEIGHT_M / z0) / math.log(z_ref / z0))
+    elif field.profile == PROFILE_GRID:
+        base = max(float(np.sqrt((g * g).sum(axis=-1)).max()) for g in (field.grid0, field.grid1))
+    gust = 0.0
+    if field.gust_meta[U_ON] != 0.0:
+        gust = float(np.sqrt((field.gust * field.gust).sum(axis=-1)).max())
+    pulse = float(np.linalg.norm(field.pulse[P_VX : P_VZ + 1]))
+    return base + gust + pulse
+
+
 @nb.njit(cache=True)
 def sample_field_into(field: WindField, points: np.ndarray, t: float, out: np.ndarray):
     """:func:`sample_into` for a whole :class:`WindField` (one argument for compiled callers)."""
@@ -396,6 +426,8 @@ class Steady:
     own :meth:`field`, has nothing to step and nothing to report. A subclass gives ``field`` (and
     the protocol's other members); :class:`physics.wind.analytic.AnalyticWind` and
     :class:`physics.wind.frozen.FrozenWind` are such winds."""
+
+    evolves = False
 
     def field(self) -> WindField:
         raise NotImplementedError

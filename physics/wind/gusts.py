@@ -193,6 +193,11 @@ class GustyWind:
         )
         self.gust_meta = np.array([self.params.spacing(), speed, 1.0, 0.0])
 
+    @property
+    def evolves(self) -> bool:
+        """The base's: the series itself is convected by t inside the field."""
+        return self.base.evolves
+
     def field(self) -> wind.WindField:
         """The base field with ``gust``/``gust_meta`` set; valid until the next ``advance``."""
         return self.base.field()._replace(gust=self.gust, gust_meta=self.gust_meta)

@@ -128,3 +128,17 @@ def test_an_asymmetric_kite_is_evaluated_with_its_warning_on_stderr(capsys, tmp_
     err = capsys.readouterr().err
     assert rc == 0
     assert "takoage evaluate: warning:" in err and "symmetric" in err
+
+
+def test_fast_flies_the_fast_model_and_says_so(capsys):
+    rc = evaluate_cli.main(["rectangular", *QUICK, "--fast", "--json"])
+    fast = json.loads(capsys.readouterr().out)
+    assert rc == 0 and fast["conditions"]["fast"] is True and fast["status"] == "ok"
+    evaluate_cli.main(["rectangular", *QUICK, "--json"])
+    full = json.loads(capsys.readouterr().out)
+    assert full["conditions"]["fast"] is False
+    # The same kite in the same gusts (docs/design.md's "Fast mode" tolerances).
+    for key, tol in (("elevation_deg", 1.5), ("alpha_deg", 0.75)):
+        assert fast["metrics"][key]["mean"] == pytest.approx(full["metrics"][key]["mean"], abs=tol)
+    evaluate_cli.main(["rectangular", *QUICK, "--fast"])
+    assert ", fast model: ok" in capsys.readouterr().out.splitlines()[0]
