@@ -11,11 +11,12 @@ from bench import step_phases
 from physics.sim import loop
 
 #: What ``_advance``'s source calls that is not a phase: its decorator, builtins, its scratch
-#: (set up once a call, as the bench's harness does), and a flight's row (sim.advance_rows: once
-#: every steps_per_row steps, the log and its finiteness check).
+#: (set up once a call, as the bench's harness does), its checks of the state and the inputs
+#: before the first step, and a flight's row (sim.advance_rows: once every steps_per_row steps,
+#: the log and its finiteness check).
 NOT_PHASES = {
     *("nb.njit", "range", "max", "abs", "np.zeros", "np.ones", "hand.copy", "lines.scratch"),
-    *("_log_row", "checks._all_finite"),
+    *("_log_row", "checks._all_finite", "_bad_inputs"),
 }
 
 

@@ -62,7 +62,7 @@ def advance(
                 f"trace holds {trace.hand_force.shape[:2]} (steps, kites), need ({n}, {k_n})"
             )
         tr, record = trace, True
-    _advance(
+    code = _advance(
         n,
         float(dt),
         params.packed.kernel,
@@ -78,6 +78,8 @@ def advance(
         0,
         _NO_LOG,
     )
+    if code < 0:
+        _refused(code, state, reel)
     return state
 
 
@@ -145,6 +147,8 @@ def advance_rows(
         int(kite_index),
         log,
     )
+    if done < 0:
+        _refused(done, state, reel)
     return log[:done]
 
 
@@ -159,19 +163,30 @@ def _checked(
     wf = wind_model.field()
     if not (0.0 < dt <= params.packed.dt_max):  # the bound at WIND_SPEED_MAX, cached
         stability.check_dt(params, dt, min(wind.top_speed(wf), WIND_SPEED_MAX))
-    checks.check_state(state)
     k_n = len(params.kites)
     hand_end = np.ascontiguousarray(inputs.hand, dtype=float).reshape(k_n, 3)
     reel = np.ascontiguousarray(inputs.reel_rate, dtype=float).reshape(k_n)
-    bad = _bad_inputs(hand_end, reel, REEL_RATE_LIMIT)
-    if bad == 1:
-        raise ValueError("inputs.hand and inputs.reel_rate must be finite (m, m/s)")
-    if bad == 2:
-        raise ValueError(
-            f"inputs.reel_rate must be within ±{REEL_RATE_LIMIT:g} m/s (a running flyer or a fast "
-            f"winch), got {reel.tolist()}"
-        )
     return wf, hand_end, reel
+
+
+def _refused(code: int, state: SimState, reel: np.ndarray) -> None:
+    """Raise what the compiled loop refused to step (its return ``code`` < 0, nothing moved): a
+    non-finite state (SimulationDiverged, naming the field), non-finite inputs or a reel rate
+    beyond REEL_RATE_LIMIT."""
+    if code == _STATE_NOT_FINITE:
+        checks.check_state(state)  # names the field
+        raise checks.SimulationDiverged(f"the state is non-finite at t = {state.time} s")
+    if code == _INPUT_NOT_FINITE:
+        raise ValueError("inputs.hand and inputs.reel_rate must be finite (m, m/s)")
+    raise ValueError(
+        f"inputs.reel_rate must be within ±{REEL_RATE_LIMIT:g} m/s (a running flyer or a fast "
+        f"winch), got {reel.tolist()}"
+    )
+
+
+#: What the compiled loop returns, before any step, for what it refuses (checked there: a call
+#: from Python costs ~3 µs a check, against a step of 8 µs on a short line).
+_STATE_NOT_FINITE, _INPUT_NOT_FINITE, _REEL_TOO_FAST = -1, -2, -3
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -250,7 +265,12 @@ def _advance(
     log,
 ):
     """The block of :func:`advance` (``log_every`` 0) or :func:`advance_rows`; returns the rows
-    logged."""
+    logged, or before any step what it refuses (< 0: :func:`_refused`)."""
+    if not checks._all_finite(st):
+        return _STATE_NOT_FINITE
+    bad = _bad_inputs(hand_end, reel_rate, REEL_RATE_LIMIT)
+    if bad != 0:
+        return _INPUT_NOT_FINITE if bad == 1 else _REEL_TOO_FAST
     k_n = st.kite_pos.shape[0]
     m_n = st.node_pos.shape[0]
     c_n = md.c_start.shape[0]

@@ -47,17 +47,25 @@ class AnalyticWind(wind.Steady):
                 f"log law needs 0 < z0 < z_ref, got z0={self.z0} m, z_ref={self.z_ref} m"
             )
         self._pulse = wind.NO_PULSE.copy()
+        self._field: tuple[tuple, wind.WindField] | None = None
 
     def set_pulse(self, velocity: np.ndarray, t_start: float, t_end: float) -> None:
         """Add a uniform ``velocity`` (3,) m/s for ``t_start <= t < t_end`` (s)."""
         self._pulse = np.array([*np.asarray(velocity, float), t_start, t_end])
+        self._field = None
 
     def field(self) -> wind.WindField:
-        """PROFILE_UNIFORM or PROFILE_LOG field (a new value each call)."""
+        """PROFILE_UNIFORM or PROFILE_LOG field, made again only when a field of this wind has
+        changed since the last call (a step() per frame would spend ~5 µs a call making it)."""
+        key = (self.speed, self.direction_deg, self.profile, self.z_ref, self.z0)
+        if self._field is not None and self._field[0] == key:
+            return self._field[1]
         prof = wind.PROFILE_UNIFORM if self.profile == "uniform" else wind.PROFILE_LOG
-        return wind.make_field(
+        made = wind.make_field(
             prof, self.speed, self.direction_deg, self.z_ref, self.z0, pulse=self._pulse
         )
+        self._field = (key, made)
+        return made
 
     def terrain(self) -> None:
         """Open flat ground: no heightfield."""

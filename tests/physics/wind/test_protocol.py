@@ -160,3 +160,18 @@ def test_the_core_imports_no_wind_model():
     )
     r = _fresh(code)
     assert r.returncode == 0, r.stderr
+
+
+def test_an_analytic_winds_field_follows_every_change() -> None:
+    """The field is made once and kept (a step() per frame), and made again on any change."""
+    w = wind.AnalyticWind(5.0)
+    first = w.field()
+    assert w.field() is first
+    w.retune(6.0, 30.0)
+    assert w.field().base[wind.B_SPEED] == 6.0
+    w.speed = 7.0  # a dataclass field set directly
+    assert w.field().base[wind.B_SPEED] == 7.0
+    w.set_pulse(np.array([0.0, 2.0, 0.0]), 1.0, 2.0)
+    assert w.field().pulse[1] == 2.0 and w.field().pulse[3] == 1.0
+    w.profile = "log"
+    assert w.field().profile == wind.PROFILE_LOG
