@@ -4,7 +4,8 @@
   many-kites refactor (commit 190ef56, 100 fixed segments, built from git by ``bench.before`` in
   a worktree and a process of its own) and now; where the checkout has no such history, one line
   says so and the other figures are printed;
-- one ``step()`` call per step (the Python-side cost of a call);
+- one ``step()`` call per step (the Python-side cost of a call), on that line and on a
+  10-segment one without tails (where the call, not the step, is most of it);
 - 8 kites with 50-segment lines in one sky (kite-steps per second);
 - a 5 m line (17 segments) and a 200 m line (667 segments).
 
@@ -17,6 +18,7 @@ half a minute, every run: a fresh worktree has no numba cache) is printed as a f
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import math
 import time
 from collections.abc import Callable
@@ -71,6 +73,8 @@ def run(quick: bool = False) -> dict:
     eight = sim.SimParams(kites=(kite,) * 8, line=sim.LineParams(segment_length=0.6))
     short = sim.SimParams(kites=(kite,), line=sim.LineParams(length=5.0))
     long = sim.SimParams(kites=(kite,), line=sim.LineParams(length=200.0))
+    bare = dataclasses.replace(kite, tails=())
+    ten = sim.SimParams(kites=(bare,), line=sim.LineParams(segment_length=3.0))
     out: dict = {}
     with contextlib.ExitStack() as stack:
         try:
@@ -88,6 +92,7 @@ def run(quick: bool = False) -> dict:
         jobs["eight"] = lambda: rate(sim, eight, w, 1, steps // 4)
         jobs["short"] = lambda: rate(sim, short, w, 1, steps)
         jobs["long"] = lambda: rate(sim, long, w, 1, steps // 2)
+        jobs["ten_call"] = lambda: rate(sim, ten, w, steps // 4, 1)
         best = _best(jobs, reps)
         setup_s = old.setup_s if old is not None else math.nan
     if "old" in best:
@@ -102,6 +107,9 @@ def run(quick: bool = False) -> dict:
             setup_s, 1
         )
     out["physics_steps_per_s_python_step (one step() call per step)"] = round(best["new_call"])
+    out["physics_steps_per_s_python_step_10_segments (no tails, one step() call per step)"] = round(
+        best["ten_call"]
+    )
     out["physics_real_time_factor_dt_1ms"] = round(best["new"] / 1000.0, 1)
     out["physics_kite_steps_per_s_8_kites (50-seg lines)"] = round(best["eight"] * 8)
     out["physics_steps_per_s_5m_line (17 segments)"] = round(best["short"])
