@@ -12,10 +12,9 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet -e ".[dev,bench]"
 	@touch $(STAMP)
 
-# warm first: it drops a cache older than the physics sources (app/warm.py) and says what it does
-# while a fresh checkout compiles, instead of a silent minute before the address is printed.
+# A fresh checkout's first start prints the address at once and serves a page that says what it
+# waits for while the physics compiles beside it (app/startup.py); later starts take 3-4 s.
 run: $(STAMP)
-	$(BIN)/takoage warm
 	$(BIN)/takoage serve
 
 fly: $(STAMP)

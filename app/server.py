@@ -334,11 +334,25 @@ def run(args: argparse.Namespace) -> int:
         # The sky starts at the lesson's first step.
         first = lesson.steps[0].sky
         settings = dataclasses.replace(settings, **first.sky, **first.kite)
+    where = (
+        "this computer only"
+        if args.host in ("127.0.0.1", "localhost")
+        else f"the network ({args.host})"
+    )
+    lang = str(getattr(args, "lang", "en"))
+    try:
+        serve_port = _first_start(args.host, args.port, lang, where)
+    except (ValueError, OSError) as e:
+        print(f"takoage serve: error: {e}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("takoage serve: stopped", flush=True)
+        return 0
     try:
         app = App(
             settings,
             host=args.host,
-            port=args.port,
+            port=serve_port,
             fps=args.fps,
             host_code=args.host_code,
             device_host=args.device_host,
@@ -346,18 +360,13 @@ def run(args: argparse.Namespace) -> int:
             # Another server has the default: take any free port (printed below).
             device_port_or_any=args.device_port is None,
             fight=bool(getattr(args, "fight", False)),
-            lang=str(getattr(args, "lang", "en")),
+            lang=lang,
             lesson=lesson,
         )
     except (ValueError, OSError) as e:
         print(f"takoage serve: error: {e}", file=sys.stderr)
         return 1
     app.start()
-    where = (
-        "this computer only"
-        if args.host in ("127.0.0.1", "localhost")
-        else f"the network ({args.host})"
-    )
     print(f"takoage serve: open {app.url}  (listening on {where})", flush=True)
     print(f"takoage serve: host code {app.classroom.host_code}", flush=True)
     if app.devices is not None:
@@ -378,6 +387,27 @@ def run(args: argparse.Namespace) -> int:
         app.stop()
     print("takoage serve: stopped", flush=True)
     return 0
+
+
+def _first_start(host: str, port: int, lang: str, where: str) -> int:
+    """The port to serve the app on: ``port``, or, when the physics kernels are not compiled
+    yet (app.startup), the port of the page served while they compile, its address printed at
+    once."""
+    from app import startup, warm
+
+    if not startup.needs_compile():
+        return port
+    warm.clear_stale()
+    print(
+        "takoage serve: the first start after an install or an update compiles the physics "
+        f"(about {startup.EXPECTED_S:.0f} s); the page says when it is ready",
+        flush=True,
+    )
+
+    def shown(url: str) -> None:
+        print(f"takoage serve: open {url}  (listening on {where}; compiling first)", flush=True)
+
+    return startup.serve_while_compiling(host, port, lang, shown)
 
 
 def _main(argv: Any = None) -> int:

@@ -89,19 +89,26 @@ def clear_stale(root: Path = PHYSICS) -> int:
     physics/fight/contact.py). A stale caller would run the old callee's code, and a test run
     after editing the callee would pass or fail on code that is no longer there. A fresh
     checkout has nothing to clear."""
-    digest = hashlib.sha256()
-    for path in sorted(root.rglob("*.py")):
-        digest.update(str(path.relative_to(root)).encode() + b"\0" + path.read_bytes())
+    now = digest(root)
     stamp = root / "__pycache__" / STAMP
-    if stamp.exists() and stamp.read_text() == digest.hexdigest():
+    if stamp.exists() and stamp.read_text() == now:
         return 0
     gone = 0
     for cached in [*root.rglob("*.nbi"), *root.rglob("*.nbc")]:
         cached.unlink(missing_ok=True)
         gone += 1
     stamp.parent.mkdir(parents=True, exist_ok=True)
-    stamp.write_text(digest.hexdigest())
+    stamp.write_text(now)
     return gone
+
+
+def digest(root: Path = PHYSICS) -> str:
+    """SHA-256 (hex) of every ``.py`` file under ``root``, names and bytes: the sources a cache
+    was compiled from (:data:`STAMP`)."""
+    h = hashlib.sha256()
+    for path in sorted(root.rglob("*.py")):
+        h.update(str(path.relative_to(root)).encode() + b"\0" + path.read_bytes())
+    return h.hexdigest()
 
 
 def run(args: object) -> int:
