@@ -145,6 +145,7 @@ def test_the_bench_prints_its_other_figures_without_the_history(monkeypatch):
     assert [k.split(" (")[0] for k in out][1:] == [
         "physics_steps_per_s_block",
         "physics_steps_per_s_python_step",
+        "physics_steps_per_s_python_step_10_segments",
         "physics_real_time_factor_dt_1ms",
         "physics_kite_steps_per_s_8_kites",
         "physics_steps_per_s_5m_line",
