@@ -37,7 +37,7 @@ typecheck: $(STAMP)
 # first, one on each of two workers; the rest of the suite runs beside them at a lower priority.
 pytest: $(STAMP)
 	$(BIN)/takoage warm
-	$(BIN)/python -m pytest -q -n auto --dist loadgroup
+	$(BIN)/python -m pytest -q -n auto --dist loadgroup --durations=15
 
 # Kite-file and heightfield fuzzing at 20x the examples of a normal run, with fresh randomness.
 fuzz: $(STAMP)

@@ -55,6 +55,10 @@ class Preparing:
 
         self.server = viser.ViserServer(host=host, port=port, label="takoage 凧揚げ", verbose=False)
         self.port = self.server.get_port()
+        from app.scene.ground import _sky
+
+        self.server.scene.set_background_image(_sky(), format="png")  # the app's own sky
+        self.server.scene.world_axes.visible = False
         self.t0 = time.monotonic()
         self._lock = threading.Lock()
         self._texts: dict[int, tuple[Any, Words]] = {}
