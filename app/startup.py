@@ -55,9 +55,9 @@ class Preparing:
 
         self.server = viser.ViserServer(host=host, port=port, label="takoage 凧揚げ", verbose=False)
         self.port = self.server.get_port()
-        from app.scene.ground import _sky
+        from app.scene.ground import sky_image
 
-        self.server.scene.set_background_image(_sky(), format="png")  # the app's own sky
+        self.server.scene.set_background_image(sky_image(), format="png")  # the app's own sky
         self.server.scene.world_axes.visible = False
         self.t0 = time.monotonic()
         self._lock = threading.Lock()
@@ -66,12 +66,7 @@ class Preparing:
 
         @self.server.on_client_connect
         def _(client: Any) -> None:
-            try:  # the shipped CJK glyphs, as the app's panel sends them
-                client._websock_connection.queue_message(
-                    viser._messages.RunJavascriptMessage(source=script)
-                )
-            except Exception:  # an old viser without the message: the browser's own fonts
-                pass
+            panel.send_page_script(client, script)  # the shipped CJK glyphs, as the panel's
             words = Words(pick(None, panel.browser_language(self.server, client), lang))
             client.gui.add_markdown(f"**{words('startup.preparing.title')}**")
             md = client.gui.add_markdown(self._body(words))

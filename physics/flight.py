@@ -141,29 +141,60 @@ def fly(
     stops at that row and the summary says so (``status`` "tumbled").
     """
     dt = step_for(params, plan)
-    # The bound for the fastest this wind blows (within the one stated for WIND_SPEED_MAX).
-    sim.check_dt(params, dt, min(wind.top_speed(wind_model.field()), sim.WIND_SPEED_MAX))
+    sim.check_step(params, dt, wind_model)  # before any flying
     st = state if state is not None else sim.initial_state(params, plan.wind_dir_deg)
     if plan.disturb_deg:
         sim.tilt(st, 0, plan.disturb_deg)
     n_block = round(plan.record_every / dt)
     n_rows = math.floor(plan.seconds / plan.record_every + 1e-9)
-    upwind = -wind.direction_vector(plan.wind_dir_deg)
-    hand0 = st.hand.copy()
     inputs = sim.Inputs(
-        hand0.copy(),
+        st.hand.copy(),
         np.full(len(params.kites), plan.reel_rate),
         np.full(len(params.kites), plan.beta_f),
     )
     raw = np.zeros((n_rows, 12))
     quats = np.zeros((n_rows, 4))
-    t_start = st.time
-    rows = 0
     if plan.pull_speed == 0.0 and not wind_model.evolves and n_rows > 0:
         # The hand held and a wind whose field holds: the same rows from one compiled call.
         rows = _held_rows(params, st, inputs, dt, wind_model, n_rows, n_block, plan, raw, quats)
-        n_rows = 0
-    for r in range(n_rows):
+    else:
+        rows = _called_rows(params, st, inputs, dt, wind_model, n_block, plan, raw, quats)
+    raw, quats = raw[:rows], quats[:rows]
+    angles = kite.euler_angles_many(quats, plan.wind_dir_deg)
+    log = np.column_stack(
+        [
+            raw[:, 0:4],
+            angles[:, 1],  # roll
+            angles[:, 0],  # pitch
+            angles[:, 2],  # yaw
+            raw[:, 4:],
+        ]
+    )
+    summary = summarise(log, bool(st.touchdowns[0] > 0))
+    summary.update(outcome(st, 0, log))
+    summary["dt_s"] = dt
+    return Flight(log, summary, st)
+
+
+def _called_rows(
+    params: sim.SimParams,
+    st: sim.SimState,
+    inputs: sim.Inputs,
+    dt: float,
+    wind_model: wind.Wind,
+    n_block: int,
+    plan: FlightPlan,
+    raw: np.ndarray,
+    quats: np.ndarray,
+) -> int:
+    """:func:`fly`'s rows (as many as ``raw`` has) from a call of advance per row: the hand
+    follows the plan's pull, the wind advances every row. Returns how many rows it logged (fewer
+    when kite 0 tumbled)."""
+    upwind = -wind.direction_vector(plan.wind_dir_deg)
+    hand0 = inputs.hand.copy()
+    t_start = st.time
+    rows = 0
+    for r in range(len(raw)):
         t_end = st.time + plan.record_every
         inputs.hand[:] = hand0 + upwind * plan.hand_offset(t_end - t_start)
         sim.advance(params, st, inputs, dt, wind_model, n_block)
@@ -185,21 +216,7 @@ def fly(
         )
         quats[r] = st.kite_quat[0]
         rows = r + 1
-    raw, quats = raw[:rows], quats[:rows]
-    angles = kite.euler_angles_many(quats, plan.wind_dir_deg)
-    log = np.column_stack(
-        [
-            raw[:, 0:4],
-            angles[:, 1],  # roll
-            angles[:, 0],  # pitch
-            angles[:, 2],  # yaw
-            raw[:, 4:],
-        ]
-    )
-    summary = summarise(log, bool(st.touchdowns[0] > 0))
-    summary.update(outcome(st, 0, log))
-    summary["dt_s"] = dt
-    return Flight(log, summary, st)
+    return rows
 
 
 def _held_rows(

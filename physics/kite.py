@@ -145,15 +145,15 @@ def deflection_profile(x: np.ndarray, tension: float, span: float, ei: float) ->
 
 
 def quat_to_matrix(q: np.ndarray) -> np.ndarray:
-    """(3, 3) rotation matrix of a unit quaternion (w, x, y, z)."""
-    w, x, y, z = q
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-        ]
+    """(3, 3) rotation matrix of a unit quaternion (w, x, y, z); (..., 3, 3) of quaternions
+    (..., 4)."""
+    w, x, y, z = np.moveaxis(np.asarray(q, float), -1, 0)
+    rows = (
+        (1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)),
+        (2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)),
+        (2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)),
     )
+    return np.stack([np.stack(r, axis=-1) for r in rows], axis=-2)
 
 
 def matrix_to_quat(m: np.ndarray) -> np.ndarray:
@@ -176,18 +176,13 @@ def euler_angles(q: np.ndarray, wind_dir_deg: float = 0.0) -> tuple[float, float
     climbing kite does (in level wind a flying kite sits at pitch ≈ 90° − α); it is the rotation
     about −x. Roll and yaw follow the right-hand rule about +y and +z.
     """
-    from scipy.spatial.transform import Rotation
-
-    a = math.radians(wind_dir_deg)
-    rw = np.array([[math.cos(a), -math.sin(a), 0], [math.sin(a), math.cos(a), 0], [0, 0, 1.0]])
-    rel = (rw @ UPRIGHT).T @ quat_to_matrix(np.asarray(q, float))
-    pitch, roll, yaw = Rotation.from_matrix(rel).as_euler("XYZ", degrees=True)
-    return float(-pitch), float(roll), float(yaw)
+    pitch, roll, yaw = euler_angles_many(q, wind_dir_deg)[0]
+    return float(pitch), float(roll), float(yaw)
 
 
 def euler_angles_many(q: np.ndarray, wind_dir_deg: float = 0.0) -> np.ndarray:
     """:func:`euler_angles` of each quaternion of ``q`` (N, 4): (N, 3) pitch, roll, yaw (deg),
-    the same numbers in one vectorised pass (a flight's log of thousands of rows)."""
+    in one vectorised pass (a flight's log of thousands of rows)."""
     from scipy.spatial.transform import Rotation
 
     q = np.asarray(q, float).reshape(-1, 4)
@@ -195,17 +190,7 @@ def euler_angles_many(q: np.ndarray, wind_dir_deg: float = 0.0) -> np.ndarray:
         return np.zeros((0, 3))
     a = math.radians(wind_dir_deg)
     rw = np.array([[math.cos(a), -math.sin(a), 0], [math.sin(a), math.cos(a), 0], [0, 0, 1.0]])
-    w, x, y, z = q.T
-    m = np.empty((len(q), 3, 3))
-    m[:, 0, 0] = 1 - 2 * (y * y + z * z)
-    m[:, 0, 1] = 2 * (x * y - w * z)
-    m[:, 0, 2] = 2 * (x * z + w * y)
-    m[:, 1, 0] = 2 * (x * y + w * z)
-    m[:, 1, 1] = 1 - 2 * (x * x + z * z)
-    m[:, 1, 2] = 2 * (y * z - w * x)
-    m[:, 2, 0] = 2 * (x * z - w * y)
-    m[:, 2, 1] = 2 * (y * z + w * x)
-    m[:, 2, 2] = 1 - 2 * (x * x + y * y)
+    m = quat_to_matrix(q)
     rel = (rw @ UPRIGHT).T @ m
     out = Rotation.from_matrix(rel).as_euler("XYZ", degrees=True)
     out[:, 0] = -out[:, 0]

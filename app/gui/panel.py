@@ -128,6 +128,17 @@ def page_script() -> str:
     return PAGE_SCRIPT.replace("ACCESS_PART", access.PAGE_PART).replace("FONT_DATA", data)
 
 
+def send_page_script(client: Any, script: str) -> None:
+    """Run :func:`page_script`'s ``script`` in browser ``client`` (nothing with an old viser
+    that lacks the message: the browser keeps its own fonts)."""
+    try:
+        client._websock_connection.queue_message(
+            viser._messages.RunJavascriptMessage(source=script)
+        )
+    except Exception:
+        pass
+
+
 class ControlPanel:
     """Every browser's panel for ``world`` on ``server``; ``classroom`` decides who controls the
     sky; ``scene`` (app.scene.KiteScene) owns paintings, overlays and the hand markers.
@@ -279,12 +290,7 @@ class ControlPanel:
         self.classroom.join(client.client_id)  # the first browser controls and flies kite 0
         with self._lock:
             self._views[client.client_id] = panel
-        try:
-            client._websock_connection.queue_message(
-                viser._messages.RunJavascriptMessage(source=self._script)
-            )
-        except Exception:  # an old viser without the message: the read-out says "measuring…"
-            pass
+        send_page_script(client, self._script)  # without it the read-out says "measuring…"
         self.refresh_roles()
 
     def _disconnect(self, client: Any) -> None:

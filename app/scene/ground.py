@@ -112,7 +112,7 @@ def ground_mesh(
     )
 
 
-def _sky(height: int = 256) -> np.ndarray:
+def sky_image(height: int = 256) -> np.ndarray:
     t = np.linspace(0, 1, height)[:, None, None]
     top, bottom = np.array([95, 150, 215.0]), np.array([222, 236, 246.0])
     img = (top * (1 - t) + bottom * t).repeat(4, axis=1)

@@ -11,7 +11,7 @@ import numpy as np
 
 from app.i18n import Words
 from app.scene.forces import _force_nodes, _update_forces
-from app.scene.ground import CAMERA_FAR_M, _sky, ground_mesh
+from app.scene.ground import CAMERA_FAR_M, ground_mesh, sky_image
 from app.scene.kite_nodes import KiteNodes, _remove, _strip_nodes, node_names
 from app.scene.paintings import design_names, load_painting, preset_painting
 from app.world import KiteView, Snapshot
@@ -74,7 +74,7 @@ class KiteScene:
         server.initial_camera.far = CAMERA_FAR_M
         sc = server.scene
         sc.set_up_direction("+z")
-        sc.set_background_image(_sky(), format="png")
+        sc.set_background_image(sky_image(), format="png")
         sc.configure_fog(60.0, 400.0, color=(222, 236, 246))
         # A sky-and-grass hemisphere so the kite's painted face reads from every side, plus a
         # sun behind the flyer for some shading.

@@ -68,7 +68,15 @@ from physics.sim.limits import (
     STRETCH_BOUND,
     WIND_SPEED_MAX,
 )
-from physics.sim.loop import EVALUATE_PASSES, ROW_COLUMNS, advance, advance_rows, evaluate, step
+from physics.sim.loop import (
+    EVALUATE_PASSES,
+    ROW_COLUMNS,
+    advance,
+    advance_rows,
+    check_step,
+    evaluate,
+    step,
+)
 from physics.sim.model import Model, Packed
 from physics.sim.params import LineParams, SimParams
 from physics.sim.stability import DtBound, check_dt, default_dt, dt_bound
@@ -112,6 +120,7 @@ __all__ = [
     "advance_rows",
     "chains",
     "check_dt",
+    "check_step",
     "checks",
     "codes",
     "default_dt",

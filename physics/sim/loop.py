@@ -52,7 +52,6 @@ def advance(
     n = int(n_steps)
     if n < 1:
         raise ValueError(f"n_steps must be >= 1, got {n_steps}")
-    wf, hand_end, reel = _checked(params, state, inputs, dt, wind_model)
     k_n = len(params.kites)
     if trace is None:
         tr, record = _NO_TRACE, False
@@ -62,24 +61,7 @@ def advance(
                 f"trace holds {trace.hand_force.shape[:2]} (steps, kites), need ({n}, {k_n})"
             )
         tr, record = trace, True
-    code = _advance(
-        n,
-        float(dt),
-        params.packed.kernel,
-        wf,
-        hand_end,
-        reel,
-        state.kernel(),
-        record,
-        tr.t,
-        tr.hand_force,
-        tr.tension,
-        0,
-        0,
-        _NO_LOG,
-    )
-    if code < 0:
-        _refused(code, state, reel)
+    _run(params, state, inputs, dt, wind_model, n, tr, record, 0, 0, _NO_LOG)
     return state
 
 
@@ -128,45 +110,63 @@ def advance_rows(
         raise ValueError(f"rows and steps_per_row must be >= 1, got {rows}, {steps_per_row}")
     if not 0 <= kite_index < len(params.kites):
         raise ValueError(f"there is no kite {kite_index} (the sky has {len(params.kites)})")
-    wf, hand_end, reel = _checked(params, state, inputs, dt, wind_model)
     log = np.zeros((n_rows, len(ROW_COLUMNS)))
-    t, f, tn = _NO_TRACE.t, _NO_TRACE.hand_force, _NO_TRACE.tension
-    done = _advance(
+    done = _run(
+        params,
+        state,
+        inputs,
+        dt,
+        wind_model,
         n_rows * every,
-        float(dt),
-        params.packed.kernel,
-        wf,
-        hand_end,
-        reel,
-        state.kernel(),
+        _NO_TRACE,
         False,
-        t,
-        f,
-        tn,
         every,
         int(kite_index),
         log,
     )
-    if done < 0:
-        _refused(done, state, reel)
     return log[:done]
 
 
-def _checked(
-    params: SimParams, state: SimState, inputs: Inputs, dt: float, wind_model: wind.Wind
-) -> tuple[wind.WindField, np.ndarray, np.ndarray]:
-    """A block's checks before the compiled call: the wind's field, the hands (K, 3) m and the
-    reel rates (K,) m/s as the kernel takes them. Refuses a dt (s) beyond the stability bound
-    for the fastest wind the field can blow (:func:`physics.wind.top_speed`: a dt past the bound
-    at WIND_SPEED_MAX is stable in a lighter wind, a design evaluation's fast mode), a
-    non-finite state (SimulationDiverged, naming it) and non-finite or too fast inputs."""
-    wf = wind_model.field()
-    if not (0.0 < dt <= params.packed.dt_max):  # the bound at WIND_SPEED_MAX, cached
-        stability.check_dt(params, dt, min(wind.top_speed(wf), WIND_SPEED_MAX))
+def check_step(params: SimParams, dt: float, wind_model: wind.Wind) -> None:
+    """Refuse a dt (s) that is not positive or is beyond the stability bound for the fastest
+    ``wind_model`` blows (:func:`physics.wind.top_speed`, within the bound stated for
+    WIND_SPEED_MAX): a dt past the 15 m/s bound is stable in a lighter wind (a design
+    evaluation's fast mode). Within that bound (cached) nothing is computed."""
+    if not (0.0 < dt <= params.packed.dt_max):
+        top = min(wind.top_speed(wind_model.field()), WIND_SPEED_MAX)
+        stability.check_dt(params, dt, top)
+
+
+def _run(
+    params: SimParams,
+    state: SimState,
+    inputs: Inputs,
+    dt: float,
+    wind_model: wind.Wind,
+    n: int,
+    tr: Trace,
+    record: bool,
+    log_every: int,
+    log_kite: int,
+    log: np.ndarray,
+) -> int:
+    """The compiled block for :func:`advance` and :func:`advance_rows`: its dt checked
+    (:func:`check_step`), the inputs as the kernel takes them; what the kernel refuses before
+    its first step (a non-finite state or input, a reel rate too fast) is raised. Returns the
+    rows logged."""
+    check_step(params, dt, wind_model)
     k_n = len(params.kites)
     hand_end = np.ascontiguousarray(inputs.hand, dtype=float).reshape(k_n, 3)
     reel = np.ascontiguousarray(inputs.reel_rate, dtype=float).reshape(k_n)
-    return wf, hand_end, reel
+    # fmt: off
+    done = _advance(
+        n, float(dt), params.packed.kernel, wind_model.field(), hand_end, reel, state.kernel(),
+        record, tr.t, tr.hand_force, tr.tension, log_every, log_kite, log,
+    )
+    # fmt: on
+    if done < 0:
+        _refused(done, state, reel)
+    return done
 
 
 def _refused(code: int, state: SimState, reel: np.ndarray) -> None:
