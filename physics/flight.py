@@ -207,7 +207,7 @@ def _called_rows(
             st.time,
             *st.kite_pos[0],
             math.degrees(st.alpha[0]),
-            *_elevation_azimuth(rel, plan.wind_dir_deg),
+            *elevation_azimuth(rel, plan.wind_dir_deg),
             st.tension_peak[0],
             float(np.linalg.norm(fb)),
             st.airspeed[0],
@@ -247,7 +247,7 @@ def _held_rows(
     raw[:n, 0] = cols("t")[:, 0]
     raw[:n, 1:4] = pos
     raw[:n, 4] = np.degrees(cols("alpha")[:, 0])
-    raw[:n, 5], raw[:n, 6] = _elevation_azimuth_many(rel, plan.wind_dir_deg)
+    raw[:n, 5], raw[:n, 6] = _elevation_azimuths(rel, plan.wind_dir_deg)
     raw[:n, 7] = cols("tension_peak")[:, 0]
     raw[:n, 8] = np.sqrt((fb * fb).sum(axis=1))
     raw[:n, 9] = cols("airspeed")[:, 0]
@@ -257,10 +257,10 @@ def _held_rows(
     return n
 
 
-def _elevation_azimuth_many(rel: np.ndarray, wind_dir_deg: float) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`_elevation_azimuth` of each row of ``rel`` (N, 3) m: elevations and azimuths (deg),
+def _elevation_azimuths(rel: np.ndarray, wind_dir_deg: float) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`elevation_azimuth` of each row of ``rel`` (N, 3) m: elevations and azimuths (deg),
     row by row (NumPy's hypot and degrees differ from math's in the last bit; ~1 µs a row)."""
-    out = np.array([_elevation_azimuth(r, wind_dir_deg) for r in rel.tolist()]).reshape(-1, 2)
+    out = np.array([elevation_azimuth(r, wind_dir_deg) for r in rel.tolist()]).reshape(-1, 2)
     return out[:, 0], out[:, 1]
 
 
@@ -394,7 +394,9 @@ def window(st: sim.SimState, k: int = 0) -> tuple[float, float, float]:
     return math.degrees(el), math.degrees(az), math.degrees(math.atan2(nose @ e_az, nose @ e_el))
 
 
-def _elevation_azimuth(rel: np.ndarray, wind_dir_deg: float) -> tuple[float, float]:
+def elevation_azimuth(rel: np.ndarray, wind_dir_deg: float) -> tuple[float, float]:
+    """Elevation and azimuth (deg) of the hand→kite vector ``rel`` (3,) m seen from the hand,
+    the azimuth from the downwind direction ``wind_dir_deg`` (docs/conventions.md)."""
     a = math.radians(wind_dir_deg)
     along = rel[0] * math.cos(a) + rel[1] * math.sin(a)
     across = -rel[0] * math.sin(a) + rel[1] * math.cos(a)

@@ -18,6 +18,7 @@ from app.world.settings import KiteSettings, Settings
 from app.world.slots import Slot
 from app.world.sources import source_name
 from physics import shapes, sim, wind
+from physics.flight import elevation_azimuth
 
 
 @dataclass(frozen=True)
@@ -178,17 +179,6 @@ class Snapshot:
     crashed = property(lambda self: self._k0().crashed)
     flight = property(lambda self: self._k0().flight)
     cue = property(lambda self: self._k0().cue)
-
-
-def elevation_azimuth(rel: np.ndarray, wind_dir_deg: float) -> tuple[float, float]:
-    """Elevation and azimuth (deg) of the hand→kite vector ``rel`` (3,) m (docs/conventions.md);
-    the formula of ``physics.flight._elevation_azimuth``."""
-    a = math.radians(wind_dir_deg)
-    along = rel[0] * math.cos(a) + rel[1] * math.sin(a)
-    across = -rel[0] * math.sin(a) + rel[1] * math.cos(a)
-    el = math.degrees(math.atan2(rel[2], math.hypot(along, across)))
-    az = math.degrees(math.atan2(across, along))
-    return el, az
 
 
 WIND_PROBE = (9, 6)
