@@ -16,6 +16,7 @@ the wind range's edges 0.3 m/s; each tolerance is about twice the largest differ
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
@@ -141,3 +142,22 @@ def test_a_sweep_file_may_ask_for_the_fast_model() -> None:
     doc["evaluate"] = {"fast": "yes"}
     with pytest.raises(sweep.SweepFileError, match=r"evaluate\.fast"):
         sweep.from_dict(doc)
+
+
+@pytest.mark.parametrize(
+    ("name", "kw"),
+    [
+        ("rectangular", {"wind_speed": 15.0}),  # the spar breaks in both
+        ("rectangular", {"wind_speed": 12.0, "gust_intensity": 1.0}),  # the line parts in both
+        ("hata", {"line_length": 200.0}),  # it sinks on the long line in both
+        ("rectangular", {"line_length": 5.0}),
+    ],
+)
+def test_at_the_edges_the_fast_model_ends_each_flight_as_the_full_one(name, kw) -> None:
+    cond = ev.Conditions(seconds=9.0, seeds=1, envelope=False, **kw)
+    full = ev.evaluate(shapes.load(name), cond)
+    fast = ev.evaluate(shapes.load(name), dataclasses.replace(cond, fast=True))
+    assert [f.status for f in fast.flights] == [f.status for f in full.flights]
+    assert fast.status.split(":")[0] == full.status.split(":")[0]
+    a, b = fast.metrics["elevation_deg"].mean, full.metrics["elevation_deg"].mean
+    assert a == pytest.approx(b, abs=TOLERANCE["elevation_deg"][0])
